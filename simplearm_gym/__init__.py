@@ -1,0 +1,15 @@
+"""simplearm-gym: SimpleARM memory for robot policies, as a Gymnasium plugin.
+
+``import simplearm_gym`` registers ``SimpleARM/<Task>-v0`` for every implemented task.
+"""
+__version__ = "0.1.0"
+
+from .envs.registration import SUITES, TASK_MODULES, register_all
+
+register_all()
+
+#: The sixteen task names by suite (those implemented are in ``IMPLEMENTED_TASKS``).
+TASKS = SUITES
+IMPLEMENTED_TASKS = tuple(TASK_MODULES)
+
+__all__ = ["TASKS", "IMPLEMENTED_TASKS", "register_all", "__version__"]

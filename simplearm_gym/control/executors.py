@@ -1,0 +1,312 @@
+"""Executors: carry a grounded subgoal out in the simulator.
+
+* :class:`FastExecutor` moves the arm by inverse kinematics and the grasped object with the
+  gripper, kinematically, with no physics while it moves; it renders keyframes only.  The clock
+  still advances by each motion's nominal duration, so timed scene events keep their timing.
+* :class:`MotionPlanningExecutor` plans each motion with mplib through ManiSkill's Panda motion
+  planner and simulates every control step with physics (grasps are real contacts).
+
+Both take the same motion scripts (:mod:`simplearm_gym.control.skills`).
+"""
+from __future__ import annotations
+
+from typing import Callable
+
+import mplib
+import numpy as np
+import torch
+
+from .skills import Grip, Idle, Move, SkillError, SkillLibrary
+from .subgoal import Subgoal
+
+EXECUTORS = ("fast", "motion_planning")
+
+
+def _smooth(a: float) -> float:
+    return a * a * (3 - 2 * a)
+
+
+def _make_planner(task) -> mplib.Planner:
+    robot = task.agent.robot
+    urdf = task.agent.urdf_path
+    planner = mplib.Planner(
+        urdf=urdf, srdf=urdf.replace(".urdf", ".srdf"),
+        user_link_names=[link.get_name() for link in robot.get_links()],
+        user_joint_names=[j.get_name() for j in robot.get_active_joints()],
+        move_group="panda_hand_tcp")
+    planner.set_base_pose(np.concatenate([robot.pose.p[0].cpu().numpy(), robot.pose.q[0].cpu().numpy()]))
+    return planner
+
+
+class Executor:
+    """Common part: scripts from the skill library, a per-tick callback for frames."""
+
+    name = ""
+
+    def __init__(self, task, on_tick: Callable[[], None]):
+        self.task = task
+        self.on_tick = on_tick
+        self.skills = SkillLibrary(task)
+
+    def tick(self, action=None, physics=True) -> bool:
+        """One clock step; returns False once the episode has ended."""
+        self.task.tick(action, physics=physics)
+        self.on_tick()
+        return not self.task.done
+
+    def execute(self, subgoal: Subgoal, frame: dict) -> str:
+        """Run a subgoal; returns '' or the reason it could not be carried out."""
+        try:
+            script = self.skills.script(subgoal, frame)
+        except SkillError as e:
+            self.idle(2)
+            return str(e)
+        for seg in script:
+            ok = self.run_segment(seg)
+            if ok is False or self.task.done:
+                break
+        return ""
+
+    def idle(self, steps: int) -> None:
+        for _ in range(steps):
+            if not self.tick(physics=self.physics_when_idle):
+                return
+
+    physics_when_idle = True
+
+    def run_segment(self, seg):  # pragma: no cover - interface
+        raise NotImplementedError
+
+    def reset(self) -> None:
+        pass
+
+
+class FastExecutor(Executor):
+    """Kinematic arm, gripper and grasped object; keyframes only; a few settling physics steps."""
+
+    name = "fast"
+    physics_when_idle = False
+
+    def __init__(self, task, on_tick):
+        super().__init__(task, on_tick)
+        self.planner = _make_planner(task)
+        self.grasp_offset = None  # 4x4 object pose in the TCP frame
+
+    def reset(self) -> None:
+        self.grasp_offset = None
+        self.task.kinematic_grasp = None
+
+    # --------------------------------------------------------------- kinematics
+    def ik(self, target_pose: np.ndarray, q0: np.ndarray) -> np.ndarray | None:
+        base = self.task.agent.robot.pose.p[0].cpu().numpy().astype(np.float64)
+        goal = target_pose.copy()
+        goal[:3] = goal[:3] - base
+        for n_init in (1, 20):
+            status, result = self.planner.IK(goal, q0, n_init_qpos=n_init)
+            if status == "Success":
+                arr = np.asarray(result, dtype=np.float64)
+                return arr.reshape(-1, arr.shape[-1])[0]
+        return None
+
+    def set_arm(self, arm_q: np.ndarray) -> None:
+        q = self.task.qpos()
+        q[:7] = arm_q[:7]
+        self.task.agent.robot.set_qpos(torch.tensor(q[None], dtype=torch.float32))
+        self.task.agent.robot.set_qvel(torch.zeros((1, len(q))))
+        self.task.agent.controller.reset()
+
+    def set_fingers(self, width_each: float) -> None:
+        if not self.task.has_gripper:
+            return
+        q = self.task.qpos()
+        q[7:9] = width_each
+        self.task.agent.robot.set_qpos(torch.tensor(q[None], dtype=torch.float32))
+
+    def follow(self) -> None:
+        """Carry the grasped object with the TCP and let the fingers push buttons down."""
+        from ..envs.events import set_actor_pose
+        from transforms3d.quaternions import mat2quat, quat2mat
+
+        task = self.task
+        tcp = task.tcp_pose()
+        if task.kinematic_grasp is not None and self.grasp_offset is not None:
+            T = np.eye(4)
+            T[:3, :3], T[:3, 3] = quat2mat(tcp[3:]), tcp[:3]
+            M = T @ self.grasp_offset
+            set_actor_pose(task.kinematic_grasp.entity, M[:3, 3], mat2quat(M[:3, :3]))
+        for b in task.of_kind("button"):
+            top = task.button_cap_top(b.name) + np.array([0, 0, task.button_depth(b.name)])
+            near = np.linalg.norm(tcp[:2] - top[:2]) < 0.03
+            depth = float(np.clip(top[2] - tcp[2], 0.0, 0.012)) if near else 0.0
+            task.set_button_depth(b, depth)
+
+    def run_segment(self, seg) -> bool:
+        task = self.task
+        if isinstance(seg, Idle):
+            for _ in range(seg.steps):
+                self.follow()
+                if not self.tick(physics=False):
+                    return False
+            return True
+        if isinstance(seg, Grip):
+            if seg.close:
+                self.attach()
+            else:
+                self.release()
+            for _ in range(seg.steps):
+                self.follow()
+                if not self.tick(physics=False):
+                    return False
+            return True
+        q0 = task.qpos()[:7]
+        start = task.tcp_pose()
+        q_goal = self.ik(seg.pose, task.qpos())
+        if q_goal is None:
+            return False
+        n = max(1, seg.steps)
+        q_prev = task.qpos()
+        for i in range(1, n + 1):
+            a = _smooth(i / n)
+            if seg.straight:
+                p = start[:3] + a * (seg.pose[:3] - start[:3])
+                q = self.ik(np.concatenate([p, seg.pose[3:]]), q_prev)
+                arm = q[:7] if q is not None else q0 + a * (q_goal[:7] - q0)
+            else:
+                arm = q0 + a * (q_goal[:7] - q0)
+            self.set_arm(arm)
+            q_prev = task.qpos()
+            self.follow()
+            if not self.tick(physics=False):
+                return False
+        return True
+
+    def attach(self) -> None:
+        task = self.task
+        from transforms3d.quaternions import quat2mat
+
+        tcp = task.tcp_pose()
+        best, best_d = None, 0.045
+        for obj in task.objects.values():
+            if not obj.graspable or task.is_parked(obj.entity):
+                continue
+            ref = self.skills.reference_point(obj).copy()
+            if obj.kind == "container":
+                ref[2] += 0.012
+            d = np.linalg.norm(ref - tcp[:3])
+            if d < best_d:
+                best, best_d = obj, d
+        if best is None:
+            self.set_fingers(0.0)
+            return
+        T = np.eye(4)
+        T[:3, :3], T[:3, 3] = quat2mat(tcp[3:]), tcp[:3]
+        p = best.entity.pose
+        O = np.eye(4)
+        O[:3, :3] = quat2mat(p.q[0].cpu().numpy().astype(np.float64))
+        O[:3, 3] = p.p[0].cpu().numpy()
+        self.grasp_offset = np.linalg.inv(T) @ O
+        task.kinematic_grasp = best
+        self.set_fingers(0.02 if best.kind != "peg" else 0.01)
+
+    def release(self) -> None:
+        from ..envs.events import set_actor_pose
+        from transforms3d.euler import euler2quat, quat2euler
+
+        task = self.task
+        obj = task.kinematic_grasp
+        if obj is not None:
+            p = task.position(obj.name)
+            yaw = quat2euler(obj.entity.pose.q[0].cpu().numpy().astype(np.float64), "sxyz")[2]
+            rest = obj.rest_z if obj.rest_z is not None else obj.half_size
+            set_actor_pose(obj.entity, [p[0], p[1], max(rest, p[2]) if p[2] > rest + 0.01 else rest],
+                           euler2quat(0, 0, yaw))
+            task.kinematic_grasp = None
+            self.grasp_offset = None
+            if p[2] > rest + 0.01:  # released in the air: let physics drop it
+                self.settle(6)
+        self.set_fingers(0.04)
+
+    def settle(self, steps: int = 2) -> None:
+        for _ in range(steps):
+            if not self.tick(physics=True):
+                return
+
+
+class _PlannerEnvProxy:
+    """What ManiSkill's motion-planning solver needs of an env: ``step`` and ``unwrapped``."""
+
+    def __init__(self, executor: "MotionPlanningExecutor"):
+        self.executor = executor
+        self.unwrapped = executor.task
+
+    def step(self, action):
+        self.executor.tick(np.asarray(action, dtype=np.float32), physics=True)
+        if self.executor.task.done:
+            raise _EpisodeEnded()
+        return None, 0.0, False, False, {}
+
+
+class _EpisodeEnded(Exception):
+    pass
+
+
+class MotionPlanningExecutor(Executor):
+    """mplib motion planning through ManiSkill's Panda solver; physics at every control step."""
+
+    name = "motion_planning"
+
+    def __init__(self, task, on_tick):
+        super().__init__(task, on_tick)
+        self.solver = self._make_solver()
+
+    def _make_solver(self):
+        from mani_skill.examples.motionplanning.base_motionplanner.motionplanner import BaseMotionPlanningSolver
+        from mani_skill.examples.motionplanning.panda.motionplanner import PandaArmMotionPlanningSolver
+
+        proxy = _PlannerEnvProxy(self)
+        base_pose = self.task.agent.robot.pose
+        if self.task.has_gripper:
+            return PandaArmMotionPlanningSolver(proxy, debug=False, vis=False, base_pose=base_pose,
+                                                visualize_target_grasp_pose=False, print_env_info=False)
+
+        # PandaStickMotionPlanningSolver forwards an argument its base does not take (mani-skill 3.0.1)
+        class StickSolver(BaseMotionPlanningSolver):
+            MOVE_GROUP = "panda_hand_tcp"
+
+        return StickSolver(proxy, debug=False, vis=False, base_pose=base_pose, print_env_info=False)
+
+    def reset(self) -> None:
+        self.solver = self._make_solver()
+
+    def run_segment(self, seg) -> bool:
+        import sapien
+
+        s = self.solver
+        try:
+            if isinstance(seg, Idle):
+                for _ in range(seg.steps):
+                    self.tick(self.task.hold_action(getattr(s, "gripper_state", None)))
+                    if self.task.done:
+                        return False
+                return True
+            if isinstance(seg, Grip):
+                if seg.close:
+                    s.close_gripper(t=max(6, seg.steps))
+                else:
+                    s.open_gripper(t=max(6, seg.steps))
+                return True
+            target = sapien.Pose(p=seg.pose[:3], q=seg.pose[3:])
+            res = s.move_to_pose_with_screw(target)
+            if res == -1:
+                res = s.move_to_pose_with_RRTConnect(target)
+            return res != -1
+        except _EpisodeEnded:
+            return False
+
+
+def make_executor(name: str, task, on_tick) -> Executor:
+    if name == "fast":
+        return FastExecutor(task, on_tick)
+    if name == "motion_planning":
+        return MotionPlanningExecutor(task, on_tick)
+    raise ValueError(f"executor={name!r} is not known; accepted: {', '.join(EXECUTORS)}")

@@ -1,0 +1,226 @@
+"""Skill geometry shared by both executors.
+
+A grounded subgoal becomes a short *motion script*: TCP poses to reach, gripper closures and idle
+holds.  The target is found the way a grounded low-level policy finds it: the subgoal's pixel is
+back-projected with the front depth image to a 3-D point, and the nearest object of a fitting kind
+is taken.  The executors differ only in how they carry the script out (kinematically, or with mplib
+motion planning and physics).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from transforms3d.euler import quat2euler
+from transforms3d.quaternions import qmult
+
+from .subgoal import Subgoal
+
+DOWN = np.array([0.0, 1.0, 0.0, 0.0])  # TCP z axis pointing down
+CARRY_Z = 0.15
+CONTAINER_LIFT_Z = 0.22
+HOVER = 0.08
+MOVE_TO_Z = 0.10
+STICK_Z = 0.07
+WAIT_STEPS = 10
+DIRECTIONS = {  # robot-centric: forward = +x, left = +y
+    "forward": (1, 0), "backward": (-1, 0), "left": (0, 1), "right": (0, -1),
+    "forward_left": (1, 1), "forward_right": (1, -1), "backward_left": (-1, 1), "backward_right": (-1, -1),
+}
+
+
+@dataclass
+class Move:
+    pose: np.ndarray  # [x, y, z, qw, qx, qy, qz] of the TCP in the world
+    steps: int  # nominal duration (clock steps) for the kinematic executor
+    straight: bool = False  # follow a straight Cartesian line
+
+
+@dataclass
+class Grip:
+    close: bool
+    steps: int = 4
+
+
+@dataclass
+class Idle:
+    steps: int
+
+
+class SkillError(RuntimeError):
+    """The subgoal cannot be carried out here (no object at the point, nothing held, ...)."""
+
+
+def backproject(point, depth: np.ndarray, intrinsic: np.ndarray, extrinsic: np.ndarray) -> np.ndarray:
+    """World coordinates of pixel (y, x) of a depth image (metres, OpenCV camera convention)."""
+    y, x = int(point[0]), int(point[1])
+    h, w = depth.shape[:2]
+    y, x = min(max(y, 0), h - 1), min(max(x, 0), w - 1)
+    d = float(depth[y, x].squeeze())
+    if not np.isfinite(d) or d <= 0:
+        win = depth[max(0, y - 3):y + 4, max(0, x - 3):x + 4].reshape(-1)
+        win = win[np.isfinite(win) & (win > 0)]
+        d = float(np.median(win)) if len(win) else 1.0
+    cam = d * np.linalg.inv(intrinsic.astype(np.float64)) @ np.array([x + 0.5, y + 0.5, 1.0])
+    R, t = extrinsic[:3, :3].astype(np.float64), extrinsic[:3, 3].astype(np.float64)
+    return R.T @ (cam - t)
+
+
+def yaw_quat(yaw: float) -> np.ndarray:
+    return qmult(np.array([np.cos(yaw / 2), 0, 0, np.sin(yaw / 2)]), DOWN)
+
+
+def tcp_yaw(q: np.ndarray) -> float:
+    return float(quat2euler(qmult(q, np.array([0.0, 1.0, 0.0, 0.0])), "sxyz")[2])
+
+
+def pose(p, q) -> np.ndarray:
+    return np.concatenate([np.asarray(p, dtype=np.float64), np.asarray(q, dtype=np.float64)])
+
+
+class SkillLibrary:
+    """Turns subgoals into motion scripts for one task instance."""
+
+    def __init__(self, task):
+        self.task = task
+
+    # --------------------------------------------------------------- grounding
+    def locate(self, point, frame: dict) -> np.ndarray:
+        return backproject(point, frame["front_depth"], frame["front_intrinsic"], frame["front_extrinsic"])
+
+    def reference_point(self, obj) -> np.ndarray:
+        task = self.task
+        if obj.kind == "button":
+            return task.button_cap_top(obj.name)
+        p = task.position(obj.name)
+        return p
+
+    def resolve(self, point, frame: dict, kinds, radius: float = 0.07):
+        world = self.locate(point, frame)
+        best, best_d = None, radius
+        for obj in self.task.objects.values():
+            if obj.kind not in kinds or self.task.is_parked(obj.entity):
+                continue
+            d = float(np.linalg.norm(self.reference_point(obj)[:2] - world[:2]))
+            if d < best_d:
+                best, best_d = obj, d
+        if best is None:
+            raise SkillError(f"no {'/'.join(kinds)} within {radius * 100:.0f} cm of pixel {tuple(point)} "
+                             f"(world {np.round(world, 3).tolist()})")
+        return best, world
+
+    # --------------------------------------------------------------- scripts
+    def script(self, sg: Subgoal, frame: dict) -> list:
+        fn = getattr(self, f"_{sg.verb}", None)
+        if fn is None:
+            if sg.verb.startswith("move_"):
+                return self._stick_move(sg.verb[len("move_"):])
+            raise SkillError(f"verb {sg.verb!r} has no skill in this task")
+        return fn(sg, frame)
+
+    def _none(self, sg, frame):
+        return [Idle(1)]
+
+    def _wait(self, sg, frame):
+        return [Idle(WAIT_STEPS)]
+
+    def grasp_yaw(self, obj) -> float:
+        _, q = self.task.objects[obj.name].entity.pose.p, self.task.objects[obj.name].entity.pose.q
+        q = q[0].cpu().numpy().astype(np.float64)
+        obj_yaw = float(quat2euler(q, "sxyz")[2])
+        current = tcp_yaw(self.task.tcp_pose()[3:])
+        cands = [obj_yaw + k * np.pi / 2 for k in range(-4, 5)]
+        return min(cands, key=lambda a: abs(np.angle(np.exp(1j * (a - current)))) + 0.3 * abs(a - current) / np.pi)
+
+    def grasp_height(self, obj) -> float:
+        p = self.task.position(obj.name)
+        if obj.kind == "container":
+            return p[2] + 0.012  # the upper part of the handle
+        return p[2]
+
+    def _pick(self, sg, frame):
+        if self.task.held_object() is not None:
+            raise SkillError("pick: the gripper already holds an object; put it down first")
+        obj, _ = self.resolve(sg.point, frame, ("cube", "container", "peg"))
+        p = self.task.position(obj.name)
+        q = yaw_quat(self.grasp_yaw(obj))
+        z = self.grasp_height(obj)
+        lift = CONTAINER_LIFT_Z if obj.kind == "container" else CARRY_Z
+        return [Grip(False, 2), Move(pose([p[0], p[1], z + HOVER], q), 16),
+                Move(pose([p[0], p[1], z], q), 8, straight=True), Grip(True, 4),
+                Move(pose([p[0], p[1], lift], q), 10, straight=True)]
+
+    def _held(self, verb):
+        held = self.task.held_object()
+        if held is None:
+            raise SkillError(f"{verb}: the gripper holds nothing")
+        return held
+
+    def _release_height(self, held) -> float:
+        """TCP height at which the held object rests on the table."""
+        rest = held.rest_z if held.rest_z is not None else held.half_size
+        offset = self.task.tcp_pose()[2] - self.task.position(held.name)[2]
+        return rest + offset + 0.002
+
+    def _place(self, sg, frame):
+        held = self._held("place")
+        target, world = self.resolve(sg.point, frame, ("target", "board", "button", "box"), radius=0.09)
+        xy = self.task.position(target.name)[:2] if target.kind != "button" else world[:2]
+        q = self.task.tcp_pose()[3:]
+        z = self._release_height(held)
+        return [Move(pose([xy[0], xy[1], max(z + HOVER, CARRY_Z)], q), 14),
+                Move(pose([xy[0], xy[1], z], q), 8, straight=True), Grip(False, 4),
+                Move(pose([xy[0], xy[1], z + HOVER], q), 8, straight=True)]
+
+    def _put_down(self, sg, frame):
+        held = self._held("put down")
+        tcp = self.task.tcp_pose()
+        xy = self.locate(sg.point, frame)[:2] if sg.point else tcp[:2]
+        z = self._release_height(held)
+        return [Move(pose([xy[0], xy[1], max(z + 0.03, tcp[2])], tcp[3:]), 8),
+                Move(pose([xy[0], xy[1], z], tcp[3:]), 8, straight=True), Grip(False, 4),
+                Move(pose([xy[0], xy[1], z + HOVER], tcp[3:]), 8, straight=True)]
+
+    def _press(self, sg, frame):
+        if self.task.held_object() is not None:
+            raise SkillError("press: the gripper holds an object")
+        button, _ = self.resolve(sg.point, frame, ("button",))
+        top = self.task.button_cap_top(button.name)
+        q = yaw_quat(tcp_yaw(self.task.tcp_pose()[3:]))
+        return [Grip(True, 3), Move(pose(top + [0, 0, HOVER], q), 14),
+                Move(pose(top + [0, 0, -0.010], q), 8, straight=True), Idle(2),
+                Move(pose(top + [0, 0, HOVER], q), 8, straight=True), Grip(False, 2)]
+
+    def _move_to(self, sg, frame):
+        self._held("move to")
+        target, _ = self.resolve(sg.point, frame, ("target", "button", "board", "box"), radius=0.09)
+        xy = self.task.position(target.name)[:2]
+        held = self.task.held_object()
+        offset = self.task.tcp_pose()[2] - self.task.position(held.name)[2]
+        q = self.task.tcp_pose()[3:]
+        return [Move(pose([xy[0], xy[1], MOVE_TO_Z + offset], q), 16), Idle(4)]
+
+    def _stick_move(self, direction: str):
+        if direction not in DIRECTIONS:
+            raise SkillError(f"unknown direction {direction!r}")
+        tip = self.task.tcp_pose()
+        waypoints = self.task.waypoints()
+        if not len(waypoints):
+            raise SkillError("this scene has no waypoints to move between")
+        ref = waypoints[np.argmin(np.linalg.norm(waypoints[:, :2] - tip[:2], axis=1))]
+        d = np.array(DIRECTIONS[direction], dtype=np.float64)
+        d /= np.linalg.norm(d)
+        best, best_score = None, 0.0
+        for w in waypoints:
+            v = w[:2] - ref[:2]
+            dist = np.linalg.norm(v)
+            if dist < 1e-3 or dist > 0.2 or v @ d <= 0:
+                continue
+            score = (v @ d) / dist
+            if score > best_score + 1e-6 or (abs(score - best_score) <= 1e-6 and dist < np.linalg.norm(best[:2] - ref[:2])):
+                best, best_score = w, score
+        if best is None:
+            return [Idle(4)]
+        q = tip[3:]
+        mid = pose([best[0], best[1], STICK_Z], q)
+        return [Move(pose([ref[0], ref[1], STICK_Z], q), 4, straight=True), Move(mid, 20, straight=True), Idle(4)]

@@ -1,0 +1,473 @@
+"""The task base: a RoboMME-style ManiSkill3 environment on a step clock.
+
+A task subclasses :class:`SimpleARMTask` and fills in, in its own file:
+
+* ``build_scene()``: create the objects with :mod:`simplearm_gym.envs.scene` and :meth:`add_object`;
+* ``initialize_task(rng, difficulty)``: place them, draw the episode's parameters, set
+  ``self.instruction``;
+* ``build_plan()``: the ordered oracle subgoals (:class:`PlanStep`), judged sequentially as
+  RoboMME's ``sequential_task_check`` does;
+* ``build_events()``: timed scene events (:mod:`simplearm_gym.envs.events`);
+* ``propose_from_view(instruction, view, rng)``: what a memoryless composer proposes from the
+  current view alone;
+* optionally ``demonstration()``, ``on_tick(t)``, ``oracle_state()``.
+
+The clock (``self.clock``) counts control steps (0.05 s each) from the start of the episode; the
+demonstration played at reset advances it too.  Executors drive the clock through :meth:`tick`.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Callable, Sequence
+
+import numpy as np
+import sapien
+import torch
+from mani_skill.envs.sapien_env import BaseEnv
+from mani_skill.sensors.camera import CameraConfig
+from mani_skill.utils import sapien_utils
+from mani_skill.utils.scene_builder.table import TableSceneBuilder
+
+from . import agents as _agents  # noqa: F401  (registers our robots)
+from .agents import FINGERS_OPEN, HOME_QPOS
+from .events import SceneEvent, actor_pq, set_actor_pose
+from .scene import BUTTON_PRESS_DEPTH, CONTAINER_REST_Z
+
+FRONT_RESOLUTION = 256
+FRONT_EYE = (0.3, 0.0, 0.4)
+FRONT_TARGET = (0.0, 0.0, -0.2)
+ROBOT_BASE = (-0.615, 0.0, 0.0)
+PARK_ORIGIN = np.array([3.0, 3.0, -0.85])
+
+KINDS = ("cube", "container", "button", "target", "board", "peg", "box", "obstacle", "marker")
+GRASPABLE = frozenset({"cube", "container", "peg"})
+
+
+@dataclass
+class SceneObject:
+    """An object of the task and what executors and perception need to know about it."""
+
+    name: str
+    kind: str
+    entity: Any  # mani_skill Actor or Articulation
+    color: str | None = None
+    half_size: float = 0.02  # half height of a graspable object resting on the table
+    rest_z: float | None = None  # origin height when resting on the table
+    visible_link: Any = None  # the link whose pixels ground the object (button cap)
+
+    @property
+    def graspable(self) -> bool:
+        return self.kind in GRASPABLE
+
+
+@dataclass
+class PlanStep:
+    """One oracle subgoal: its texts, what grounds its point(s), and how it is judged."""
+
+    name: str  # RoboMME's simple subgoal text
+    phrase: str  # grounded template with a '<>' slot per object in ``ground``
+    verb: str
+    success: Callable[[], bool]
+    failure: Callable[[], bool] = field(default=lambda: False)
+    ground: tuple[str, ...] | Callable[[], tuple[str, ...]] = ()  # names, or a function giving them
+
+    def ground_names(self) -> tuple[str, ...]:
+        return tuple(self.ground() if callable(self.ground) else self.ground)
+
+
+@dataclass
+class VisibleObject:
+    """An object a well-trained perception sees in the current front frame (no identity)."""
+
+    kind: str
+    pixel: tuple[int, int]  # (y, x) centroid of its pixels
+    color: str | None = None
+    area: int = 0
+
+
+@dataclass
+class CurrentView:
+    """What the memoryless composer may know: the present moment only."""
+
+    objects: list[VisibleObject]
+    holding: str | None  # kind of the object in the gripper now
+    holding_color: str | None
+    gripper_closed: bool
+    tcp_pixel: tuple[int, int] | None
+    tcp_height: float
+
+    def of_kind(self, kind: str, color: str | None = None) -> list[VisibleObject]:
+        return [o for o in self.objects if o.kind == kind and (color is None or o.color == color)]
+
+
+class SimpleARMTask(BaseEnv):
+    """Base of the sixteen tasks (ManiSkill ``BaseEnv``; one environment, CPU simulation)."""
+
+    SUPPORTED_ROBOTS = ["simplearm_panda_wristcam", "simplearm_panda_stick"]
+    SUPPORTED_REWARD_MODES = ["none", "sparse"]
+    task_name: str = ""
+    suite: str = ""
+    memory: str = ""  # the kind of state the task needs
+    robot_uid = "simplearm_panda_wristcam"
+    max_decisions: int = 30
+    max_steps: int = 1300
+
+    def __init__(self, *args, robot_uids=None, difficulty: str = "easy", **kwargs):
+        self.difficulty = difficulty
+        self.objects: dict[str, SceneObject] = {}
+        self._park_slots: dict[int, int] = {}
+        self.clock = 0
+        self.instruction = ""
+        self.plan: list[PlanStep] = []
+        self.events: list[SceneEvent] = []
+        self.stage = 0
+        self.succeeded = False
+        self.failed = False
+        self.fail_reason = ""
+        self.kinematic_grasp: SceneObject | None = None
+        self.params: dict[str, Any] = {}
+        super().__init__(*args, robot_uids=robot_uids or self.robot_uid, **kwargs)
+
+    # ------------------------------------------------------------------ ManiSkill hooks
+    @property
+    def _default_sensor_configs(self):
+        pose = sapien_utils.look_at(eye=list(FRONT_EYE), target=list(FRONT_TARGET))
+        return [CameraConfig("base_camera", pose, FRONT_RESOLUTION, FRONT_RESOLUTION, np.pi / 2, 0.01, 100)]
+
+    @property
+    def _default_human_render_camera_configs(self):
+        pose = sapien_utils.look_at(eye=[0.45, 0.0, 0.55], target=[-0.1, 0.0, 0.0])
+        return CameraConfig("render_camera", pose, 512, 512, 1.0, 0.01, 100)
+
+    def _load_agent(self, options: dict):
+        super()._load_agent(options, sapien.Pose(p=list(ROBOT_BASE)))
+
+    def _load_scene(self, options: dict):
+        self.table_scene = TableSceneBuilder(self, robot_init_qpos_noise=0)
+        self.table_scene.build()
+        self.build_scene()
+
+    def _after_reconfigure(self, options):
+        super()._after_reconfigure(options) if hasattr(super(), "_after_reconfigure") else None
+        self._seg_index = self._build_segmentation_index()
+
+    def _initialize_episode(self, env_idx: torch.Tensor, options: dict):
+        self.table_scene.initialize(env_idx)
+        self.reset_robot()
+        seed = int(self._episode_seed[0]) if self._episode_seed is not None else 0
+        self.rng = np.random.default_rng(seed)
+        self.clock = 0
+        self.stage = 0
+        self.succeeded = self.failed = False
+        self.fail_reason = ""
+        self.kinematic_grasp = None
+        self.params = {}
+        for obj in self.objects.values():
+            if obj.kind != "button":
+                self.park(obj.entity)
+            else:
+                self.set_button_depth(obj, 0.0)
+        self.initialize_task(self.rng, self.difficulty)
+        self.plan = self.build_plan()
+        self.events = self.build_events()
+        self._apply_clock(0)
+
+    def evaluate(self) -> dict:
+        return dict(success=torch.tensor([self.succeeded]), fail=torch.tensor([self.failed]))
+
+    # ------------------------------------------------------------------ to be filled by a task
+    def build_scene(self) -> None:
+        raise NotImplementedError
+
+    def initialize_task(self, rng: np.random.Generator, difficulty: str) -> None:
+        raise NotImplementedError
+
+    def build_plan(self) -> list[PlanStep]:
+        raise NotImplementedError
+
+    def build_events(self) -> list[SceneEvent]:
+        return []
+
+    def demonstration(self) -> list:
+        """Subgoals the oracle executes at reset, as ``(Subgoal, recorded)`` pairs."""
+        return []
+
+    def after_demonstration(self) -> None:
+        """Runs once the demonstration has been played (unrecorded resets of the scene)."""
+
+    def on_tick(self, t: int) -> None:
+        """Per-step task logic (flashes, counters) at clock ``t``, after the timed events."""
+
+    def extra_failure(self) -> str:
+        """A failure checked on every step whatever the current subgoal; '' when none."""
+        return ""
+
+    def oracle_state(self) -> dict:
+        """Ground truth for ``info['oracle']`` beyond the current subgoal."""
+        return {}
+
+    @staticmethod
+    def propose_from_view(instruction: str, view: CurrentView, rng: np.random.Generator):
+        raise NotImplementedError
+
+    # ------------------------------------------------------------------ objects
+    def add_object(self, name: str, kind: str, entity, **kwargs) -> SceneObject:
+        if kind not in KINDS:
+            raise ValueError(f"unknown object kind {kind!r}; accepted: {KINDS}")
+        obj = SceneObject(name, kind, entity, **kwargs)
+        self.objects[name] = obj
+        return obj
+
+    def of_kind(self, kind: str) -> list[SceneObject]:
+        return [o for o in self.objects.values() if o.kind == kind]
+
+    def park(self, entity) -> None:
+        """Move an object off the table, to a slot of its own on the floor far from the cameras."""
+        slot = self._park_slots.setdefault(id(entity), len(self._park_slots))
+        set_actor_pose(entity, PARK_ORIGIN + np.array([0.15 * (slot % 20), 0.15 * (slot // 20), 0]))
+
+    def is_parked(self, entity) -> bool:
+        return bool(actor_pq(entity)[0][0] > 2.0)
+
+    def position(self, name: str) -> np.ndarray:
+        return actor_pq(self.objects[name].entity)[0]
+
+    def place_on_table(self, name: str, xy, yaw: float = 0.0) -> None:
+        obj = self.objects[name]
+        z = obj.rest_z if obj.rest_z is not None else obj.half_size
+        q = [np.cos(yaw / 2), 0, 0, np.sin(yaw / 2)]
+        set_actor_pose(obj.entity, [xy[0], xy[1], z], q)
+
+    # ------------------------------------------------------------------ robot
+    def reset_robot(self, arm_qpos: np.ndarray | None = None) -> None:
+        arm = HOME_QPOS if arm_qpos is None else np.asarray(arm_qpos)
+        qpos = np.concatenate([arm, [FINGERS_OPEN, FINGERS_OPEN]]) if self.has_gripper else arm
+        self.agent.reset(torch.tensor(qpos[None], dtype=torch.float32))
+        self.agent.robot.set_pose(sapien.Pose(p=list(ROBOT_BASE)))
+
+    @property
+    def has_gripper(self) -> bool:
+        return "stick" not in self.robot_uid
+
+    def qpos(self) -> np.ndarray:
+        return self.agent.robot.get_qpos()[0].cpu().numpy().astype(np.float64)
+
+    def tcp_pose(self) -> np.ndarray:
+        pose = self.agent.tcp.pose
+        return np.concatenate([pose.p[0].cpu().numpy(), pose.q[0].cpu().numpy()]).astype(np.float64)
+
+    def hold_action(self, gripper: float | None = None) -> np.ndarray:
+        """A pd_joint_pos action that holds the arm where it is."""
+        arm = self.qpos()[:7]
+        if not self.has_gripper:
+            return arm.astype(np.float32)
+        if gripper is None:
+            gripper = 1.0 if self.qpos()[7] > 0.03 else -1.0
+        return np.concatenate([arm, [gripper]]).astype(np.float32)
+
+    # ------------------------------------------------------------------ predicates
+    def is_grasped(self, name: str) -> bool:
+        obj = self.objects[name]
+        if self.kinematic_grasp is not None:
+            return self.kinematic_grasp is obj
+        if not self.has_gripper or not obj.graspable or obj.kind == "peg":
+            return False
+        return bool(self.agent.is_grasping(obj.entity)[0])
+
+    def picked(self, name: str, min_z: float = 0.05) -> bool:
+        return self.position(name)[2] > min_z and self.is_grasped(name)
+
+    def dropped(self, name: str, max_z: float = 0.035) -> bool:
+        obj = self.objects[name]
+        rest = obj.rest_z if obj.rest_z is not None else obj.half_size
+        return self.position(name)[2] <= max(max_z, rest + 0.003) and not self.is_grasped(name)
+
+    def dropped_onto(self, name: str, target: str, radius: float = 0.05) -> bool:
+        d = np.linalg.norm(self.position(name)[:2] - self.position(target)[:2])
+        return self.dropped(name) and d <= radius
+
+    def container_lifted(self, name: str) -> bool:
+        return self.position(name)[2] > 0.15
+
+    def container_put_down(self, name: str) -> bool:
+        return (self.position(name)[2] <= CONTAINER_REST_Z + 0.018 and not self.is_grasped(name)
+                and self.tcp_pose()[2] > 0.05)
+
+    def button_joint(self, obj: SceneObject):
+        return obj.entity.active_joints[0]
+
+    def button_depth(self, name: str) -> float:
+        return float(-self.objects[name].entity.get_qpos()[0, 0])
+
+    def set_button_depth(self, obj: SceneObject, depth: float) -> None:
+        obj.entity.set_qpos(torch.tensor([[-float(depth)]]))
+        obj.entity.set_qvel(torch.zeros((1, 1)))
+
+    def button_pressed(self, name: str) -> bool:
+        return self.button_depth(name) > BUTTON_PRESS_DEPTH
+
+    def button_cap_top(self, name: str) -> np.ndarray:
+        obj = self.objects[name]
+        p = obj.visible_link.pose.p[0].cpu().numpy().astype(np.float64)
+        return p + np.array([0, 0, 0.009])
+
+    # ------------------------------------------------------------------ the clock
+    def tick(self, action: np.ndarray | None = None, physics: bool = True) -> None:
+        """Advance the clock by one control step: physics, then the new step's events and task
+        logic, then judging.  The scene after a tick is the scene at ``self.clock``."""
+        if physics:
+            self._step_action(action if action is not None else self.hold_action())
+        self.clock += 1
+        self._elapsed_steps += 1
+        self._apply_clock(self.clock)
+        self.judge()
+
+    def _apply_clock(self, t: int) -> None:
+        for ev in self.events:
+            if ev.active(t) or t == ev.end:
+                ev.apply(self, t)
+        self.on_tick(t)
+
+    def blocking_event_active(self) -> bool:
+        return any(ev.blocking and ev.active(self.clock) for ev in self.events)
+
+    def judge(self) -> None:
+        """RoboMME's sequential check: failure of the current subgoal, then its success."""
+        if self.succeeded or self.failed:
+            return
+        reason = self.extra_failure()
+        if not reason and self.stage < len(self.plan):
+            step = self.plan[self.stage]
+            if step.failure():
+                reason = f"failed during '{step.name}'"
+            elif step.success():
+                self.stage += 1
+        if reason:
+            self.failed, self.fail_reason = True, reason
+        elif self.stage >= len(self.plan):
+            self.succeeded = True
+
+    @property
+    def done(self) -> bool:
+        return self.succeeded or self.failed
+
+    # ------------------------------------------------------------------ rendering and perception
+    def capture(self) -> dict[str, np.ndarray]:
+        """Render both cameras; returns images, depth in metres, camera matrices and segmentation."""
+        data = self._get_obs_sensor_data()
+        params = self.get_sensor_params()
+        front, wrist = data["base_camera"], data["hand_camera"]
+        out = {
+            "front_rgb": front["rgb"][0].cpu().numpy().astype(np.uint8),
+            "front_depth": (front["depth"][0].cpu().numpy().astype(np.float32) / 1000.0),
+            "wrist_rgb": wrist["rgb"][0].cpu().numpy().astype(np.uint8),
+            "wrist_depth": (wrist["depth"][0].cpu().numpy().astype(np.float32) / 1000.0),
+            "front_intrinsic": params["base_camera"]["intrinsic_cv"][0].cpu().numpy().astype(np.float32),
+            "front_extrinsic": params["base_camera"]["extrinsic_cv"][0].cpu().numpy().astype(np.float32),
+            "wrist_intrinsic": params["hand_camera"]["intrinsic_cv"][0].cpu().numpy().astype(np.float32),
+            "wrist_extrinsic": params["hand_camera"]["extrinsic_cv"][0].cpu().numpy().astype(np.float32),
+            "_segmentation": front["segmentation"][0, ..., 0].cpu().numpy().astype(np.int32),
+        }
+        out.update(self.proprioception())
+        return out
+
+    def proprioception(self) -> dict[str, np.ndarray]:
+        q = self.qpos()
+        grip = float(q[7] + q[8]) if self.has_gripper else 0.0
+        return {"ee_pose": self.tcp_pose().astype(np.float32), "joint_pos": q[:7].astype(np.float32),
+                "gripper": np.array([grip], dtype=np.float32)}
+
+    def _build_segmentation_index(self) -> dict[str, list[int]]:
+        index: dict[str, list[int]] = {}
+        by_entity_name = {}
+        for name, obj in self.objects.items():
+            target = obj.visible_link if obj.visible_link is not None else obj.entity
+            by_entity_name[target.name] = name
+        for seg_id, ent in self.segmentation_id_map.items():
+            name = by_entity_name.get(getattr(ent, "name", None))
+            if name is not None:
+                index.setdefault(name, []).append(int(seg_id))
+        return index
+
+    def pixels_of(self, name: str, segmentation: np.ndarray) -> np.ndarray:
+        ids = self._seg_index.get(name, [])
+        return np.argwhere(np.isin(segmentation, ids)) if ids else np.zeros((0, 2), int)
+
+    def centroid(self, name: str, segmentation: np.ndarray, min_pixels: int = 4):
+        pix = self.pixels_of(name, segmentation)
+        if len(pix) < min_pixels:
+            return None
+        y, x = pix.mean(axis=0)
+        return int(y), int(x)
+
+    def project(self, world: np.ndarray, extrinsic: np.ndarray, intrinsic: np.ndarray):
+        cam = extrinsic[:3, :3] @ np.asarray(world, dtype=np.float64) + extrinsic[:3, 3]
+        if cam[2] <= 1e-6:
+            return None
+        uvw = intrinsic @ cam
+        return int(uvw[1] / uvw[2]), int(uvw[0] / uvw[2])
+
+    def ground_point(self, name: str, frame: dict) -> tuple[int, int] | None:
+        """The oracle's pixel for an object: its mask centroid, else its projected origin."""
+        c = self.centroid(name, frame["_segmentation"])
+        if c is None:
+            obj = self.objects[name]
+            if self.is_parked(obj.entity):
+                return None
+            c = self.project(self.position(name), frame["front_extrinsic"], frame["front_intrinsic"])
+        return c
+
+    def current_view(self, frame: dict) -> CurrentView:
+        """The present moment as a well-trained perception sees it: visible objects by kind (no
+        names, no ids, sorted by position so that list order carries no identity)."""
+        seg = frame["_segmentation"]
+        visible = []
+        for name, obj in self.objects.items():
+            if obj.kind == "marker":
+                continue
+            pix = self.pixels_of(name, seg)
+            if len(pix) < 4:
+                continue
+            y, x = pix.mean(axis=0)
+            visible.append(VisibleObject(obj.kind, (int(y), int(x)), obj.color, int(len(pix))))
+        visible.sort(key=lambda o: (o.kind, o.pixel))
+        held = self.held_object()
+        tcp = self.tcp_pose()
+        tcp_pix = self.project(tcp[:3], frame["front_extrinsic"], frame["front_intrinsic"])
+        closed = bool(self.has_gripper and self.qpos()[7] < 0.035)
+        return CurrentView(visible, held.kind if held else None, held.color if held else None,
+                           closed, tcp_pix, float(tcp[2]))
+
+    def held_object(self) -> SceneObject | None:
+        if self.kinematic_grasp is not None:
+            return self.kinematic_grasp
+        for name, obj in self.objects.items():
+            if obj.graspable and not self.is_parked(obj.entity) and self.is_grasped(name):
+                return obj
+        return None
+
+    # ------------------------------------------------------------------ oracle
+    def current_plan_step(self) -> PlanStep | None:
+        return self.plan[self.stage] if self.stage < len(self.plan) else None
+
+    def oracle_subgoal(self, frame: dict):
+        from ..control.subgoal import Subgoal  # control depends on envs, not the reverse, at import
+
+        step = self.current_plan_step()
+        if step is None:
+            return Subgoal("none", "All tasks completed")
+        names = step.ground_names()
+        points = [self.ground_point(n, frame) for n in names]
+        if names and all(p is not None for p in points):
+            return Subgoal(step.verb, step.phrase, tuple(points))
+        return Subgoal(step.verb, step.name)
+
+    def oracle_info(self, frame: dict) -> dict:
+        step = self.current_plan_step()
+        sg = self.oracle_subgoal(frame)
+        info = {"subgoal": sg.text(), "subgoal_verb": sg.verb, "subgoal_points": [list(p) for p in sg.points],
+                "simple_subgoal": step.name if step else "All tasks completed",
+                "stage": self.stage, "plan": [s.name for s in self.plan], "clock": self.clock,
+                "fail_reason": self.fail_reason, "params": dict(self.params)}
+        info.update(self.oracle_state())
+        return info
