@@ -47,6 +47,19 @@ class Executor:
         self.task = task
         self.on_tick = on_tick
         self.skills = SkillLibrary(task)
+        self.planner = _make_planner(task)
+
+    def ik(self, target_pose: np.ndarray, q0: np.ndarray) -> np.ndarray | None:
+        """Joint positions that put the TCP at ``target_pose`` (world frame), or None."""
+        base = self.task.agent.robot.pose.p[0].cpu().numpy().astype(np.float64)
+        goal = np.asarray(target_pose, dtype=np.float64).copy()
+        goal[:3] = goal[:3] - base
+        for n_init in (1, 20):
+            status, result = self.planner.IK(goal, q0, n_init_qpos=n_init)
+            if status == "Success":
+                arr = np.asarray(result, dtype=np.float64)
+                return arr.reshape(-1, arr.shape[-1])[0]
+        return None
 
     def tick(self, action=None, physics=True) -> bool:
         """One clock step; returns False once the episode has ended."""
@@ -89,7 +102,6 @@ class FastExecutor(Executor):
 
     def __init__(self, task, on_tick):
         super().__init__(task, on_tick)
-        self.planner = _make_planner(task)
         self.grasp_offset = None  # 4x4 object pose in the TCP frame
 
     def reset(self) -> None:
@@ -97,17 +109,6 @@ class FastExecutor(Executor):
         self.task.kinematic_grasp = None
 
     # --------------------------------------------------------------- kinematics
-    def ik(self, target_pose: np.ndarray, q0: np.ndarray) -> np.ndarray | None:
-        base = self.task.agent.robot.pose.p[0].cpu().numpy().astype(np.float64)
-        goal = target_pose.copy()
-        goal[:3] = goal[:3] - base
-        for n_init in (1, 20):
-            status, result = self.planner.IK(goal, q0, n_init_qpos=n_init)
-            if status == "Success":
-                arr = np.asarray(result, dtype=np.float64)
-                return arr.reshape(-1, arr.shape[-1])[0]
-        return None
-
     def set_arm(self, arm_q: np.ndarray) -> None:
         q = self.task.qpos()
         q[:7] = arm_q[:7]
@@ -295,11 +296,18 @@ class MotionPlanningExecutor(Executor):
                 else:
                     s.open_gripper(t=max(6, seg.steps))
                 return True
+            tcp = self.task.tcp_pose()
+            if np.linalg.norm(tcp[:3] - seg.pose[:3]) < 2e-3 and abs(abs(tcp[3:] @ seg.pose[3:]) - 1) < 1e-4:
+                return True
             target = sapien.Pose(p=seg.pose[:3], q=seg.pose[3:])
-            res = s.move_to_pose_with_screw(target)
-            if res == -1:
-                res = s.move_to_pose_with_RRTConnect(target)
-            return res != -1
+            plan = s.move_to_pose_with_screw(target, dry_run=True)
+            if plan == -1:
+                plan = s.move_to_pose_with_RRTConnect(target, dry_run=True)
+            if plan == -1:
+                return False
+            if len(plan["position"]):
+                s.follow_path(plan)
+            return True
         except _EpisodeEnded:
             return False
 

@@ -217,7 +217,8 @@ class SkillLibrary:
             if dist < 1e-3 or dist > 0.2 or v @ d <= 0:
                 continue
             score = (v @ d) / dist
-            if score > best_score + 1e-6 or (abs(score - best_score) <= 1e-6 and dist < np.linalg.norm(best[:2] - ref[:2])):
+            closer = best is not None and dist < np.linalg.norm(best[:2] - ref[:2])
+            if best is None or score > best_score + 1e-6 or (abs(score - best_score) <= 1e-6 and closer):
                 best, best_score = w, score
         if best is None:
             return [Idle(4)]

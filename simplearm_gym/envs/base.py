@@ -226,6 +226,11 @@ class SimpleARMTask(BaseEnv):
         slot = self._park_slots.setdefault(id(entity), len(self._park_slots))
         set_actor_pose(entity, PARK_ORIGIN + np.array([0.15 * (slot % 20), 0.15 * (slot // 20), 0]))
 
+    def waypoints(self) -> np.ndarray:
+        """Positions of the targets on the table (the stick moves between them)."""
+        pts = [self.position(o.name) for o in self.of_kind("target") if not self.is_parked(o.entity)]
+        return np.array(pts).reshape(-1, 3)
+
     def is_parked(self, entity) -> bool:
         return bool(actor_pq(entity)[0][0] > 2.0)
 

@@ -178,9 +178,12 @@ class SimpleARMEnv(gym.Env):
         if not script:
             return
         self._recording_demo = True
-        for sg, recorded in script:
+        for item, recorded in script:
             self._record = recorded
-            self._executor.execute(sg, self.task.capture())
+            if callable(item):  # an unrecorded set-up of the scene
+                item(self._executor)
+            else:
+                self._executor.execute(item, self.task.capture())
         self._record = True
         self._recording_demo = False
         self.task.after_demonstration()

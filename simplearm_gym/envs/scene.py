@@ -134,9 +134,10 @@ def build_disc(scene: ManiSkillScene, name: str, radius: float, thickness: float
     return _build(b, name, "kinematic")
 
 
-def build_sphere_marker(scene: ManiSkillScene, name: str, radius: float = 0.005, color="white",
-                        alpha: float = 0.1):
-    """A visual-only sphere (the faint trail behind the stick tip)."""
+def build_sphere_marker(scene: ManiSkillScene, name: str, radius: float = 0.005, color=(0.93, 0.93, 0.93),
+                        alpha: float = 1.0):
+    """A visual-only sphere (the faint trail behind the stick tip).  RoboMME's spheres have opacity
+    0.1; SAPIEN's default rasterizer draws alpha as black, so ours are small and pale instead."""
     rgb = COLORS[color] if isinstance(color, str) else tuple(color)
     b = scene.create_actor_builder()
     b.add_sphere_visual(radius=radius, material=material(rgb, alpha))
