@@ -85,7 +85,6 @@ class SwapObjects(SceneEvent):
 
     choose_pair: Callable = None
     lane_offset: float = 0.07
-    hidden_during: Sequence = ()  # objects parked while the swap runs (cubes under containers)
     pair: tuple = None
     _from: tuple = None
 
@@ -104,8 +103,6 @@ class SwapObjects(SceneEvent):
             p = p0 + alpha * (p1 - p0)
             p[:2] += sign * lateral * normal
             set_actor_pose(obj, p, q)
-        for obj in self.hidden_during:
-            task.park(obj) if t < self.end else None
 
 
 @dataclass

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import importlib
 
-import gymnasium as gym
+from gymnasium.envs.registration import register, registry
 
 #: Tasks implemented so far, by suite, with the module and class of each.
 TASK_MODULES = {
@@ -39,7 +39,7 @@ def make_task_env(task: str, **kwargs):
 def register_all() -> None:
     """Register every implemented task; safe to call more than once (entry point and import)."""
     for task in TASK_MODULES:
-        if env_id(task) in gym.registry:
+        if env_id(task) in registry:
             continue
-        gym.register(id=env_id(task), entry_point="simplearm_gym.envs.registration:make_task_env",
+        register(id=env_id(task), entry_point="simplearm_gym.envs.registration:make_task_env",
                      kwargs={"task": task}, disable_env_checker=True, order_enforce=True)

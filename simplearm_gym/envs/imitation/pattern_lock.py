@@ -168,21 +168,19 @@ class PatternLockEnv(SimpleARMTask):
         expected = self.node_of[self.pattern[i + 1]]
         previous = self.node_of[self.pattern[i]]
         name = f"move {self.moves[i]}"
+        last = i == len(self.moves) - 1
+        pattern = [self.node_of[c] for c in self.pattern]
 
-        def success():
-            n = len(self.pattern) if i == len(self.moves) - 1 else 0
-            ok = bool(self.touches) and self.touches[-1] == expected
-            if ok and n:  # the last move: the touched targets must end with the whole pattern
-                want = [self.node_of[c] for c in self.pattern]
-                if self.touches[-n:] != want:
-                    self.failed, self.fail_reason = True, "touched targets do not retrace the pattern"
-                    return False
-            return ok
+        def reached():
+            return bool(self.touches) and self.touches[-1] == expected
 
         def failure():
-            return any(n not in (expected, previous) for n in self._touching)
+            if any(n not in (expected, previous) for n in self._touching):
+                return True
+            # the last move: the touched targets must end with the whole pattern, in order
+            return last and reached() and self.touches[-len(pattern):] != pattern
 
-        return PlanStep(name, name, f"move_{self.moves[i].replace('-', '_')}", success=success, failure=failure)
+        return PlanStep(name, name, f"move_{self.moves[i].replace('-', '_')}", success=reached, failure=failure)
 
     def build_plan(self):
         return [self._move_step(i) for i in range(len(self.moves))]

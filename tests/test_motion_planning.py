@@ -1,0 +1,15 @@
+"""The motion-planning executor (mplib, physics at every step) on one episode of each task."""
+import pytest
+
+from .conftest import TASKS, run_episode
+
+
+@pytest.mark.motion_planning
+@pytest.mark.parametrize("task", TASKS)
+def test_oracle_with_motion_planning_succeeds(env_factory, task):
+    env = env_factory(task, composer="oracle", executor="motion_planning", split="val")
+    infos, _ = run_episode(env, options={"episode": 0})
+    assert infos[-1]["status"] == "success", infos[-1]["oracle"]
+    # real physics: the frames come every second control step
+    steps = [f["elapsed_steps"] for i in infos for f in i["frames"]]
+    assert len(steps) > 20
