@@ -72,7 +72,7 @@ def main():
                 out.flush()
     print(f"\n{len(rows)} episodes in {time.time() - t0:.0f} s with {a.workers} workers, executor={a.executor}, "
           f"split={a.split}, episodes 0..{a.episodes - 1}")
-    print(f"| task | composer | success | 95% CI | mean decisions | s/episode | failures |")
+    print("| task | composer | success | 95% CI | mean decisions | s/episode | failures |")
     print("|---|---|---|---|---|---|---|")
     for t in a.tasks:
         for c in a.composers:

@@ -55,6 +55,11 @@ install_system_packages() {
   log "Mesa lavapipe $have installed"
 }
 
+pip_install() {  # quiet pip, without the warnings about local index folders some machines name
+  "$VENV/bin/python" -m pip install -q "$@" 2>&1 | grep -v "is ignored: it is neither a file nor a directory" || true
+  return "${PIPESTATUS[0]}"
+}
+
 install_python_packages() {
   if [ ! -x "$VENV/bin/python" ]; then
     log "creating virtual environment $VENV"
@@ -66,10 +71,10 @@ install_python_packages() {
   if [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$want" ]; then
     log "python packages up to date in $VENV"; return
   fi
-  "$py" -m pip install -q --upgrade pip wheel
+  pip_install --upgrade pip wheel
   # The CPU build of torch lies on this machine's disk; an unpinned torch pulls CUDA (several GB).
-  "$py" -m pip show torch >/dev/null 2>&1 || "$py" -m pip install -q torch==2.13.0
-  "$py" -m pip install -q -e ".[$EXTRAS]"
+  "$py" -m pip show torch >/dev/null 2>&1 || pip_install torch==2.13.0
+  pip_install -e ".[$EXTRAS]"
   echo "$want" > "$stamp"
   log "installed simplearm-gym[$EXTRAS] into $VENV"
 }

@@ -25,12 +25,6 @@ class SceneZoo(SimpleARMTask):
         self.add_object("slab", "obstacle", S.build_stick_obstacle(self.scene, "slab", "blue"))
         self.spheres = [S.build_sphere_marker(self.scene, f"s{i}") for i in range(3)]
 
-    def _after_reconfigure(self, options):
-        super()._after_reconfigure(options)
-        joint = self.objects["button"].entity.active_joints[0]
-        joint.set_drive_properties(stiffness=800, damping=40)
-        joint.set_drive_target(0.0)
-
     def initialize_task(self, rng, difficulty):
         self.place_on_table("cube", (0.0, 0.0))
         self.place_on_table("c0", (0.1, -0.15))

@@ -2,8 +2,9 @@
 
 * :class:`CurrentViewComposer` (memoryless): a function of the instruction, the current view and a
   seeded draw.  It keeps no record of the past; where the right value depends on history it guesses
-  among what is visible now.  Its random draw is seeded by ``(composer seed, current front image)``,
-  so a composer created fresh at any moment proposes exactly what a long-lived one does.
+  among what is visible now.  Its random draw is seeded by ``(composer seed, time stamp, current
+  front image)``, so a composer created fresh at any moment proposes exactly what a long-lived one
+  does.
 * :class:`OracleComposer`: the task's privileged current subgoal (the ceiling).
 * :class:`CallableComposer`: a user's ``obs -> Subgoal | str``.
 """

@@ -16,7 +16,7 @@ import mplib
 import numpy as np
 import torch
 
-from .skills import Grip, Idle, Move, SkillError, SkillLibrary
+from .skills import Grip, Idle, SkillError, SkillLibrary
 from .subgoal import Subgoal
 
 EXECUTORS = ("fast", "motion_planning")
@@ -103,10 +103,12 @@ class FastExecutor(Executor):
     def __init__(self, task, on_tick):
         super().__init__(task, on_tick)
         self.grasp_offset = None  # 4x4 object pose in the TCP frame
+        task.kinematic_mode = True
 
     def reset(self) -> None:
         self.grasp_offset = None
         self.task.kinematic_grasp = None
+        self.task.kinematic_mode = True
 
     # --------------------------------------------------------------- kinematics
     def set_arm(self, arm_q: np.ndarray) -> None:

@@ -125,8 +125,7 @@ class SkillLibrary:
         return [Idle(WAIT_STEPS)]
 
     def grasp_yaw(self, obj) -> float:
-        _, q = self.task.objects[obj.name].entity.pose.p, self.task.objects[obj.name].entity.pose.q
-        q = q[0].cpu().numpy().astype(np.float64)
+        q = obj.entity.pose.q[0].cpu().numpy().astype(np.float64)
         obj_yaw = float(quat2euler(q, "sxyz")[2])
         current = tcp_yaw(self.task.tcp_pose()[3:])
         cands = [obj_yaw + k * np.pi / 2 for k in range(-4, 5)]

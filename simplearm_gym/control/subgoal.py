@@ -63,8 +63,6 @@ DEFAULT_PHRASES: dict[str, str] = {
 
 SLOT = "<>"
 _POINT_RE = re.compile(r"<\s*(-?\d+)\s*,\s*(-?\d+)\s*>")
-_DIRECTION_RE = re.compile(
-    r"\bmove\s+(forward|backward)?[\s-]*(left|right)?\b(?!\s+target)", re.IGNORECASE)
 
 
 @dataclass(frozen=True)

@@ -18,7 +18,7 @@ demonstration played at reset advances it too.  Executors drive the clock throug
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Callable, Sequence
+from typing import Any, Callable
 
 import numpy as np
 import sapien
@@ -125,6 +125,7 @@ class SimpleARMTask(BaseEnv):
         self.failed = False
         self.fail_reason = ""
         self.kinematic_grasp: SceneObject | None = None
+        self.kinematic_mode = False  # set by the fast executor: grasps are kinematic, not contacts
         self.params: dict[str, Any] = {}
         super().__init__(*args, robot_uids=robot_uids or self.robot_uid, **kwargs)
 
@@ -148,8 +149,12 @@ class SimpleARMTask(BaseEnv):
         self.build_scene()
 
     def _after_reconfigure(self, options):
-        super()._after_reconfigure(options) if hasattr(super(), "_after_reconfigure") else None
+        super()._after_reconfigure(options)
         self._seg_index = self._build_segmentation_index()
+        for obj in self.of_kind("button"):  # a spring-loaded cap: stiffness 800, damping 40, rest at 0
+            joint = obj.entity.active_joints[0]
+            joint.set_drive_properties(stiffness=800, damping=40)
+            joint.set_drive_target(0.0)
 
     def _initialize_episode(self, env_idx: torch.Tensor, options: dict):
         self.table_scene.initialize(env_idx)
@@ -273,11 +278,14 @@ class SimpleARMTask(BaseEnv):
     # ------------------------------------------------------------------ predicates
     def is_grasped(self, name: str) -> bool:
         obj = self.objects[name]
-        if self.kinematic_grasp is not None:
+        if self.kinematic_mode or self.kinematic_grasp is not None:
             return self.kinematic_grasp is obj
         if not self.has_gripper or not obj.graspable or obj.kind == "peg":
             return False
         return bool(self.agent.is_grasping(obj.entity)[0])
+
+    def entity_grasped(self, entity) -> bool:
+        return any(o.entity is entity and self.is_grasped(n) for n, o in self.objects.items() if o.graspable)
 
     def picked(self, name: str, min_z: float = 0.05) -> bool:
         return self.position(name)[2] > min_z and self.is_grasped(name)

@@ -272,8 +272,13 @@ class SimpleARMEnv(gym.Env):
         return self.task.current_view(frame or self._last_frame)
 
     @staticmethod
-    def view_seed(composer_seed: int, frame: dict) -> int:
-        return int(zlib.crc32(frame["front_rgb"].tobytes()) ^ (int(composer_seed) & 0xFFFFFFFF))
+    def view_seed(composer_seed: int, frame: dict) -> tuple[int, int, int]:
+        """Seed of the memoryless composer's draw: (composer seed, time stamp, current image).
+
+        The time stamp only varies the draw (a memoryless policy that samples again in a scene that
+        looks the same must not repeat itself forever); it never enters the candidates."""
+        return (int(composer_seed) & 0xFFFFFFFF, int(frame["elapsed_steps"]),
+                int(zlib.crc32(frame["front_rgb"].tobytes())))
 
 
 def subgoal_fields(sg: Subgoal) -> dict:

@@ -100,6 +100,8 @@ class SwapObjects(SceneEvent):
         normal = np.array([-chord[1], chord[0]]) / max(1e-9, np.linalg.norm(chord))
         lateral = self.lane_offset * np.sin(np.pi * alpha)
         for obj, p0, p1, q, sign in ((self.pair[0], pa, pb, qa, 1.0), (self.pair[1], pb, pa, qb, -1.0)):
+            if task.entity_grasped(obj):  # the robot holds it: the script cannot take it away
+                continue
             p = p0 + alpha * (p1 - p0)
             p[:2] += sign * lateral * normal
             set_actor_pose(obj, p, q)

@@ -5,7 +5,6 @@ RoboMME's ``utils/object_generation.py`` as TASKS.md records it; the code is our
 """
 from __future__ import annotations
 
-import numpy as np
 import sapien
 from mani_skill.envs.scene import ManiSkillScene
 

@@ -58,12 +58,6 @@ class SwingXtimesEnv(SimpleARMTask):
             self.add_object(f"flash_{side}", "marker",
                             build_target(self.scene, f"flash_{side}", TARGET_RADIUS, 0.005, "flash_red"))
 
-    def _after_reconfigure(self, options):
-        super()._after_reconfigure(options)
-        joint = self.objects["button"].entity.active_joints[0]
-        joint.set_drive_properties(stiffness=800, damping=40)
-        joint.set_drive_target(0.0)
-
     def initialize_task(self, rng, difficulty):
         n_cubes = 1 if difficulty == "easy" else 3
         lo, hi = SWINGS[difficulty]

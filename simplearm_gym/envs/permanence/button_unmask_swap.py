@@ -56,8 +56,6 @@ class ButtonUnmaskSwapEnv(SimpleARMTask):
 
     # ---------------------------------------------------------------- scene
     def build_scene(self):
-        from ..scene import BUTTON_SCALE  # noqa: F401
-
         for side in ("left", "right"):
             art = build_button(self.scene, f"button_{side}")
             self.add_object(f"button_{side}", "button", art, visible_link=art.links_map[f"button_{side}_cap"])
@@ -67,13 +65,6 @@ class ButtonUnmaskSwapEnv(SimpleARMTask):
         for c in CUBE_COLORS:
             self.add_object(f"cube_{c}", "cube", build_cube(self.scene, f"cube_{c}", c, HIDDEN_CUBE_HALF_SIZE),
                             color=c, half_size=HIDDEN_CUBE_HALF_SIZE)
-
-    def _after_reconfigure(self, options):
-        super()._after_reconfigure(options)
-        for side in ("left", "right"):
-            joint = self.objects[f"button_{side}"].entity.active_joints[0]
-            joint.set_drive_properties(stiffness=800, damping=40)
-            joint.set_drive_target(0.0)
 
     # ---------------------------------------------------------------- episode
     def initialize_task(self, rng, difficulty):
