@@ -1,5 +1,6 @@
 """Composers: the memoryless one keeps no record of the past; the oracle solves the tasks."""
 import ast
+import textwrap
 import inspect
 
 import numpy as np
@@ -33,7 +34,7 @@ def test_current_view_proposal_is_a_function_of_instruction_view_and_draw(env_fa
     (instruction, view, seed) always gives the same subgoal."""
     cls = task_class(task)
     assert isinstance(inspect.getattr_static(cls, "propose_from_view"), staticmethod)
-    src = inspect.getsource(cls.propose_from_view)
+    src = textwrap.dedent(inspect.getsource(cls.propose_from_view))
     names = {n.id for n in ast.walk(ast.parse(src.strip())) if isinstance(n, ast.Name)}
     assert not names & {"self", "env", "task"}
     env = env_factory(task, composer="current_view")

@@ -95,18 +95,26 @@ class SkillLibrary:
         p = task.position(obj.name)
         return p
 
-    def resolve(self, point, frame: dict, kinds, radius: float = 0.07):
+    def resolve(self, point, frame: dict, kinds, radius: float = 0.05):
+        """The object of one of ``kinds`` that the pixel designates: the one nearest to the camera
+        ray through the pixel (the depth there may belong to the arm in front of it)."""
         world = self.locate(point, frame)
+        K, E = frame["front_intrinsic"].astype(np.float64), frame["front_extrinsic"].astype(np.float64)
+        R, t = E[:3, :3], E[:3, 3]
+        origin = -R.T @ t
+        ray = R.T @ (np.linalg.inv(K) @ np.array([point[1] + 0.5, point[0] + 0.5, 1.0]))
+        ray /= np.linalg.norm(ray)
         best, best_d = None, radius
         for obj in self.task.objects.values():
             if obj.kind not in kinds or self.task.is_parked(obj.entity):
                 continue
-            d = float(np.linalg.norm(self.reference_point(obj)[:2] - world[:2]))
+            v = self.reference_point(obj) - origin
+            d = float(np.linalg.norm(v - (v @ ray) * ray))
             if d < best_d:
                 best, best_d = obj, d
         if best is None:
-            raise SkillError(f"no {'/'.join(kinds)} within {radius * 100:.0f} cm of pixel {tuple(point)} "
-                             f"(world {np.round(world, 3).tolist()})")
+            raise SkillError(f"no {'/'.join(kinds)} within {radius * 100:.0f} cm of the ray through pixel "
+                             f"{tuple(point)} (depth point {np.round(world, 3).tolist()})")
         return best, world
 
     # --------------------------------------------------------------- scripts
@@ -163,7 +171,7 @@ class SkillLibrary:
 
     def _place(self, sg, frame):
         held = self._held("place")
-        target, world = self.resolve(sg.point, frame, ("target", "board", "button", "box"), radius=0.09)
+        target, world = self.resolve(sg.point, frame, ("target", "board", "button", "box"), radius=0.07)
         xy = self.task.position(target.name)[:2] if target.kind != "button" else world[:2]
         q = self.task.tcp_pose()[3:]
         z = self._release_height(held)
@@ -192,7 +200,7 @@ class SkillLibrary:
 
     def _move_to(self, sg, frame):
         self._held("move to")
-        target, _ = self.resolve(sg.point, frame, ("target", "button", "board", "box"), radius=0.09)
+        target, _ = self.resolve(sg.point, frame, ("target", "button", "board", "box"), radius=0.07)
         xy = self.task.position(target.name)[:2]
         held = self.task.held_object()
         offset = self.task.tcp_pose()[2] - self.task.position(held.name)[2]
