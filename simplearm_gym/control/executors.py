@@ -153,7 +153,7 @@ class FastExecutor(Executor):
             return True
         if isinstance(seg, Grip):
             if seg.close:
-                self.attach()
+                self.attach(seg.target)
             else:
                 self.release()
             for _ in range(seg.steps):
@@ -183,14 +183,15 @@ class FastExecutor(Executor):
                 return False
         return True
 
-    def attach(self) -> None:
+    def attach(self, target: str | None = None) -> None:
+        """Close the gripper; the object between the fingers (the one meant, if it is there) is held."""
         task = self.task
         from transforms3d.quaternions import quat2mat
 
         tcp = task.tcp_pose()
         best, best_d = None, 0.045
         for obj in task.objects.values():
-            if not obj.graspable or task.is_parked(obj.entity):
+            if not obj.graspable or task.is_parked(obj.entity) or (target and obj.name != target):
                 continue
             ref = self.skills.reference_point(obj).copy()
             if obj.kind == "container":

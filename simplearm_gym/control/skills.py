@@ -40,6 +40,7 @@ class Move:
 class Grip:
     close: bool
     steps: int = 4
+    target: str | None = None  # the object meant to be grasped, when closing
 
 
 @dataclass
@@ -96,8 +97,9 @@ class SkillLibrary:
         return p
 
     def resolve(self, point, frame: dict, kinds, radius: float = 0.05):
-        """The object of one of ``kinds`` that the pixel designates: the one nearest to the camera
-        ray through the pixel (the depth there may belong to the arm in front of it)."""
+        """The object of one of ``kinds`` that the pixel designates: among those visible in the frame,
+        the one nearest to the camera ray through the pixel (the depth at the pixel may belong to
+        the arm in front of the object, and a cube hidden under a container cannot be meant)."""
         world = self.locate(point, frame)
         K, E = frame["front_intrinsic"].astype(np.float64), frame["front_extrinsic"].astype(np.float64)
         R, t = E[:3, :3], E[:3, 3]
@@ -107,6 +109,8 @@ class SkillLibrary:
         best, best_d = None, radius
         for obj in self.task.objects.values():
             if obj.kind not in kinds or self.task.is_parked(obj.entity):
+                continue
+            if len(self.task.pixels_of(obj.name, frame["_segmentation"])) < 4:
                 continue
             v = self.reference_point(obj) - origin
             d = float(np.linalg.norm(v - (v @ ray) * ray))
@@ -154,7 +158,7 @@ class SkillLibrary:
         z = self.grasp_height(obj)
         lift = CONTAINER_LIFT_Z if obj.kind == "container" else CARRY_Z
         return [Grip(False, 2), Move(pose([p[0], p[1], z + HOVER], q), 16),
-                Move(pose([p[0], p[1], z], q), 8, straight=True), Grip(True, 4),
+                Move(pose([p[0], p[1], z], q), 8, straight=True), Grip(True, 4, target=obj.name),
                 Move(pose([p[0], p[1], lift], q), 10, straight=True)]
 
     def _held(self, verb):
