@@ -9,7 +9,7 @@ setup:
 	bash scripts/setup.sh
 
 demo: setup
-	$(PY) examples/run_composers.py --task $(TASK) --episode 0 --out videos
+	$(VENV)/bin/simplearm demo --task $(TASK) --episode 0 --out videos
 
 test: setup
 	$(PY) -m pytest -q

@@ -40,3 +40,12 @@ def test_setup_script_is_idempotent_when_everything_is_installed():
                          timeout=600, cwd=ROOT)
     assert out.returncode == 0, out.stderr[-2000:]
     assert "already installed" in out.stdout and "up to date" in out.stdout
+
+
+def test_cli_lists_tasks_and_documents_demo():
+    out = subprocess.run([sys.executable, "-m", "simplearm_gym.cli", "tasks"], capture_output=True, text=True,
+                         timeout=120)
+    assert "ButtonUnmaskSwap" in out.stdout and "(planned)" in out.stdout
+    out = subprocess.run([sys.executable, "-m", "simplearm_gym.cli", "demo", "--help"], capture_output=True,
+                         text=True, timeout=120)
+    assert "--executor" in out.stdout
