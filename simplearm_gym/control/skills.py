@@ -106,16 +106,18 @@ class SkillLibrary:
         origin = -R.T @ t
         ray = R.T @ (np.linalg.inv(K) @ np.array([point[1] + 0.5, point[0] + 0.5, 1.0]))
         ray /= np.linalg.norm(ray)
-        best, best_d = None, radius
-        for obj in self.task.objects.values():
-            if obj.kind not in kinds or self.task.is_parked(obj.entity):
-                continue
-            if len(self.task.pixels_of(obj.name, frame["_segmentation"])) < 4:
-                continue
-            v = self.reference_point(obj) - origin
-            d = float(np.linalg.norm(v - (v @ ray) * ray))
-            if d < best_d:
-                best, best_d = obj, d
+        candidates = [o for o in self.task.objects.values() if o.kind in kinds and not self.task.is_parked(o.entity)]
+        seen = [o for o in candidates if len(self.task.pixels_of(o.name, frame["_segmentation"])) >= 4]
+        best = None
+        for pool in (seen, candidates):  # what is in view first; the arm may hide the whole object
+            best_d = radius
+            for obj in pool:
+                v = self.reference_point(obj) - origin
+                d = float(np.linalg.norm(v - (v @ ray) * ray))
+                if d < best_d:
+                    best, best_d = obj, d
+            if best is not None:
+                break
         if best is None:
             raise SkillError(f"no {'/'.join(kinds)} within {radius * 100:.0f} cm of the ray through pixel "
                              f"{tuple(point)} (depth point {np.round(world, 3).tolist()})")
