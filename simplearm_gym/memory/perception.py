@@ -1,0 +1,199 @@
+"""Perception tools (Phi): geometry from the camera matrices, calibrated colour predicates,
+connected components into object proposals, appearance anchors and optical flow.
+
+Everything here works on arrays: RGB images, depth in metres and the OpenCV camera matrices of
+the observation.  Colour thresholds were measured on our rendered scene with
+``scripts/calibrate_colors.py`` (HSV, OpenCV ranges: H in [0, 180), S and V in [0, 255]).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+#: Calibrated predicates: (hue centre, hue half-width, min saturation, min value).
+CUBE_COLORS = {"red": (0, 6, 190, 90), "green": (60, 10, 190, 90), "blue": (120, 10, 190, 90)}
+FLASH_RED = (0, 6, 120, 120)
+GREY_MAX_SAT = 30  # containers, targets, robot and buttons are unsaturated; the table is S ~ 160
+TABLE_HUE = (6, 16)
+
+#: Heights (metres above the table) that separate the kinds of objects.
+FLAT_MAX = 0.012  # targets, flashes and highlight discs lie flat
+CUBE_HEIGHT = (0.008, 0.06)
+CONTAINER_HEIGHT = (0.042, 0.09)  # the container's roof and handle; a button's cap tops out at 0.033
+#: The workspace on the table (world x, y ranges); the robot's base and the far table lie outside.
+WORKSPACE = ((-0.36, 0.32), (-0.36, 0.36))
+
+
+@dataclass
+class Camera:
+    """A pinhole camera from an observation's 3x3 intrinsic and 3x4 world->camera extrinsic."""
+
+    K: np.ndarray
+    E: np.ndarray
+
+    def __post_init__(self):
+        self.K = np.asarray(self.K, dtype=np.float64)
+        self.E = np.asarray(self.E, dtype=np.float64)
+        self.R, self.t = self.E[:, :3], self.E[:, 3]
+        self.origin = -self.R.T @ self.t
+        self._rays = None
+
+    def rays(self, shape) -> np.ndarray:
+        """World-frame direction of each pixel, scaled so that point = origin + depth * ray."""
+        if self._rays is None or self._rays.shape[:2] != tuple(shape[:2]):
+            h, w = shape[:2]
+            xs, ys = np.meshgrid(np.arange(w) + 0.5, np.arange(h) + 0.5)
+            pix = np.stack([xs, ys, np.ones_like(xs)], -1)
+            cam = pix @ np.linalg.inv(self.K).T  # z = 1 in the camera frame
+            self._rays = (cam @ self.R).astype(np.float32)  # R^T applied to each row
+        return self._rays
+
+    def points(self, depth: np.ndarray) -> np.ndarray:
+        d = depth[..., 0] if depth.ndim == 3 else depth
+        return self.origin.astype(np.float32) + d[..., None] * self.rays(d.shape)
+
+    def heights(self, depth: np.ndarray) -> np.ndarray:
+        """Height above the table (world z) of every pixel."""
+        d = depth[..., 0] if depth.ndim == 3 else depth
+        return np.float32(self.origin[2]) + d * self.rays(d.shape)[..., 2]
+
+    def backproject(self, point, depth: np.ndarray) -> np.ndarray:
+        y, x = int(point[0]), int(point[1])
+        d = depth[..., 0] if depth.ndim == 3 else depth
+        return self.origin + float(d[y, x]) * self.rays(d.shape)[y, x].astype(np.float64)
+
+    def project(self, world) -> tuple[int, int] | None:
+        cam = self.R @ np.asarray(world, dtype=np.float64) + self.t
+        if cam[2] <= 1e-6:
+            return None
+        u = self.K @ cam
+        return int(u[1] / u[2]), int(u[0] / u[2])
+
+    def ray_point_on_plane(self, point, z: float = 0.0) -> np.ndarray:
+        """Where the ray through pixel (y, x) meets the horizontal plane at height z."""
+        ray = self.R.T @ (np.linalg.inv(self.K) @ np.array([point[1] + 0.5, point[0] + 0.5, 1.0]))
+        s = (z - self.origin[2]) / ray[2]
+        return self.origin + s * ray
+
+
+@dataclass
+class Blob:
+    """A connected component: an object proposal with its box, centroid and 3-D position."""
+
+    kind: str
+    color: str | None
+    centroid: tuple[float, float]  # (y, x)
+    bbox: tuple[int, int, int, int]  # y0, x0, y1, x1
+    area: int
+    position: np.ndarray  # world xyz of the median pixel
+    anchor: np.ndarray | None = None  # appearance: mean HSV
+
+    @property
+    def pixel(self) -> tuple[int, int]:
+        return int(self.centroid[0]), int(self.centroid[1])
+
+
+def hsv_of(rgb: np.ndarray) -> np.ndarray:
+    return cv2.cvtColor(np.ascontiguousarray(rgb), cv2.COLOR_RGB2HSV)
+
+
+def hue_mask(hsv: np.ndarray, spec) -> np.ndarray:
+    centre, half, smin, vmin = spec
+    h = hsv[..., 0].astype(np.int16)
+    dh = np.abs(((h - centre + 90) % 180) - 90)
+    return (dh <= half) & (hsv[..., 1] >= smin) & (hsv[..., 2] >= vmin)
+
+
+def components(mask: np.ndarray, min_area: int = 6):
+    """Connected components of a boolean mask: (label image, list of (label, stats, centroid))."""
+    n, labels, stats, cents = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=8)
+    out = [(i, stats[i], cents[i]) for i in range(1, n) if stats[i, cv2.CC_STAT_AREA] >= min_area]
+    return labels, out
+
+
+def _blobs(kind, color, mask, camera, depth, hsv, min_area, max_area=100000):
+    labels, comps = components(mask, min_area)
+    blobs = []
+    d = depth[..., 0] if depth.ndim == 3 else depth
+    rays = camera.rays(d.shape)
+    for i, st, c in comps:
+        x0, y0, w, h, area = (int(v) for v in st)
+        if area > max_area:
+            continue
+        sel = labels[y0:y0 + h, x0:x0 + w] == i
+        pts = camera.origin + d[y0:y0 + h, x0:x0 + w][sel][:, None] * rays[y0:y0 + h, x0:x0 + w][sel]
+        pos = np.median(pts, axis=0).astype(np.float64)
+        (xlo, xhi), (ylo, yhi) = WORKSPACE
+        if not (xlo <= pos[0] <= xhi and ylo <= pos[1] <= yhi):
+            continue
+        anchor = hsv[y0:y0 + h, x0:x0 + w][sel].mean(axis=0)
+        blobs.append(Blob(kind, color, (float(c[1]), float(c[0])), (y0, x0, y0 + h, x0 + w), area, pos, anchor))
+    return blobs
+
+
+def detect(rgb: np.ndarray, depth: np.ndarray, camera: Camera, kinds=("cube", "container", "target", "flash"),
+           min_area: int = 8) -> list[Blob]:
+    """Object proposals of the current front view.
+
+    * ``cube``: saturated red/green/blue pixels standing off the table;
+    * ``flash``: saturated red pixels lying flat (a flashing target's rings), away from red cubes;
+    * ``container``: unsaturated pixels 4-9 cm above the table;
+    * ``target``: unsaturated flat discs on the table.
+    """
+    hsv = hsv_of(rgb)
+    height = camera.heights(depth)
+    out: list[Blob] = []
+    cubes: list[Blob] = []
+    if "cube" in kinds or "flash" in kinds:
+        for color, spec in CUBE_COLORS.items():
+            m = hue_mask(hsv, spec) & (height > CUBE_HEIGHT[0]) & (height < CUBE_HEIGHT[1])
+            cubes += _blobs("cube", color, m, camera, depth, hsv, min_area)
+    if "cube" in kinds:
+        out += cubes
+    if "flash" in kinds:
+        m = hue_mask(hsv, FLASH_RED) & (height <= FLAT_MAX)
+        m = cv2.dilate(m.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0  # rings into discs
+        for b in _blobs("flash", "red", m, camera, depth, hsv, 2 * min_area):
+            if not any(c.color == "red" and np.linalg.norm(c.position[:2] - b.position[:2]) < 0.03 for c in cubes):
+                out.append(b)
+    grey = hsv[..., 1] <= GREY_MAX_SAT
+    if "container" in kinds:
+        m = grey & (height > CONTAINER_HEIGHT[0]) & (height < CONTAINER_HEIGHT[1])
+        m = cv2.morphologyEx(m.astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8)) > 0
+        out += _blobs("container", None, m, camera, depth, hsv, 3 * min_area)
+    if "target" in kinds:
+        m = grey & (height <= FLAT_MAX) & (height > -0.01)
+        m = cv2.morphologyEx(m.astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8)) > 0
+        out += _blobs("target", None, m, camera, depth, hsv, 2 * min_area)
+    return out
+
+
+class FlowTracker:
+    """Pyramidal Lucas-Kanade optical flow (OpenCV) that carries image points from frame to frame."""
+
+    def __init__(self, win: int = 21, levels: int = 3):
+        self.params = dict(winSize=(win, win), maxLevel=levels,
+                           criteria=(cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, 20, 0.03))
+        self.prev = None
+
+    def reset(self) -> None:
+        self.prev = None
+
+    def step(self, rgb: np.ndarray, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Move ``points`` ((N, 2) as (y, x)) from the previous frame into this one.
+
+        Returns the new points and a per-point validity flag; the first call only stores the frame.
+        """
+        grey = cv2.cvtColor(np.ascontiguousarray(rgb), cv2.COLOR_RGB2GRAY)
+        pts = np.asarray(points, dtype=np.float32).reshape(-1, 2)
+        if self.prev is None or not len(pts):
+            self.prev = grey
+            return pts, np.ones(len(pts), bool)
+        p0 = pts[:, ::-1].reshape(-1, 1, 2).copy()
+        p1, status, _ = cv2.calcOpticalFlowPyrLK(self.prev, grey, p0, None, **self.params)
+        self.prev = grey
+        ok = status.reshape(-1).astype(bool)
+        moved = p1.reshape(-1, 2)[:, ::-1]
+        return np.where(ok[:, None], moved, pts), ok

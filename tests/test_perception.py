@@ -1,0 +1,45 @@
+"""Perception tools on rendered frames, checked against the simulator's ground truth."""
+import numpy as np
+
+from simplearm_gym.memory.perception import Camera, FlowTracker, detect
+
+
+def test_camera_geometry_round_trips(env_factory):
+    env = env_factory("ButtonUnmaskSwap", composer="oracle")
+    obs, _ = env.reset(seed=31)
+    cam = Camera(obs["front_intrinsic"], obs["front_extrinsic"])
+    world = np.array([-0.1, 0.05, 0.0])
+    pix = cam.project(world)
+    assert np.allclose(cam.ray_point_on_plane(pix, 0.0)[:2], world[:2], atol=0.004)
+    h = cam.heights(obs["front_depth"])
+    assert abs(float(np.median(h[200:, :])) - 0.0) < 0.005  # the near table is at z = 0
+
+
+def test_detections_match_the_scene(env_factory):
+    env = env_factory("ButtonUnmaskSwap", composer="oracle")
+    obs, info = env.reset(seed=31)
+    cam = Camera(obs["front_intrinsic"], obs["front_extrinsic"])
+    cubes = {b.color: b for b in detect(obs["front_rgb"], obs["front_depth"], cam, kinds=("cube",))}
+    task = env.unwrapped.task
+    assert set(cubes) == {"red", "green", "blue"}  # the reveal: cubes visible, containers away
+    for color, blob in cubes.items():
+        assert np.linalg.norm(blob.position[:2] - task.position(f"cube_{color}")[:2]) < 0.02
+    obs, _, _, _, info = env.step(obs["subgoal"])  # containers are down by now
+    conts = [b for b in detect(obs["front_rgb"], obs["front_depth"], cam, kinds=("container",))]
+    truth = info["oracle"]["container_positions"]
+    for name, xy in truth.items():
+        d = min(np.linalg.norm(b.position[:2] - np.array(xy)) for b in conts)
+        assert d < 0.03, (name, d)
+
+
+def test_flow_tracker_follows_a_moving_patch():
+    rng = np.random.default_rng(0)
+    base = rng.integers(0, 255, (64, 64, 3), dtype=np.uint8)
+    img0 = np.zeros((128, 128, 3), np.uint8)
+    img1 = np.zeros((128, 128, 3), np.uint8)
+    img0[30:94, 30:94] = base
+    img1[33:97, 35:99] = base  # moved by (3, 5)
+    tr = FlowTracker()
+    tr.step(img0, np.array([[60.0, 60.0]]))
+    pts, ok = tr.step(img1, np.array([[60.0, 60.0]]))
+    assert ok[0] and np.allclose(pts[0], [63, 65], atol=0.5)
