@@ -26,14 +26,27 @@ def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
     return max(0.0, c - h), min(1.0, c + h)
 
 
-def run_one(args):
-    task, composer, executor, split, episode = args
+def make_agent_env(task, agent, executor, split):
+    """``oracle`` and ``current_view`` are composers; ``memory`` is the current-view composer under
+    MemoryWrapper, ``memory-no-<mechanism>`` an ablation and ``memory-always`` unstructured access."""
     import gymnasium as gym
     import simplearm_gym  # noqa: F401
 
+    composer = agent if agent in ("oracle", "current_view") else "current_view"
+    env = gym.make(f"SimpleARM/{task}-v0", composer=composer, executor=executor, split=split)
+    if agent.startswith("memory"):
+        from simplearm_gym.wrappers.memory import MemoryWrapper
+
+        disable = (agent[len("memory-no-"):],) if agent.startswith("memory-no-") else ()
+        env = MemoryWrapper(env, disable=disable, access="always" if agent == "memory-always" else "structured")
+    return env
+
+
+def run_one(args):
+    task, composer, executor, split, episode = args
     env = _ENVS.get((task, composer, executor, split))
     if env is None:
-        env = gym.make(f"SimpleARM/{task}-v0", composer=composer, executor=executor, split=split)
+        env = make_agent_env(task, composer, executor, split)
         _ENVS[(task, composer, executor, split)] = env
     t0 = time.time()
     obs, info = env.reset(options={"episode": episode})
@@ -41,7 +54,8 @@ def run_one(args):
     while not done:
         obs, _, term, trunc, info = env.step(obs["subgoal"])
         done = term or trunc
-    return dict(task=task, composer=composer, executor=executor, split=split, episode=episode,
+    state = info.get("memory", {}).get("state")
+    return dict(task=task, composer=composer, executor=executor, split=split, episode=episode, memory_state=state,
                 seed=info["episode_seed"], difficulty=info["difficulty"], status=info["status"],
                 success=info["status"] == "success", decisions=info["decisions"], steps=info["elapsed_steps"],
                 fail_reason=info["oracle"]["fail_reason"], seconds=round(time.time() - t0, 2))
@@ -53,7 +67,8 @@ _ENVS: dict = {}
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--tasks", nargs="+", default=["ButtonUnmaskSwap", "SwingXtimes", "PatternLock"])
-    ap.add_argument("--composers", nargs="+", default=["oracle", "current_view"])
+    ap.add_argument("--composers", nargs="+", default=["oracle", "current_view"],
+                    help="oracle, current_view, memory, memory-no-<mechanism>, memory-always")
     ap.add_argument("--executor", default="fast", choices=["fast", "motion_planning"])
     ap.add_argument("--split", default="val")
     ap.add_argument("--episodes", type=int, default=30)

@@ -13,3 +13,11 @@ TASKS = SUITES
 IMPLEMENTED_TASKS = tuple(TASK_MODULES)
 
 __all__ = ["TASKS", "IMPLEMENTED_TASKS", "register_all", "__version__"]
+
+
+def __getattr__(name):  # MemoryWrapper on first use, so that `import simplearm_gym` stays light
+    if name == "MemoryWrapper":
+        from .wrappers.memory import MemoryWrapper
+
+        return MemoryWrapper
+    raise AttributeError(name)

@@ -134,16 +134,27 @@ def _blobs(kind, color, mask, camera, depth, hsv, min_area, max_area=100000):
 
 
 def detect(rgb: np.ndarray, depth: np.ndarray, camera: Camera, kinds=("cube", "container", "target", "flash"),
-           min_area: int = 8) -> list[Blob]:
+           min_area: int = 8, exclude: np.ndarray | None = None) -> list[Blob]:
     """Object proposals of the current front view.
 
     * ``cube``: saturated red/green/blue pixels standing off the table;
     * ``flash``: saturated red pixels lying flat (a flashing target's rings), away from red cubes;
     * ``container``: unsaturated pixels 4-9 cm above the table;
-    * ``target``: unsaturated flat discs on the table.
+    * ``target``: unsaturated flat discs on the table;
+    * ``button``: unsaturated caps 1.2-4 cm high, apart from any container.
+
+    ``exclude`` is a world xyz (the gripper, from proprioception): nothing within 6 cm of it
+    horizontally and above 2 cm is proposed, so that the robot's own fingers are not taken for objects.
     """
     hsv = hsv_of(rgb)
     height = camera.heights(depth)
+    if exclude is not None and exclude[2] < 0.2:
+        gripper = camera.project(exclude)
+        if gripper is not None:
+            r = int(max(10, 0.07 * camera.K[0, 0] / max(0.15, np.linalg.norm(exclude - camera.origin))))
+            ys, xs = np.ogrid[:height.shape[0], :height.shape[1]]
+            near = (ys - gripper[0]) ** 2 + (xs - gripper[1]) ** 2 < r * r
+            height = np.where(near & (height > 0.02), np.float32(1.0), height)
     out: list[Blob] = []
     cubes: list[Blob] = []
     if "cube" in kinds or "flash" in kinds:
@@ -159,15 +170,37 @@ def detect(rgb: np.ndarray, depth: np.ndarray, camera: Camera, kinds=("cube", "c
             if not any(c.color == "red" and np.linalg.norm(c.position[:2] - b.position[:2]) < 0.03 for c in cubes):
                 out.append(b)
     grey = hsv[..., 1] <= GREY_MAX_SAT
-    if "container" in kinds:
+    cont_mask = None
+    if "container" in kinds or "button" in kinds:
         m = grey & (height > CONTAINER_HEIGHT[0]) & (height < CONTAINER_HEIGHT[1])
+        cont_mask = cv2.morphologyEx(m.astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))
+    if "container" in kinds:
+        for b in _blobs("container", None, cont_mask > 0, camera, depth, hsv, 18 * min_area):
+            y0, x0, y1, x1 = b.bbox
+            if max(y1 - y0, x1 - x0) <= 3 * min(y1 - y0, x1 - x0):  # compact, not an arm's edge
+                out.append(b)
+    if "button" in kinds:
+        near_cont = cv2.dilate(cont_mask, np.ones((9, 9), np.uint8)) > 0
+        m = grey & (height > 0.012) & (height < 0.04) & ~near_cont
         m = cv2.morphologyEx(m.astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8)) > 0
-        out += _blobs("container", None, m, camera, depth, hsv, 3 * min_area)
+        out += _blobs("button", None, m, camera, depth, hsv, 2 * min_area)
     if "target" in kinds:
         m = grey & (height <= FLAT_MAX) & (height > -0.01)
         m = cv2.morphologyEx(m.astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8)) > 0
         out += _blobs("target", None, m, camera, depth, hsv, 2 * min_area)
     return out
+
+
+def nearest(blobs, position, kind: str | None = None, max_dist: float = 0.05):
+    """The blob of ``kind`` nearest (horizontally) to a world position, within ``max_dist``."""
+    best, best_d = None, max_dist
+    for b in blobs:
+        if kind is not None and b.kind != kind:
+            continue
+        d = float(np.linalg.norm(b.position[:2] - np.asarray(position)[:2]))
+        if d < best_d:
+            best, best_d = b, d
+    return best
 
 
 class FlowTracker:

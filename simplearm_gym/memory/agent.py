@@ -1,0 +1,152 @@
+"""The SimpleARM memory: specify, maintain, access, ground, rewrite.
+
+:class:`SimpleARMMemory` works from observations alone (images, depth, camera matrices,
+proprioception, the instruction, the proposed and the executed subgoals, the frames of
+``info["frames"]``).  It never sees the simulator, the task's name or ``info["oracle"]``.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from ..subgoal import Subgoal
+from .modules import BindingModule, Module, PressModule, RouteModule, SwingModule
+from .perception import Camera, detect
+from .spec import StateSpec, compile_instruction
+from .stores import EntityStore, ProgressStore, Trace, TrajectoryStore
+
+#: Mechanisms ``disable=`` may name, for ablations.
+MECHANISMS = ("binding", "count", "route", "flow", "gates", "grounding")
+ACCESS_MODES = ("structured", "always")
+REQUIRED_KEYS = ("front_rgb", "front_depth", "front_intrinsic", "front_extrinsic", "ee_pose", "gripper",
+                 "instruction", "subgoal")
+
+
+@dataclass
+class Context:
+    camera: Camera
+    trace: Trace
+    entities: EntityStore
+    progress: ProgressStore
+    route: TrajectoryStore
+    disabled: frozenset
+    current: dict = field(default_factory=dict)
+
+
+class SimpleARMMemory:
+    """Episode-scoped memory; ``reset`` empties it."""
+
+    def __init__(self, *, disable=(), access: str = "structured",
+                 compiler: Callable[[str], StateSpec] = compile_instruction):
+        bad = sorted(set(disable) - set(MECHANISMS))
+        if bad:
+            raise ValueError(f"disable={bad} not known; accepted mechanisms: {', '.join(MECHANISMS)}")
+        if access not in ACCESS_MODES:
+            raise ValueError(f"access={access!r} not known; accepted: {', '.join(ACCESS_MODES)}")
+        self.disabled = frozenset(disable)
+        self.access = access
+        self.compiler = compiler
+        self.spec = StateSpec()
+        self.modules: list[Module] = []
+        self.trace = Trace()
+
+    # ------------------------------------------------------------------ episode
+    def reset(self, obs: dict, frames: list) -> None:
+        check_keys(obs)
+        self.trace = Trace()
+        self.spec = self.compiler(str(obs["instruction"]))
+        self.ctx = Context(Camera(obs["front_intrinsic"], obs["front_extrinsic"]), self.trace,
+                           EntityStore(self.trace), ProgressStore(self.trace), TrajectoryStore(self.trace),
+                           self.disabled)
+        self.trace.log("specify", spec=self.spec.to_dict(), empty=self.spec.empty)
+        self.modules = self._build_modules(self.spec)
+        self.kinds = tuple(sorted({k for m in self.modules for k in m.kinds}))
+        self._said_empty = False
+        for f in frames:
+            self._frame(f)
+
+    def _build_modules(self, spec: StateSpec) -> list[Module]:
+        mods: list[Module] = []
+        binding = None
+        for rel in spec.relations:
+            if rel.relation == "hidden_under" and "binding" not in self.disabled:
+                binding = BindingModule(self.ctx, rel, spec.counters)
+        for c in spec.counters:
+            if "count" in self.disabled:
+                continue
+            if c.event == "button_press":
+                mods.append(PressModule(self.ctx, c, next_stage=binding.pick_subgoal if binding else None))
+            elif c.event == "swing":
+                color = next((r.colors[0] for r in spec.relations if r.colors), None)
+                mods.append(SwingModule(self.ctx, c, color))
+        if binding is not None:
+            mods.append(binding)
+        for p in spec.procedures:
+            if p.kind == "grid_route" and "route" not in self.disabled:
+                mods.append(RouteModule(self.ctx))
+        return mods
+
+    def _frame(self, frame: dict) -> None:
+        self.ctx.current = frame
+        blobs = detect(frame["front_rgb"], frame["front_depth"], self.ctx.camera, kinds=self.kinds,
+                       exclude=np.asarray(frame["ee_pose"], dtype=np.float64)[:3]) if self.modules else []
+        for m in self.modules:
+            m.frame(frame, blobs)
+
+    def observe(self, executed: Subgoal | None, frames: list) -> None:
+        """The frames recorded while ``executed`` ran (``info["frames"]``)."""
+        self.trace.step += 1
+        for f in frames:
+            self._frame(f)
+        if executed is not None:
+            for m in self.modules:
+                m.executed(executed, frames)
+
+    # ------------------------------------------------------------------ access and rewrite
+    def rewrite(self, proposal: Subgoal, obs: dict) -> tuple[Subgoal, dict]:
+        check_keys(obs)
+        record = {"proposal": proposal.text(), "read": False, "rewritten": False, "abstained": [],
+                  "modules": [m.name for m in self.modules]}
+        if self.spec.empty:
+            if not self._said_empty:
+                self.trace.log("passthrough", reason="the instruction compiled to an empty specification")
+                record["note"] = "instruction not understood: every proposal passes through unchanged"
+                self._said_empty = True
+            record["subgoal"] = proposal.text()
+            return proposal, record
+        self.ctx.current = obs
+        view = detect(obs["front_rgb"], obs["front_depth"], self.ctx.camera, kinds=self.kinds,
+                      exclude=np.asarray(obs["ee_pose"], dtype=np.float64)[:3])
+        for m in self.modules:
+            if hasattr(m, "note_proposal"):
+                m.note_proposal(proposal)
+        current = proposal
+        for m in self.modules:
+            if self.access == "always" or m.wants(current):
+                record["read"] = True
+                out = m.read(current, view)
+                self.trace.log("read", module=m.name, proposal=current.text(),
+                               result=None if out is None else out.text())
+                if out is None:
+                    record["abstained"].append(m.name)
+                else:
+                    current = out
+        record["rewritten"] = current != proposal
+        record["subgoal"] = current.text()
+        record["state"] = self.state()
+        return current, record
+
+    def state(self) -> dict:
+        out = {}
+        for m in self.modules:
+            out.update(m.state())
+        return out
+
+
+def check_keys(obs: dict) -> None:
+    missing = [k for k in REQUIRED_KEYS if k not in obs]
+    if missing:
+        raise KeyError(f"observation lacks {missing}; the memory needs {list(REQUIRED_KEYS)} "
+                       "(for RoboMME's list-valued format pass adapter='robomme')")

@@ -1,0 +1,424 @@
+"""State maintainers, one per kind of record the specification asks for.
+
+Each module watches every frame (``frame``), the subgoals that were executed (``executed``), and,
+when structured access says the proposal has a field it determines (``wants``), resolves that field
+(``read``).  A module returns a rewritten :class:`~simplearm_gym.subgoal.Subgoal`, or ``None`` to
+abstain (state not verified, or the recalled entity cannot be grounded in the current view).
+Modules are chosen from the specification alone; none knows which task it is in.
+"""
+from __future__ import annotations
+
+import re
+
+import numpy as np
+
+from ..subgoal import Subgoal
+from .perception import FlowTracker, nearest
+from .stores import REACQUIRED, UNCERTAIN, VERIFIED, MAX_RECOVERIES
+
+HOLD_WIDTH = (0.01, 0.075)  # gripper opening while it holds a cube or a handle
+DIRS = {(1, 0): "forward", (-1, 0): "backward", (0, 1): "left", (0, -1): "right", (1, 1): "forward-left",
+        (1, -1): "forward-right", (-1, 1): "backward-left", (-1, -1): "backward-right"}
+ORD = ("zeroth", "first", "second", "third", "fourth", "fifth", "sixth", "seventh", "eighth", "ninth", "tenth")
+
+
+def holding(frame) -> bool:
+    w = float(np.asarray(frame["gripper"]).reshape(-1)[0])
+    return HOLD_WIDTH[0] < w < HOLD_WIDTH[1]
+
+
+def ee(frame) -> np.ndarray:
+    return np.asarray(frame["ee_pose"], dtype=np.float64)[:3]
+
+
+class Module:
+    name = ""
+    kinds: tuple[str, ...] = ()  # what it needs detected in each frame
+
+    def __init__(self, ctx):
+        self.ctx = ctx
+
+    def frame(self, frame: dict, blobs: list) -> None:
+        pass
+
+    def executed(self, subgoal: Subgoal, frames: list) -> None:
+        pass
+
+    def wants(self, proposal: Subgoal) -> bool:
+        return False
+
+    def read(self, proposal: Subgoal, view: list) -> Subgoal | None:
+        return None
+
+    def state(self) -> dict:
+        return {}
+
+
+# ------------------------------------------------------------------------------------------ binding
+class BindingModule(Module):
+    """Which container hides each named colour: formed when a container comes down over a cube seen
+    a moment before, carried through moves and swaps by tracking the containers frame to frame
+    (Lucas-Kanade flow predicts, detections correct)."""
+
+    name = "binding"
+    kinds = ("cube", "container")
+
+    def __init__(self, ctx, relation, counters):
+        super().__init__(ctx)
+        self.colors = list(relation.colors)
+        self.tracks: dict[int, np.ndarray] = {}  # track id -> world xy
+        self.pixels: dict[int, np.ndarray] = {}
+        self.next_id = 0
+        self.cube_seen: dict[str, tuple[np.ndarray, int]] = {}
+        self.flow = FlowTracker()
+        self.gate = 0.05
+        self.picks_done = 0
+        self.lifted_track = None
+
+    # tracking -----------------------------------------------------------------------------
+    def _associate(self, conts):
+        ctx = self.ctx
+        ids = list(self.tracks)
+        before = {i: (self.tracks[i].copy(), self.pixels[i].copy()) for i in ids}
+        if ids and "flow" not in ctx.disabled:
+            pts = np.array([self.pixels[i] for i in ids])
+            moved, ok = self.flow.step(ctx.current["front_rgb"], pts)
+            for i, p, good in zip(ids, moved, ok):
+                if good:
+                    self.pixels[i] = p
+                    self.tracks[i] = ctx.camera.ray_point_on_plane(p, 0.05)[:2]
+        elif "flow" not in ctx.disabled:
+            self.flow.step(ctx.current["front_rgb"], np.zeros((0, 2)))
+        pairs = sorted(((float(np.linalg.norm(self.tracks[i] - b.position[:2])), i, k)
+                        for i in ids for k, b in enumerate(conts)), key=lambda x: x[0])
+        used_t, used_b, ambiguous = set(), set(), False
+        for d, i, k in pairs:
+            if d > self.gate or i in used_t or k in used_b:
+                continue
+            rivals = [dd for dd, ii, kk in pairs if kk == k and ii != i and ii not in used_t and dd < self.gate]
+            if rivals and min(rivals) - d < 0.01:
+                ambiguous = True
+            used_t.add(i)
+            used_b.add(k)
+            self.tracks[i] = conts[k].position[:2].copy()
+            self.pixels[i] = np.array(conts[k].centroid)
+        for i in ids:  # not seen in this frame (occluded by the arm): stay where it was last seen
+            if i not in used_t:
+                self.tracks[i], self.pixels[i] = before[i]
+        for k, b in enumerate(conts):
+            if k not in used_b and all(np.linalg.norm(b.position[:2] - t) > 0.06 for t in self.tracks.values()):
+                self.tracks[self.next_id] = b.position[:2].copy()
+                self.pixels[self.next_id] = np.array(b.centroid)
+                self.next_id += 1
+        return ambiguous
+
+    def frame(self, frame, blobs):
+        ctx = self.ctx
+        conts = [b for b in blobs if b.kind == "container"]
+        cubes = {b.color: b for b in blobs if b.kind == "cube"}
+        ambiguous = self._associate(conts)
+        store = ctx.entities
+        for c in self.colors:
+            rec = store.get(f"cube:{c}")
+            if c in cubes:
+                pos, seen = cubes[c].position, self.cube_seen.get(c, (None, 0))[1] + 1
+                self.cube_seen[c] = (pos, seen)
+                if rec is None or rec.status != VERIFIED:
+                    store.write(f"cube:{c}", "hidden", gate=seen >= 2 or "gates" in ctx.disabled,
+                                evidence="cube seen", status="candidate", position=pos)
+            elif c in self.cube_seen and (rec is None or rec.bearer is None):
+                pos, seen = self.cube_seen[c]
+                cover = min(self.tracks, key=lambda i: np.linalg.norm(self.tracks[i] - pos[:2]), default=None)
+                if cover is not None:
+                    d = float(np.linalg.norm(self.tracks[cover] - pos[:2]))
+                    gate = (d < 0.03 and seen >= 2) or "gates" in ctx.disabled
+                    store.write(f"cube:{c}", "hidden", gate=gate, evidence=f"container came down over it ({d:.3f} m)",
+                                status=VERIFIED, bearer=cover, position=pos)
+            if rec is not None and rec.bearer is not None:
+                if ambiguous and rec.status == VERIFIED:
+                    store.mark(rec.key, UNCERTAIN, "two containers compete for one detection")
+                elif not ambiguous and rec.status == UNCERTAIN:
+                    if rec.recoveries < MAX_RECOVERIES:
+                        self.gate *= 1.25
+                        store.mark(rec.key, REACQUIRED, "unambiguous association again")
+                rec.position = np.r_[self.tracks.get(rec.bearer, rec.position[:2]), 0.0]
+
+    def executed(self, subgoal, frames):
+        if subgoal.verb != "pick" or not frames:
+            return
+        top = max(frames, key=lambda f: ee(f)[2])
+        if ee(top)[2] > 0.14 and holding(top):
+            xy = ee(frames[0])[:2] if not subgoal.point else self.ctx.camera.ray_point_on_plane(subgoal.point, 0.06)[:2]
+            tid = min(self.tracks, key=lambda i: np.linalg.norm(self.tracks[i] - xy), default=None)
+            bound = {self.ctx.entities.get(f"cube:{c}").bearer: c for c in self.colors
+                     if self.ctx.entities.get(f"cube:{c}") is not None}
+            due = self.colors[min(self.picks_done, len(self.colors) - 1)]
+            ok = tid is not None and bound.get(tid) == due
+            if self.ctx.progress.add("lifts", gate=ok, evidence=f"lifted the container bound to {bound.get(tid)}"):
+                self.picks_done += 1
+
+    # reading ------------------------------------------------------------------------------
+    def wants(self, proposal):
+        return proposal.verb == "pick" and bool(re.search(r"container|hid(?:es|ing)", proposal.phrase))
+
+    def due_color(self):
+        return self.colors[min(self.picks_done, len(self.colors) - 1)] if self.colors else None
+
+    def pick_subgoal(self, view):
+        color = self.due_color()
+        rec = self.ctx.entities.get(f"cube:{color}")
+        if rec is None or rec.bearer is None or rec.status not in (VERIFIED, REACQUIRED):
+            self.ctx.trace.log("abstain", module=self.name, reason=f"no verified binding for {color}")
+            return None
+        where = self.tracks.get(rec.bearer)
+        blob = nearest(view, where, "container", 0.05) if "grounding" not in self.ctx.disabled else None
+        if blob is None:
+            if "grounding" in self.ctx.disabled and where is not None:
+                px = self.ctx.camera.project(np.r_[where, 0.05])
+                return Subgoal("pick", f"pick up the container at <> that hides the {color} cube", (px,))
+            self.ctx.trace.log("abstain", module=self.name, reason=f"container of {color} not found in view")
+            return None
+        return Subgoal("pick", f"pick up the container at <> that hides the {color} cube", (blob.pixel,))
+
+    def read(self, proposal, view):
+        return self.pick_subgoal(view)
+
+    def state(self):
+        return {"binding": {c: (self.ctx.entities.get(f"cube:{c}").bearer if self.ctx.entities.get(f"cube:{c}") else None)
+                            for c in self.colors},
+                "tracks": {i: t for i, t in self.tracks.items()}, "picks_done": self.picks_done}
+
+
+# ------------------------------------------------------------------------------------------ presses
+class PressModule(Module):
+    """How many distinct buttons have been pressed: a press counts when an executed press took the
+    closed gripper down to a button's height at a place not pressed before."""
+
+    name = "count"
+    kinds = ("button",)
+
+    def __init__(self, ctx, counter, next_stage=None):
+        super().__init__(ctx)
+        self.target = counter.target or 1
+        self.buttons: list[np.ndarray] = []  # known button places (world xy), from press proposals
+        self.pressed: list[np.ndarray] = []
+        self.next_stage = next_stage
+
+    def frame(self, frame, blobs):
+        for b in blobs:
+            if b.kind == "button" and b.area >= 40 and all(np.linalg.norm(b.position[:2] - k) > 0.04 for k in self.buttons):
+                self.ctx.entities.write(f"button:{len(self.buttons)}", "button", gate=True, evidence="grey cap seen",
+                                        status=VERIFIED, position=b.position)
+                self.buttons.append(b.position[:2].copy())
+
+    def executed(self, subgoal, frames):
+        if subgoal.verb != "press" or not frames:
+            return
+        low = min(frames, key=lambda f: ee(f)[2])
+        xy = ee(low)[:2]
+        new = all(np.linalg.norm(xy - p) > 0.04 for p in self.pressed)
+        gate = ee(low)[2] < 0.045 or "gates" in self.ctx.disabled
+        if new and self.ctx.progress.add("button_press", gate=gate, evidence=f"gripper down to {ee(low)[2]:.3f} m",
+                                         value=xy):
+            self.pressed.append(xy)
+
+    @property
+    def done(self):
+        return len(self.pressed) >= self.target
+
+    def wants(self, proposal):
+        return proposal.verb in ("press", "pick", "put_down")
+
+    def read(self, proposal, view):
+        if not self.done:
+            if proposal.verb == "put_down":
+                return None
+            free = [b for b in self.buttons if all(np.linalg.norm(b - p) > 0.04 for p in self.pressed)]
+            if proposal.verb == "press" and proposal.point:
+                xy = self.ctx.camera.ray_point_on_plane(proposal.point, 0.03)[:2]
+                if all(np.linalg.norm(xy - p) > 0.04 for p in self.pressed):
+                    return proposal  # a button not pressed yet: the proposal stands
+            if not free:
+                self.ctx.trace.log("abstain", module=self.name, reason="no unpressed button known")
+                return None
+            blob = nearest(view, free[0], "button", 0.04)
+            px = blob.pixel if blob is not None else self.ctx.camera.project(np.r_[free[0], 0.03])
+            word = ORD[len(self.pressed) + 1] if self.target > 1 else ""
+            phrase = f"press the {word} button at <>".replace("  ", " ") if word else "press the button at <>"
+            return Subgoal("press", phrase, (px,))
+        if proposal.verb == "press" and self.next_stage is not None:
+            return self.next_stage(view)
+        return proposal
+
+    def state(self):
+        return {"buttons_pressed": len(self.pressed), "target": self.target}
+
+
+# ------------------------------------------------------------------------------------------ swings
+class SwingModule(Module):
+    """How many right->left swings the held cube has made: a visit counts when the holding gripper
+    enters a target's zone and (gate) the target flashes there."""
+
+    name = "count"
+    kinds = ("target", "flash", "button")
+
+    def __init__(self, ctx, counter, color):
+        super().__init__(ctx)
+        self.target = counter.target or 1
+        self.color = color
+        self.targets: dict[str, np.ndarray] = {}
+        self.inside: str | None = None
+        self.visits: list[str] = []
+        self.put_down = False
+        self.buttons: list[np.ndarray] = []
+
+    def frame(self, frame, blobs):
+        if not self.buttons:
+            self.buttons = [b.position[:2].copy() for b in blobs if b.kind == "button" and b.area >= 40][:1]
+        tg = [b for b in blobs if b.kind in ("target", "flash") and b.area >= 40]
+        if len(self.targets) < 2 and len([b for b in tg if b.kind == "target"]) >= 2:
+            two = sorted([b for b in tg if b.kind == "target"], key=lambda b: -b.area)[:2]
+            two = sorted(two, key=lambda b: b.position[1])
+            self.ctx.entities.write("target:right", "waypoint", gate=True, evidence="grey disc, smaller y",
+                                    status=VERIFIED, position=two[0].position)
+            self.ctx.entities.write("target:left", "waypoint", gate=True, evidence="grey disc, larger y",
+                                    status=VERIFIED, position=two[1].position)
+            self.targets = {"right": two[0].position[:2], "left": two[1].position[:2]}
+        if not self.targets:
+            return
+        p = ee(frame)
+        for side, xy in self.targets.items():
+            d = float(np.linalg.norm(p[:2] - xy))
+            if self.inside == side and (d > 0.045 or p[2] > 0.3):
+                self.inside = None
+            if self.inside is None and d < 0.035 and p[2] < 0.14 and holding(frame):
+                flash = any(b.kind == "flash" and np.linalg.norm(b.position[:2] - xy) < 0.04 for b in blobs)
+                if self.ctx.progress.add(f"visit_{side}", gate=flash or "gates" in self.ctx.disabled,
+                                         evidence="held cube over the target" + (" and it flashes" if flash else "")):
+                    self.visits.append(side)
+                    self.inside = side
+
+    def executed(self, subgoal, frames):
+        if subgoal.verb == "put_down" and frames and not holding(frames[-1]) and self.swings >= self.target:
+            self.put_down = True
+
+    @property
+    def swings(self) -> int:
+        n, last = 0, None
+        for v in self.visits:
+            if v == "left" and last == "right":
+                n += 1
+            last = v
+        return n
+
+    def wants(self, proposal):
+        return proposal.verb in ("move_to", "put_down", "pick", "press")
+
+    def _move(self, side, view):
+        xy = self.targets.get(side)
+        if xy is None:
+            return None
+        blob = nearest(view, xy, "target", 0.05) or nearest(view, xy, "flash", 0.05)
+        px = blob.pixel if blob is not None else self.ctx.camera.project(np.r_[xy, 0.0])
+        k = self.swings + 1
+        return Subgoal("move_to", f"move to the top of the {side}-side target at <> for the {ORD[min(k, 10)]} time",
+                       (px,))
+
+    def read(self, proposal, view):
+        if not self.targets:
+            self.ctx.trace.log("abstain", module=self.name, reason="targets not located yet")
+            return None
+        cur = self.ctx.current
+        last = self.visits[-1] if self.visits else None
+        if holding(cur):
+            if last == "right":
+                return self._move("left", view)
+            if self.swings < self.target:
+                return self._move("right", view)
+            return Subgoal("put_down", f"put the {self.color} cube on the table" if self.color else "put the cube on the table")
+        if self.swings >= self.target and self.put_down:
+            if proposal.verb == "press":
+                return proposal
+            if self.buttons:
+                return Subgoal("press", "press the button at <>", (self.ctx.camera.project(np.r_[self.buttons[0], 0.03]),))
+            self.ctx.trace.log("abstain", module=self.name, reason="no button seen yet")
+            return None
+        if proposal.verb == "press":  # too early: the cube must be swung first
+            return None
+        return proposal
+
+    def state(self):
+        return {"swings": self.swings, "visits": list(self.visits), "target": self.target}
+
+
+# ------------------------------------------------------------------------------------------ routes
+class RouteModule(Module):
+    """The route of moves the demonstration traced, read from the order in which targets flashed, and
+    the progress along it, advanced when the tip arrives at the next node."""
+
+    name = "route"
+    kinds = ("flash",)
+
+    def __init__(self, ctx):
+        super().__init__(ctx)
+        self.touches: list[np.ndarray] = []
+        self.prev_flashes: list[np.ndarray] = []
+        self.nodes: list[np.ndarray] = []
+        self.demo_done = False
+        self.first_tip = None
+
+    def frame(self, frame, blobs):
+        if not frame.get("demonstration"):
+            if not self.demo_done:
+                self._finish_demo()
+            return
+        if self.first_tip is None:
+            self.first_tip = ee(frame)[:2]
+        flashes = [b.position[:2] for b in blobs if b.kind == "flash"]
+        for f in flashes:
+            if all(np.linalg.norm(f - q) > 0.03 for q in self.prev_flashes) and \
+                    (not self.touches or np.linalg.norm(f - self.touches[-1]) > 0.03):
+                self.touches.append(f)
+        self.prev_flashes = flashes
+
+    def _finish_demo(self):
+        self.demo_done = True
+        nodes = list(self.touches)
+        if self.first_tip is not None and (not nodes or np.linalg.norm(nodes[0] - self.first_tip) > 0.03):
+            nodes.insert(0, self.first_tip)
+        moves, ok = [], len(nodes) >= 2
+        for a, b in zip(nodes, nodes[1:]):
+            d = b - a
+            step = np.linalg.norm(d)
+            ok &= 0.06 < step < 0.17
+            key = (int(np.sign(d[0])) if abs(d[0]) > 0.04 else 0, int(np.sign(d[1])) if abs(d[1]) > 0.04 else 0)
+            if key == (0, 0):
+                ok = False
+                continue
+            moves.append(DIRS[key])
+        self.nodes = nodes
+        self.ctx.route.set_route(moves, gate=bool(ok) or "gates" in self.ctx.disabled,
+                                 evidence=f"{len(nodes)} flashed targets in the demonstration")
+
+    def executed(self, subgoal, frames):
+        route = self.ctx.route
+        if not subgoal.verb.startswith("move_") or not frames or route.next is None:
+            return
+        target = self.nodes[route.index + 1] if route.index + 1 < len(self.nodes) else None
+        tip = ee(frames[-1])[:2]
+        gate = target is not None and np.linalg.norm(tip - target) < 0.03
+        route.advance(gate=gate or ("gates" in self.ctx.disabled and subgoal.verb != "move_"),
+                      evidence=f"tip at {np.round(tip, 3).tolist()}")
+
+    def wants(self, proposal):
+        return proposal.verb.startswith("move_") and proposal.verb != "move_to"
+
+    def read(self, proposal, view):
+        nxt = self.ctx.route.next
+        if nxt is None:
+            self.ctx.trace.log("abstain", module=self.name, reason="no verified route step left")
+            return None
+        return Subgoal("move_" + nxt.replace("-", "_"), f"move {nxt}")
+
+    def state(self):
+        return {"route": list(self.ctx.route.route), "route_index": self.ctx.route.index}

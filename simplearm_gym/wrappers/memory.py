@@ -1,0 +1,103 @@
+"""MemoryWrapper: the SimpleARM memory layer as a drop-in Gymnasium wrapper."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Callable
+
+import gymnasium as gym
+import numpy as np
+
+from ..memory.agent import SimpleARMMemory
+from ..memory.spec import compile_instruction
+from ..subgoal import VERB_IDS, Subgoal, coerce_subgoal, parse_subgoal
+
+
+class MemoryWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
+    """Rewrite the proposed subgoal in ``obs["subgoal"]`` when it depends on history.
+
+    The wrapped environment emits the SimpleARM observation format (or RoboMME's, with
+    ``adapter="robomme"``).  At every observation the memory sees the frames recorded since the last
+    step (``info["frames"]``) and the subgoal that was executed, maintains its typed state, and, when
+    structured access finds a field of the proposal that history determines, rewrites
+    ``obs["subgoal"]`` and its structured fields in place.  ``info["memory"]`` keeps the proposal and
+    what the memory did.  A policy that executes ``obs["subgoal"]`` is unchanged.
+
+    Args:
+        env: the environment to wrap.
+        disable: mechanisms to switch off for ablations (see ``MECHANISMS``).
+        access: ``"structured"`` (read memory only for fields history determines) or ``"always"``.
+        compiler: instruction -> state specification (default: the grammar).
+        composer: a callable ``obs -> Subgoal | str`` for environments with no built-in composer.
+
+    Example:
+        >>> import gymnasium as gym
+        >>> import simplearm_gym
+        >>> from simplearm_gym import MemoryWrapper
+        >>> env = MemoryWrapper(gym.make("SimpleARM/SwingXtimes-v0"))
+        >>> obs, info = env.reset(seed=0)
+        >>> obs, *_ , info = env.step(obs["subgoal"])
+        >>> "proposal" in info["memory"]
+        True
+    """
+
+    def __init__(self, env: gym.Env, *, disable=(), access: str = "structured",
+                 compiler: Callable = compile_instruction, composer: Callable | None = None):
+        gym.utils.RecordConstructorArgs.__init__(self, disable=tuple(disable), access=access)
+        gym.Wrapper.__init__(self, env)
+        self.memory = SimpleARMMemory(disable=disable, access=access, compiler=compiler)
+        self.composer = composer
+        self.records: list[dict] = []
+
+    def _image_shape(self, obs):
+        return tuple(np.asarray(obs["front_rgb"]).shape[:2])
+
+    def _proposal(self, obs) -> Subgoal:
+        if self.composer is not None:
+            out = self.composer(obs)
+            return out if isinstance(out, Subgoal) else parse_subgoal(str(out))
+        return parse_subgoal(str(obs["subgoal"]))
+
+    def _apply(self, obs, info):
+        proposal = self._proposal(obs)
+        sg, record = self.memory.rewrite(proposal, obs)
+        obs = dict(obs)
+        obs["subgoal"] = sg.text()
+        obs["subgoal_verb"] = VERB_IDS[sg.verb]
+        obs["subgoal_point"] = np.array(sg.point if sg.point else (0, 0), dtype=np.int64)
+        obs["subgoal_has_point"] = int(sg.point is not None)
+        record["trace"] = self.memory.trace.since(self._trace_mark)
+        self._trace_mark = len(self.memory.trace.events)
+        info = dict(info)
+        info["memory"] = record
+        self.records.append({k: v for k, v in record.items() if k != "trace"})
+        return obs, info
+
+    def reset(self, *, seed=None, options=None):
+        obs, info = self.env.reset(seed=seed, options=options)
+        self.records = []
+        self.memory.reset(obs, info.get("frames", []))
+        self._trace_mark = 0
+        obs, info = self._apply(obs, info)
+        self._last_obs = obs
+        return obs, info
+
+    def step(self, action):
+        try:
+            executed = coerce_subgoal(action, self._image_shape(self._last_obs)) if hasattr(self, "_last_obs") else None
+        except ValueError:
+            executed = None
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        self.memory.observe(executed, info.get("frames", []))
+        obs, info = self._apply(obs, info)
+        self._last_obs = obs
+        return obs, reward, terminated, truncated, info
+
+    def export_trace(self, path: str | Path) -> Path:
+        """Write the episode's memory trace as JSON lines."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with path.open("w") as f:
+            for ev in self.memory.trace.events:
+                f.write(json.dumps(ev) + "\n")
+        return path
