@@ -15,7 +15,7 @@ from ..subgoal import Subgoal
 from .modules import BindingModule, Module, PressModule, RouteModule, SwingModule
 from .perception import Camera, detect
 from .spec import StateSpec, compile_instruction
-from .stores import EntityStore, ProgressStore, Trace, TrajectoryStore
+from .stores import EntityStore, ProgressStore, Trace, TrajectoryStore, _plain
 
 #: Mechanisms ``disable=`` may name, for ablations.
 MECHANISMS = ("binding", "count", "route", "flow", "gates", "grounding")
@@ -142,7 +142,7 @@ class SimpleARMMemory:
         out = {}
         for m in self.modules:
             out.update(m.state())
-        return out
+        return _plain(out)
 
 
 def check_keys(obs: dict) -> None:

@@ -13,7 +13,7 @@ import re
 import numpy as np
 
 from ..subgoal import Subgoal
-from .perception import FlowTracker, nearest
+from .perception import FlowTracker, detect, nearest
 from .stores import REACQUIRED, UNCERTAIN, VERIFIED, MAX_RECOVERIES
 
 HOLD_WIDTH = (0.01, 0.075)  # gripper opening while it holds a cube or a handle
@@ -171,7 +171,16 @@ class BindingModule(Module):
             self.ctx.trace.log("abstain", module=self.name, reason=f"no verified binding for {color}")
             return None
         where = self.tracks.get(rec.bearer)
-        blob = nearest(view, where, "container", 0.05) if "grounding" not in self.ctx.disabled else None
+        blob = None
+        if "grounding" not in self.ctx.disabled:
+            blob = nearest(view, where, "container", 0.05)
+            if blob is None:  # partly hidden behind the arm: look again for smaller pieces of it
+                cur = self.ctx.current
+                pieces = detect(cur["front_rgb"], cur["front_depth"], self.ctx.camera, kinds=("container",),
+                                min_area=2)
+                blob = nearest(pieces, where, "container", 0.06)
+                if blob is not None:
+                    self.ctx.trace.log("recovery", module=self.name, reason="re-grounded a partly hidden container")
         if blob is None:
             if "grounding" in self.ctx.disabled and where is not None:
                 px = self.ctx.camera.project(np.r_[where, 0.05])
