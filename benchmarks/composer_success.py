@@ -76,11 +76,18 @@ def main():
     ap.add_argument("--out", default=None)
     a = ap.parse_args()
     jobs = [(t, c, a.executor, a.split, k) for t in a.tasks for c in a.composers for k in range(a.episodes)]
-    t0 = time.time()
     rows = []
+    if a.out and os.path.exists(a.out):  # resume: keep finished episodes, run only the others
+        with open(a.out) as f:
+            done = [json.loads(line) for line in f if line.strip()]
+        keys = {(r["task"], r["composer"], r["executor"], r["split"], r["episode"]) for r in done}
+        rows = [r for r in done if (r["task"], r["composer"], r["executor"], r["split"], r["episode"]) in set(jobs)]
+        jobs = [j for j in jobs if j not in keys]
+        print(f"resuming: {len(rows)} episodes already in {a.out}, {len(jobs)} to run")
+    t0 = time.time()
     out = open(a.out, "a") if a.out else None
     with mp.get_context("spawn").Pool(a.workers, maxtasksperchild=None) as pool:
-        for row in pool.imap_unordered(run_one, jobs):
+        for row in pool.imap_unordered(run_one, jobs) if jobs else []:
             rows.append(row)
             if out:
                 out.write(json.dumps(row) + "\n")

@@ -95,6 +95,7 @@ class CurrentView:
     gripper_closed: bool
     tcp_pixel: tuple[int, int] | None
     tcp_height: float
+    tcp_floor_pixel: tuple[int, int] | None = None  # the table point right below the gripper or tip
 
     def of_kind(self, kind: str, color: str | None = None) -> list[VisibleObject]:
         return [o for o in self.objects if o.kind == kind and (color is None or o.color == color)]
@@ -447,9 +448,10 @@ class SimpleARMTask(BaseEnv):
         held = self.held_object()
         tcp = self.tcp_pose()
         tcp_pix = self.project(tcp[:3], frame["front_extrinsic"], frame["front_intrinsic"])
+        floor_pix = self.project(np.array([tcp[0], tcp[1], 0.0]), frame["front_extrinsic"], frame["front_intrinsic"])
         closed = bool(self.has_gripper and self.qpos()[7] < 0.035)
         return CurrentView(visible, held.kind if held else None, held.color if held else None,
-                           closed, tcp_pix, float(tcp[2]))
+                           closed, tcp_pix, float(tcp[2]), floor_pix)
 
     def held_object(self) -> SceneObject | None:
         if self.kinematic_grasp is not None:

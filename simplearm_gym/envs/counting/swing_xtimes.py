@@ -162,9 +162,10 @@ class SwingXtimesEnv(SimpleARMTask):
         if view.holding == "cube" and len(targets) == 2:
             right, left = targets[0], targets[1]
             near = None
-            if view.tcp_pixel is not None:
-                dist = [np.hypot(view.tcp_pixel[0] - t.pixel[0], view.tcp_pixel[1] - t.pixel[1]) for t in targets]
-                near = ("right", "left")[int(np.argmin(dist))] if min(dist) < 20 else None
+            if view.tcp_floor_pixel is not None:  # is the gripper above one of the targets now?
+                fy, fx = view.tcp_floor_pixel
+                dist = [np.hypot(fy - t.pixel[0], fx - t.pixel[1]) for t in targets]
+                near = ("right", "left")[int(np.argmin(dist))] if min(dist) < 12 else None
             move_right = Subgoal("move_to", f"move to the top of the right-side target at <> for the {guess_ord} time",
                                  (right.pixel,))
             move_left = Subgoal("move_to", f"move to the top of the left-side target at <> for the {guess_ord} time",

@@ -193,10 +193,10 @@ class PatternLockEnv(SimpleARMTask):
     @staticmethod
     def propose_from_view(instruction: str, view: CurrentView, rng: np.random.Generator) -> Subgoal:
         targets = view.of_kind("target")
-        if not targets or view.tcp_pixel is None:
+        if not targets or view.tcp_floor_pixel is None:
             return Subgoal("wait", "remain static")
         pix = np.array([t.pixel for t in targets], dtype=float)
-        here = pix[np.argmin(np.linalg.norm(pix - np.array(view.tcp_pixel), axis=1))]
+        here = pix[np.argmin(np.linalg.norm(pix - np.array(view.tcp_floor_pixel), axis=1))]
         spacing = np.sort(np.linalg.norm(pix - here, axis=1))[1] if len(pix) > 1 else 30.0
         options = []
         for (dx, dy), name in MOVE_NAMES.items():
