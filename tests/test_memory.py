@@ -146,3 +146,55 @@ def test_stores_gate_writes_and_walk_the_lifecycle():
     assert route.next == "forward"
     ops = [e["op"] for e in trace.events]
     assert ops.count("write_rejected") == 2 and "recovery" in ops
+
+
+def test_memory_vector_is_in_the_observation_space(env_factory):
+    env = MemoryWrapper(env_factory("PatternLock", composer="current_view"), memory_vector=True)
+    obs, info = env.reset(seed=12)
+    assert obs["memory"].shape == (24,) and env.observation_space.contains(obs)
+    assert obs["memory"][17] == 1.0  # a verified route
+    obs, *_ = env.step(obs["subgoal"])
+    assert env.observation_space["memory"].contains(obs["memory"])
+
+
+def test_offline_replay_gives_the_identical_trace_without_a_simulator(env_factory, tmp_path):
+    """Record an episode (observations, frames, executed subgoals), then replay it through the
+    memory in a process where mani_skill and sapien cannot be imported."""
+    import pickle
+
+    env = MemoryWrapper(env_factory("SwingXtimes", composer="current_view"))
+    obs, info = env.reset(seed=21)
+    steps = [(None, {k: v for k, v in obs.items()}, info["frames"], info["memory"]["proposal"])]
+    done = False
+    while not done and len(steps) < 6:
+        action = obs["subgoal"]
+        obs, _, term, trunc, info = env.step(action)
+        steps.append((action, dict(obs), info["frames"], info["memory"]["proposal"]))
+        done = term or trunc
+    live = [{k: v for k, v in e.items()} for e in env.memory.trace.events]
+    path = tmp_path / "episode.pkl"
+    path.write_bytes(pickle.dumps(steps))
+    code = f"""
+import sys, pickle, json
+class Block:
+    def find_spec(self, name, path=None, target=None):
+        if name.split('.')[0] in ('mani_skill', 'sapien', 'mplib'):
+            raise ImportError('blocked: ' + name)
+sys.meta_path.insert(0, Block())
+from simplearm_gym.memory.agent import SimpleARMMemory
+from simplearm_gym.subgoal import parse_subgoal
+steps = pickle.loads(open({str(path)!r}, 'rb').read())
+mem = SimpleARMMemory()
+for i, (action, obs, frames, proposal) in enumerate(steps):
+    if i == 0:
+        mem.reset(obs, frames)
+    else:
+        mem.observe(parse_subgoal(action), frames)
+    mem.rewrite(parse_subgoal(proposal), obs)
+print(json.dumps(mem.trace.events))
+"""
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr[-3000:]
+    import json
+
+    assert json.loads(out.stdout) == json.loads(json.dumps(live))

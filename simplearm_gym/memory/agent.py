@@ -145,6 +145,36 @@ class SimpleARMMemory:
         return _plain(out)
 
 
+FAMILIES = ("", "bin_fill", "pick_times", "swing", "stop_cube", "unmask", "highlight", "repick", "placement_button",
+            "placement_sequence", "manner", "insertion", "grid_route", "stick_route")
+VECTOR_SIZE = 24
+
+
+def memory_vector(memory: "SimpleARMMemory", record: dict) -> np.ndarray:
+    """A fixed-size summary of the memory's state for learning agents (values in [0, 1])."""
+    v = np.zeros(VECTOR_SIZE, dtype=np.float32)
+    fam = memory.spec.family if memory.spec.family in FAMILIES else ""
+    v[FAMILIES.index(fam)] = 1.0
+    st = record.get("state") or memory.state()
+    count = st.get("swings", st.get("buttons_pressed"))
+    target = st.get("target")
+    if count is not None and target:
+        v[14] = min(1.0, count / target)
+        v[15] = float(count >= target)
+    route = st.get("route")
+    if route:
+        v[16] = min(1.0, st.get("route_index", 0) / len(route))
+        v[17] = 1.0
+    binding = st.get("binding") or {}
+    for i, c in enumerate(list(binding)[:3]):
+        v[18 + i] = float(binding[c] is not None)
+    if binding:
+        v[21] = min(1.0, st.get("picks_done", 0) / len(binding))
+    v[22] = float(record.get("rewritten", False))
+    v[23] = float(record.get("read", False))
+    return v
+
+
 def check_keys(obs: dict) -> None:
     missing = [k for k in REQUIRED_KEYS if k not in obs]
     if missing:

@@ -8,7 +8,7 @@ from typing import Callable
 import gymnasium as gym
 import numpy as np
 
-from ..memory.agent import SimpleARMMemory
+from ..memory.agent import VECTOR_SIZE, SimpleARMMemory, memory_vector
 from ..memory.spec import compile_instruction
 from ..subgoal import VERB_IDS, Subgoal, coerce_subgoal, parse_subgoal
 
@@ -29,6 +29,7 @@ class MemoryWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
         access: ``"structured"`` (read memory only for fields history determines) or ``"always"``.
         compiler: instruction -> state specification (default: the grammar).
         composer: a callable ``obs -> Subgoal | str`` for environments with no built-in composer.
+        memory_vector: add ``obs["memory"]``, a fixed-size summary of the state for RL agents.
 
     Example:
         >>> import gymnasium as gym
@@ -42,9 +43,16 @@ class MemoryWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
     """
 
     def __init__(self, env: gym.Env, *, disable=(), access: str = "structured",
-                 compiler: Callable = compile_instruction, composer: Callable | None = None):
-        gym.utils.RecordConstructorArgs.__init__(self, disable=tuple(disable), access=access)
+                 compiler: Callable = compile_instruction, composer: Callable | None = None,
+                 memory_vector: bool = False):
+        gym.utils.RecordConstructorArgs.__init__(self, disable=tuple(disable), access=access,
+                                                 memory_vector=memory_vector)
         gym.Wrapper.__init__(self, env)
+        self.memory_vector = memory_vector
+        if memory_vector:
+            self.observation_space = gym.spaces.Dict(
+                {**env.observation_space.spaces,
+                 "memory": gym.spaces.Box(0.0, 1.0, (VECTOR_SIZE,), np.float32)})
         self.memory = SimpleARMMemory(disable=disable, access=access, compiler=compiler)
         self.composer = composer
         self.records: list[dict] = []
@@ -66,6 +74,8 @@ class MemoryWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
         obs["subgoal_verb"] = VERB_IDS[sg.verb]
         obs["subgoal_point"] = np.array(sg.point if sg.point else (0, 0), dtype=np.int64)
         obs["subgoal_has_point"] = int(sg.point is not None)
+        if self.memory_vector:
+            obs["memory"] = memory_vector(self.memory, record)
         record["trace"] = self.memory.trace.since(self._trace_mark)
         self._trace_mark = len(self.memory.trace.events)
         info = dict(info)
