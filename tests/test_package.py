@@ -35,11 +35,12 @@ def test_importing_the_package_does_not_import_the_simulator():
     assert out.stdout.split() == ["False", "False"]
 
 
-def test_setup_script_is_idempotent_when_everything_is_installed():
-    out = subprocess.run(["bash", str(ROOT / "scripts" / "setup.sh")], capture_output=True, text=True,
-                         timeout=600, cwd=ROOT)
-    assert out.returncode == 0, out.stderr[-2000:]
-    assert "already installed" in out.stdout and "up to date" in out.stdout
+def test_setup_script_is_idempotent():
+    for _ in range(2):  # the first run brings the environment up to date; the second changes nothing
+        out = subprocess.run(["bash", str(ROOT / "scripts" / "setup.sh")], capture_output=True, text=True,
+                             timeout=900, cwd=ROOT)
+        assert out.returncode == 0, out.stderr[-2000:]
+    assert "already installed" in out.stdout and "up to date" in out.stdout, out.stdout
 
 
 def test_cli_lists_tasks_and_documents_demo():
