@@ -416,7 +416,7 @@ class RouteModule(Module):
         target = self.nodes[route.index + 1] if route.index + 1 < len(self.nodes) else None
         tip = ee(frames[-1])[:2]
         gate = target is not None and np.linalg.norm(tip - target) < 0.03
-        route.advance(gate=gate or ("gates" in self.ctx.disabled and subgoal.verb != "move_"),
+        route.advance(gate=gate or "gates" in self.ctx.disabled,
                       evidence=f"tip at {np.round(tip, 3).tolist()}")
 
     def wants(self, proposal):
