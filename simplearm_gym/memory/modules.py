@@ -321,7 +321,8 @@ class SwingModule(Module):
         return n
 
     def wants(self, proposal):
-        return proposal.verb in ("move_to", "put_down", "pick", "press")
+        # "remain static" with the cube in hand is a stop-or-repeat decision too
+        return proposal.verb in ("move_to", "put_down", "pick", "press", "wait")
 
     def _move(self, side, view):
         xy = self.targets.get(side)
@@ -352,7 +353,7 @@ class SwingModule(Module):
                 return Subgoal("press", "press the button at <>", (self.ctx.camera.project(np.r_[self.buttons[0], 0.03]),))
             self.ctx.trace.log("abstain", module=self.name, reason="no button seen yet")
             return None
-        if proposal.verb == "press":  # too early: the cube must be swung first
+        if proposal.verb in ("press", "wait"):  # too early: the cube must be swung first
             return None
         return proposal
 
