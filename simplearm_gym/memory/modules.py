@@ -181,6 +181,10 @@ class BindingModule(Module):
                 blob = nearest(pieces, where, "container", 0.06)
                 if blob is not None:
                     self.ctx.trace.log("recovery", module=self.name, reason="re-grounded a partly hidden container")
+                elif self._occluded(where):  # something nearer (the arm) hides the place: trust the track
+                    px = self.ctx.camera.project(np.r_[where, 0.06])
+                    self.ctx.trace.log("recovery", module=self.name, reason="place hidden by the arm; using the track")
+                    return Subgoal("pick", f"pick up the container at <> that hides the {color} cube", (px,))
         if blob is None:
             if "grounding" in self.ctx.disabled and where is not None:
                 px = self.ctx.camera.project(np.r_[where, 0.05])
@@ -188,6 +192,16 @@ class BindingModule(Module):
             self.ctx.trace.log("abstain", module=self.name, reason=f"container of {color} not found in view")
             return None
         return Subgoal("pick", f"pick up the container at <> that hides the {color} cube", (blob.pixel,))
+
+    def _occluded(self, where) -> bool:
+        """Is the container's place hidden behind something well above it (the arm)?"""
+        cam, cur = self.ctx.camera, self.ctx.current
+        px = cam.project(np.r_[where, 0.06])
+        if px is None:
+            return False
+        h, w = cur["front_depth"].shape[:2]
+        y, x = min(max(px[0], 0), h - 1), min(max(px[1], 0), w - 1)
+        return float(cam.heights(cur["front_depth"])[y, x]) > 0.1
 
     def read(self, proposal, view):
         return self.pick_subgoal(view)
