@@ -2,7 +2,7 @@
 
 :class:`SimpleARMMemory` works from observations alone (images, depth, camera matrices,
 proprioception, the instruction, the proposed and the executed subgoals, the frames of
-``info["frames"]``).  It never sees the simulator, the task's name or ``info["oracle"]``.
+``info["frames"]``).  It never sees the simulator, the task's name or the oracle's entry of the info.
 """
 from __future__ import annotations
 
