@@ -15,6 +15,10 @@ from typing import Callable
 import mplib
 import numpy as np
 import torch
+from transforms3d.euler import euler2quat, quat2euler
+from transforms3d.quaternions import mat2quat, quat2mat
+
+from ..envs.events import set_actor_pose
 
 from .skills import Grip, Idle, SkillError, SkillLibrary
 from .subgoal import Subgoal
@@ -42,6 +46,7 @@ class Executor:
     """Common part: scripts from the skill library, a per-tick callback for frames."""
 
     name = ""
+    physics_when_idle = True  # whether waiting steps simulate physics
 
     def __init__(self, task, on_tick: Callable[[], None]):
         self.task = task
@@ -85,8 +90,6 @@ class Executor:
             if not self.tick(physics=self.physics_when_idle):
                 return
 
-    physics_when_idle = True
-
     def run_segment(self, seg):  # pragma: no cover - interface
         raise NotImplementedError
 
@@ -127,9 +130,6 @@ class FastExecutor(Executor):
 
     def follow(self) -> None:
         """Carry the grasped object with the TCP and let the fingers push buttons down."""
-        from ..envs.events import set_actor_pose
-        from transforms3d.quaternions import mat2quat, quat2mat
-
         task = self.task
         tcp = task.tcp_pose()
         if task.kinematic_grasp is not None and self.grasp_offset is not None:
@@ -186,8 +186,6 @@ class FastExecutor(Executor):
     def attach(self, target: str | None = None) -> None:
         """Close the gripper; the object between the fingers (the one meant, if it is there) is held."""
         task = self.task
-        from transforms3d.quaternions import quat2mat
-
         tcp = task.tcp_pose()
         best, best_d = None, 0.045
         for obj in task.objects.values():
@@ -213,9 +211,6 @@ class FastExecutor(Executor):
         self.set_fingers(0.02 if best.kind != "peg" else 0.01)
 
     def release(self) -> None:
-        from ..envs.events import set_actor_pose
-        from transforms3d.euler import euler2quat, quat2euler
-
         task = self.task
         obj = task.kinematic_grasp
         if obj is not None:

@@ -307,9 +307,6 @@ class SimpleARMTask(BaseEnv):
         return (self.position(name)[2] <= CONTAINER_REST_Z + 0.018 and not self.is_grasped(name)
                 and self.tcp_pose()[2] > 0.05)
 
-    def button_joint(self, obj: SceneObject):
-        return obj.entity.active_joints[0]
-
     def button_depth(self, name: str) -> float:
         return float(-self.objects[name].entity.get_qpos()[0, 0])
 
