@@ -13,7 +13,7 @@ import numpy as np
 
 from ..subgoal import Subgoal
 from .modules import BindingModule, Module, PressModule, RouteModule, SwingModule
-from .perception import Camera, detect
+from .perception import Camera, denoise, detect
 from .spec import StateSpec, compile_instruction
 from .stores import EntityStore, ProgressStore, Trace, TrajectoryStore, _plain
 
@@ -89,6 +89,10 @@ class SimpleARMMemory:
         return mods
 
     def _frame(self, frame: dict) -> None:
+        if not self.modules:
+            self.ctx.current = frame
+            return
+        frame = {**frame, "front_rgb": denoise(frame["front_rgb"])}
         self.ctx.current = frame
         blobs = detect(frame["front_rgb"], frame["front_depth"], self.ctx.camera, kinds=self.kinds,
                        exclude=np.asarray(frame["ee_pose"], dtype=np.float64)[:3]) if self.modules else []
@@ -116,6 +120,7 @@ class SimpleARMMemory:
                 self._said_empty = True
             record["subgoal"] = proposal.text()
             return proposal, record
+        obs = {**obs, "front_rgb": denoise(obs["front_rgb"])}
         self.ctx.current = obs
         view = detect(obs["front_rgb"], obs["front_depth"], self.ctx.camera, kinds=self.kinds,
                       exclude=np.asarray(obs["ee_pose"], dtype=np.float64)[:3])

@@ -386,7 +386,7 @@ class RouteModule(Module):
     def __init__(self, ctx):
         super().__init__(ctx)
         self.touches: list[np.ndarray] = []
-        self.prev_flashes: list[np.ndarray] = []
+        self.pending: list[np.ndarray] = []
         self.nodes: list[np.ndarray] = []
         self.demo_done = False
         self.first_tip = None
@@ -398,12 +398,17 @@ class RouteModule(Module):
             return
         if self.first_tip is None:
             self.first_tip = ee(frame)[:2]
+        # A target flashes once, when the tip touches it, and stays lit; the arm can hide it for a
+        # while.  So a touch is a flash where none has been before, taken (at the frame it appeared)
+        # once the next frame confirms it: a speck of image noise lasts one frame.
         flashes = [b.position[:2] for b in blobs if b.kind == "flash"]
-        for f in flashes:
-            if all(np.linalg.norm(f - q) > 0.03 for q in self.prev_flashes) and \
-                    (not self.touches or np.linalg.norm(f - self.touches[-1]) > 0.03):
-                self.touches.append(f)
-        self.prev_flashes = flashes
+        for f in self.pending:
+            # a lit disc stands still; a blob that slid (partly hidden by the moving arm) is no evidence
+            same = [q for q in flashes if np.linalg.norm(f - q) < 0.015]
+            confirmed = bool(same) or "gates" in self.ctx.disabled
+            if confirmed and all(np.linalg.norm(f - t) > 0.03 for t in self.touches):
+                self.touches.append(same[0] if same else f)
+        self.pending = [f for f in flashes if all(np.linalg.norm(f - t) > 0.03 for t in self.touches)]
 
     def _finish_demo(self):
         self.demo_done = True

@@ -15,6 +15,9 @@ import numpy as np
 #: Calibrated predicates: (hue centre, hue half-width, min saturation, min value).
 CUBE_COLORS = {"red": (0, 6, 190, 90), "green": (60, 10, 190, 90), "blue": (120, 10, 190, 90)}
 FLASH_RED = (0, 6, 120, 120)
+#: A lit target's disc covers 50-140 px in the front view near the camera but far fewer at the far
+#: edge of the table, so the area floor is low; memory confirms a flash on the next frame instead.
+FLASH_MIN_AREA = 16
 GREY_MAX_SAT = 30  # containers, targets, robot and buttons are unsaturated; the table is S ~ 160
 TABLE_HUE = (6, 16)
 
@@ -95,6 +98,29 @@ class Blob:
         return int(self.centroid[0]), int(self.centroid[1])
 
 
+_NOISE_KERNEL = np.array([[1, -2, 1], [-2, 4, -2], [1, -2, 1]], np.float32)
+#: Our renders estimate at most 1.9 grey levels (2.3 at +20% brightness); Gaussian noise of sigma 5
+#: and 10 estimates 5.4-5.8 and 10.0-10.1.  Above this threshold the image is smoothed.
+NOISE_SMOOTH_ABOVE = 3.5
+
+
+def noise_sigma(rgb: np.ndarray) -> float:
+    """Robust estimate of per-channel additive pixel noise (grey levels): the median absolute
+    response of a Laplacian-difference kernel (which cancels smooth shading) on the red-green
+    difference (which cancels the luminance texture of the scene); edges barely move a median."""
+    img = np.asarray(rgb)[::2, ::2].astype(np.float32)  # i.i.d. noise survives subsampling; a quarter of the cost
+    chroma = img[..., 0] - img[..., 1]  # the render's texture is mostly luminance and cancels here
+    r = cv2.filter2D(chroma, -1, _NOISE_KERNEL)[1:-1, 1:-1]
+    return float(np.median(np.abs(r)) / (0.6745 * 6.0 * np.sqrt(2.0)))
+
+
+def denoise(rgb: np.ndarray) -> np.ndarray:
+    """Smooth a noisy image before colour predicates; a clean render is returned unchanged."""
+    if noise_sigma(rgb) <= NOISE_SMOOTH_ABOVE:
+        return rgb
+    return cv2.GaussianBlur(np.ascontiguousarray(rgb), (5, 5), 0)
+
+
 def hsv_of(rgb: np.ndarray) -> np.ndarray:
     return cv2.cvtColor(np.ascontiguousarray(rgb), cv2.COLOR_RGB2HSV)
 
@@ -165,8 +191,9 @@ def detect(rgb: np.ndarray, depth: np.ndarray, camera: Camera, kinds=("cube", "c
         out += cubes
     if "flash" in kinds:
         m = hue_mask(hsv, FLASH_RED) & (height <= FLAT_MAX)
-        m = cv2.dilate(m.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0  # rings into discs
-        for b in _blobs("flash", "red", m, camera, depth, hsv, 2 * min_area):
+        # rings into discs, and the halves of a disc that the fingers split back into one
+        m = cv2.morphologyEx(m.astype(np.uint8), cv2.MORPH_CLOSE, np.ones((7, 7), np.uint8)) > 0
+        for b in _blobs("flash", "red", m, camera, depth, hsv, FLASH_MIN_AREA):
             if not any(c.color == "red" and np.linalg.norm(c.position[:2] - b.position[:2]) < 0.03 for c in cubes):
                 out.append(b)
     grey = hsv[..., 1] <= GREY_MAX_SAT

@@ -1,0 +1,1 @@
+"""Evaluation: the harness, its statistics and the scoring of memory against the oracle."""

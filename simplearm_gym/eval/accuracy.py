@@ -1,0 +1,88 @@
+"""Memory accuracy: did the state the memory held at a decisive read match the oracle?
+
+This is evaluation code, so unlike the memory it may read ``info["oracle"]`` and the task's name.  A
+read is decisive when the memory was consulted for a field that history determines (which container,
+how many repetitions are done, the next move of the route).  Each comparator returns ``True`` or
+``False`` for a decisive read and ``None`` for a read that decides nothing.
+"""
+from __future__ import annotations
+
+from typing import Callable
+
+import numpy as np
+
+Comparator = Callable[[dict, dict, dict], "bool | None"]
+COMPARATORS: dict[str, Comparator] = {}
+
+
+def comparator(task: str):
+    def register(fn: Comparator) -> Comparator:
+        COMPARATORS[task] = fn
+        return fn
+    return register
+
+
+def _nearest(xy, positions: dict) -> tuple[str, float]:
+    names = list(positions)
+    d = [float(np.hypot(*(np.asarray(positions[n]) - np.asarray(xy)))) for n in names]
+    i = int(np.argmin(d))
+    return names[i], d[i]
+
+
+@comparator("ButtonUnmaskSwap")
+def _button_unmask_swap(record: dict, state: dict, oracle: dict):
+    if not record["subgoal"].startswith("pick up the container"):
+        return None
+    tracks = {str(k): v for k, v in (state.get("tracks") or {}).items()}
+    if state.get("buttons_pressed") != len(oracle["buttons_pressed"]):
+        return False
+    for color, track in (state.get("binding") or {}).items():
+        if track is None or str(track) not in tracks:
+            return False
+        name, dist = _nearest(tracks[str(track)], oracle["container_positions"])
+        if name != oracle["bindings"][color] or dist > 0.05:
+            return False
+    return True
+
+
+@comparator("SwingXtimes")
+def _swing_xtimes(record: dict, state: dict, oracle: dict):
+    if "swings" not in state or oracle["subgoal_verb"] not in ("move_to", "put_down"):
+        return None
+    return state["swings"] == oracle["swings_done"] and len(state.get("visits", [])) == oracle["zone_entries"]
+
+
+@comparator("PatternLock")
+def _pattern_lock(record: dict, state: dict, oracle: dict):
+    if "route" not in state or oracle["route_index"] >= len(oracle["moves"]):
+        return None
+    return list(state["route"]) == list(oracle["moves"]) and state["route_index"] == oracle["route_index"]
+
+
+def score_read(task: str, memory_info: dict, oracle: dict) -> bool | None:
+    """Score one step's ``info["memory"]`` against that step's ``info["oracle"]``."""
+    fn = COMPARATORS.get(task)
+    if fn is None or not memory_info.get("read") or not memory_info.get("state"):
+        return None
+    return fn(memory_info, memory_info["state"], oracle)
+
+
+class AccuracyMeter:
+    """Accumulates decisive reads over an episode."""
+
+    def __init__(self, task: str):
+        self.task = task
+        self.reads = 0
+        self.correct = 0
+
+    def update(self, info: dict) -> None:
+        if "memory" not in info:
+            return
+        verdict = score_read(self.task, info["memory"], info["oracle"])
+        if verdict is not None:
+            self.reads += 1
+            self.correct += int(verdict)
+
+    def summary(self) -> dict:
+        return {"decisive_reads": self.reads, "correct_reads": self.correct,
+                "memory_accurate": (self.correct == self.reads) if self.reads else None}
