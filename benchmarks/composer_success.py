@@ -95,7 +95,8 @@ def main():
     ap.add_argument("--out", default=None)
     a = ap.parse_args()
     episodes = range(a.first_episode, a.first_episode + a.episodes)
-    jobs = [(t, c, a.executor, a.split, k, n) for n in a.noise for t in a.tasks for c in a.composers for k in episodes]
+    # episode-major order, so that a run stopped early has covered every configuration evenly
+    jobs = [(t, c, a.executor, a.split, k, n) for k in episodes for n in a.noise for t in a.tasks for c in a.composers]
     rows = []
     if a.out and os.path.exists(a.out):  # resume: keep finished episodes, run only the others
         with open(a.out) as f:
