@@ -31,12 +31,17 @@ def _nearest(xy, positions: dict) -> tuple[str, float]:
 
 @comparator("ButtonUnmaskSwap")
 def _button_unmask_swap(record: dict, state: dict, oracle: dict):
+    """At a container pick: both presses counted, and the cover bound to the colour due now is the
+    container that really hides it (containers already lifted need no tracking)."""
     if not record["subgoal"].startswith("pick up the container"):
         return None
     tracks = {str(k): v for k, v in (state.get("tracks") or {}).items()}
     if state.get("buttons_pressed") != len(oracle["buttons_pressed"]):
         return False
-    for color, track in (state.get("binding") or {}).items():
+    binding = state.get("binding") or {}
+    due = list(binding)[state.get("picks_done", 0):][:1]  # the colour this pick is for (instruction order)
+    for color in due:
+        track = binding[color]
         if track is None or str(track) not in tracks:
             return False
         name, dist = _nearest(tracks[str(track)], oracle["container_positions"])
