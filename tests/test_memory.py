@@ -158,43 +158,45 @@ def test_memory_vector_is_in_the_observation_space(env_factory):
 
 
 def test_offline_replay_gives_the_identical_trace_without_a_simulator(env_factory, tmp_path):
-    """Record an episode (observations, frames, executed subgoals), then replay it through the
-    memory in a process where mani_skill and sapien cannot be imported."""
-    import pickle
+    """Record an episode to .npz (observations, info frames, proposals, executed subgoals), then replay
+    it through the memory in a process where mani_skill, sapien and mplib cannot be imported."""
+    import json
 
-    env = MemoryWrapper(env_factory("SwingXtimes", composer="current_view"))
+    env = MemoryWrapper(env_factory("SwingXtimes", composer="current_view"), record_episode=True)
     obs, info = env.reset(seed=21)
-    steps = [(None, {k: v for k, v in obs.items()}, info["frames"], info["memory"]["proposal"])]
-    done = False
-    while not done and len(steps) < 6:
-        action = obs["subgoal"]
-        obs, _, term, trunc, info = env.step(action)
-        steps.append((action, dict(obs), info["frames"], info["memory"]["proposal"]))
-        done = term or trunc
-    live = [{k: v for k, v in e.items()} for e in env.memory.trace.events]
-    path = tmp_path / "episode.pkl"
-    path.write_bytes(pickle.dumps(steps))
+    done, steps = False, 0
+    while not done and steps < 6:
+        obs, _, term, trunc, info = env.step(obs["subgoal"])
+        done, steps = term or trunc, steps + 1
+    live = json.loads(json.dumps(env.memory.trace.events))
+    assert any(e["op"] == "write" for e in live)
+    path = env.save_episode(tmp_path / "episode.npz")
     code = f"""
-import sys, pickle, json
+import sys, json
 class Block:
     def find_spec(self, name, path=None, target=None):
-        if name.split('.')[0] in ('mani_skill', 'sapien', 'mplib'):
+        if name.split('.')[0] in ('mani_skill', 'sapien', 'mplib', 'torch'):
             raise ImportError('blocked: ' + name)
 sys.meta_path.insert(0, Block())
-from simplearm_gym.memory.agent import SimpleARMMemory
-from simplearm_gym.subgoal import parse_subgoal
-steps = pickle.loads(open({str(path)!r}, 'rb').read())
-mem = SimpleARMMemory()
-for i, (action, obs, frames, proposal) in enumerate(steps):
-    if i == 0:
-        mem.reset(obs, frames)
-    else:
-        mem.observe(parse_subgoal(action), frames)
-    mem.rewrite(parse_subgoal(proposal), obs)
-print(json.dumps(mem.trace.events))
+from simplearm_gym.memory.episode import replay_episode
+memory = replay_episode({str(path)!r})
+assert not any(m.split('.')[0] in ('mani_skill', 'sapien', 'mplib') for m in sys.modules)
+print(json.dumps(memory.trace.events))
 """
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stderr[-3000:]
-    import json
+    assert json.loads(out.stdout) == live
 
-    assert json.loads(out.stdout) == json.loads(json.dumps(live))
+
+def test_recorded_episode_loads_without_pickle_and_rejects_other_files(tmp_path):
+    from simplearm_gym.memory.episode import load_episode, save_episode
+
+    frame = {"front_rgb": np.zeros((4, 4, 3), np.uint8), "demonstration": True, "elapsed_steps": 3}
+    steps = [{"obs": {"instruction": "press the button", "gripper": np.array([0.04], np.float32)},
+              "frames": [frame], "proposal": "press the button at <1, 2>", "executed": None}]
+    back = load_episode(save_episode(tmp_path / "e.npz", steps))
+    assert back[0]["obs"]["instruction"] == "press the button" and back[0]["frames"][0]["demonstration"] is True
+    assert back[0]["frames"][0]["elapsed_steps"] == 3 and back[0]["proposal"] == steps[0]["proposal"]
+    np.savez(tmp_path / "other.npz", meta=np.asarray('{"format": "x"}'))
+    with pytest.raises(ValueError, match="not a recorded episode"):
+        load_episode(tmp_path / "other.npz")

@@ -9,15 +9,18 @@ import gymnasium as gym
 import numpy as np
 
 from ..memory.agent import VECTOR_SIZE, SimpleARMMemory, memory_vector
+from ..memory.episode import save_episode
 from ..memory.spec import compile_instruction
 from ..subgoal import VERB_IDS, Subgoal, coerce_subgoal, parse_subgoal
+from .robomme import ForeignEnv, make_adapter
 
 
 class MemoryWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
     """Rewrite the proposed subgoal in ``obs["subgoal"]`` when it depends on history.
 
     The wrapped environment emits the SimpleARM observation format (or RoboMME's, with
-    ``adapter="robomme"``).  At every observation the memory sees the frames recorded since the last
+    ``adapter="robomme"``, in which case the observations returned are converted to ours and the
+    proposal comes from ``composer``).  At every observation the memory sees the frames recorded since the last
     step (``info["frames"]``) and the subgoal that was executed, maintains its typed state, and, when
     structured access finds a field of the proposal that history determines, rewrites
     ``obs["subgoal"]`` and its structured fields in place.  ``info["memory"]`` keeps the proposal and
@@ -28,8 +31,11 @@ class MemoryWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
         disable: mechanisms to switch off for ablations (see ``MECHANISMS``).
         access: ``"structured"`` (read memory only for fields history determines) or ``"always"``.
         compiler: instruction -> state specification (default: the grammar).
+        adapter: ``None`` (SimpleARM observations), ``"robomme"``, or an object with
+            ``convert(obs, info, reset=...)`` returning SimpleARM ``(obs, info)``.
         composer: a callable ``obs -> Subgoal | str`` for environments with no built-in composer.
         memory_vector: add ``obs["memory"]``, a fixed-size summary of the state for RL agents.
+        record_episode: keep what the memory saw, for :meth:`save_episode` and offline replay.
 
     Example:
         >>> import gymnasium as gym
@@ -43,11 +49,16 @@ class MemoryWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
     """
 
     def __init__(self, env: gym.Env, *, disable=(), access: str = "structured",
-                 compiler: Callable = compile_instruction, composer: Callable | None = None,
-                 memory_vector: bool = False):
+                 compiler: Callable = compile_instruction, adapter=None, composer: Callable | None = None,
+                 memory_vector: bool = False, record_episode: bool = False):
         gym.utils.RecordConstructorArgs.__init__(self, disable=tuple(disable), access=access,
                                                  memory_vector=memory_vector)
+        self.adapter = make_adapter(adapter)
+        if not isinstance(env, gym.Env):  # e.g. RoboMME's gymnasium 0.29 environments
+            env = ForeignEnv(env)
         gym.Wrapper.__init__(self, env)
+        if self.adapter is not None and composer is None:
+            raise ValueError("an adapted environment proposes no subgoal: pass composer=, a callable obs -> subgoal")
         self.memory_vector = memory_vector
         if memory_vector:
             self.observation_space = gym.spaces.Dict(
@@ -56,6 +67,9 @@ class MemoryWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
         self.memory = SimpleARMMemory(disable=disable, access=access, compiler=compiler)
         self.composer = composer
         self.records: list[dict] = []
+        self.record_episode = record_episode
+        self.episode: list[dict] = []
+        self._emitted: Subgoal | None = None
 
     def _image_shape(self, obs):
         return tuple(np.asarray(obs["front_rgb"]).shape[:2])
@@ -66,8 +80,17 @@ class MemoryWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
             return out if isinstance(out, Subgoal) else parse_subgoal(str(out))
         return parse_subgoal(str(obs["subgoal"]))
 
-    def _apply(self, obs, info):
+    def _adapt(self, obs, info, reset: bool):
+        if self.adapter is None:
+            return obs, info
+        new_obs, new_info = self.adapter.convert(obs, info, reset=reset)
+        return new_obs, {**info, **new_info}
+
+    def _apply(self, obs, info, executed: Subgoal | None = None):
         proposal = self._proposal(obs)
+        if self.record_episode:
+            self.episode.append({"obs": dict(obs), "frames": list(info.get("frames", [])),
+                                 "proposal": proposal.text(), "executed": executed.text() if executed else None})
         sg, record = self.memory.rewrite(proposal, obs)
         obs = dict(obs)
         obs["subgoal"] = sg.text()
@@ -81,27 +104,45 @@ class MemoryWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
         info = dict(info)
         info["memory"] = record
         self.records.append({k: v for k, v in record.items() if k != "trace"})
+        self._emitted = sg
         return obs, info
 
     def reset(self, *, seed=None, options=None):
         obs, info = self.env.reset(seed=seed, options=options)
+        obs, info = self._adapt(obs, info, reset=True)
         self.records = []
+        self.episode = []
         self.memory.reset(obs, info.get("frames", []))
         self._trace_mark = 0
         obs, info = self._apply(obs, info)
         self._last_obs = obs
         return obs, info
 
-    def step(self, action):
+    def _executed(self, action) -> Subgoal | None:
+        """The subgoal an action carries out: itself when it is one, else (a RoboMME command, a
+        low-level action) the subgoal this wrapper last emitted, which the policy was given."""
+        if not hasattr(self, "_last_obs"):
+            return None
         try:
-            executed = coerce_subgoal(action, self._image_shape(self._last_obs)) if hasattr(self, "_last_obs") else None
-        except ValueError:
-            executed = None
+            return coerce_subgoal(action, self._image_shape(self._last_obs))
+        except (ValueError, TypeError):
+            return self._emitted if self.adapter is not None else None
+
+    def step(self, action):
+        executed = self._executed(action)
         obs, reward, terminated, truncated, info = self.env.step(action)
+        obs, info = self._adapt(obs, info, reset=False)
         self.memory.observe(executed, info.get("frames", []))
-        obs, info = self._apply(obs, info)
+        obs, info = self._apply(obs, info, executed)
         self._last_obs = obs
         return obs, reward, terminated, truncated, info
+
+    def save_episode(self, path: str | Path) -> Path:
+        """Write what the memory saw this episode (needs ``record_episode=True``) as ``.npz``; replay it
+        with :func:`simplearm_gym.memory.episode.replay_episode`, no simulator needed."""
+        if not self.record_episode:
+            raise RuntimeError("MemoryWrapper(record_episode=True) is needed to save an episode")
+        return save_episode(path, self.episode)
 
     def export_trace(self, path: str | Path) -> Path:
         """Write the episode's memory trace as JSON lines."""
