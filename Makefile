@@ -2,6 +2,7 @@
 VENV ?= .venv
 PY := $(VENV)/bin/python
 TASK ?= ButtonUnmaskSwap
+EPISODE ?= 3
 
 .PHONY: setup demo test test-slow bench sweep clean
 
@@ -9,7 +10,7 @@ setup:
 	bash scripts/setup.sh
 
 demo: setup
-	$(VENV)/bin/simplearm demo --task $(TASK) --episode 0 --out videos
+	$(VENV)/bin/simplearm demo --task $(TASK) --episode $(EPISODE) --out videos
 
 test: setup
 	$(PY) -m pytest -q

@@ -1,7 +1,12 @@
 """The ``simplearm`` command.
 
-    simplearm demo [--task ButtonUnmaskSwap] [--episode 0] [--executor fast] [--out videos]
+    simplearm demo [--task ButtonUnmaskSwap] [--episode 3] [--executor fast] [--agents nomem memory oracle]
     simplearm tasks
+
+``demo`` runs the same episode once per agent: ``nomem`` (the memoryless current-view composer
+alone), ``memory`` (that composer under MemoryWrapper) and ``oracle`` (the privileged composer),
+prints each decision, the memory's reads and the outcomes, and writes one mp4 per agent (plus the
+memory's trace as JSON lines).
 
 Evaluation (``eval``, ``report``, ``record``) and RL (``rl``) arrive with their issues.
 """
@@ -12,12 +17,43 @@ import sys
 import time
 
 
+AGENTS = ("nomem", "memory", "oracle")
+
+
+def _make(agent: str, args):
+    import gymnasium as gym
+
+    import simplearm_gym  # noqa: F401
+    from simplearm_gym.wrappers.memory import MemoryWrapper
+
+    if agent not in AGENTS:
+        raise SystemExit(f"unknown agent {agent!r}; accepted: {', '.join(AGENTS)}")
+    composer = "oracle" if agent == "oracle" else "current_view"
+    env = gym.make(f"SimpleARM/{args.task}-v0", composer=composer, executor=args.executor, split=args.split)
+    return MemoryWrapper(env) if agent == "memory" else env
+
+
+def _describe_memory(record: dict) -> str | None:
+    if record.get("note"):
+        return record["note"]
+    if not record.get("read"):
+        return None
+    if record.get("rewritten"):
+        return f"memory rewrote '{record['proposal']}' -> '{record['subgoal']}'"
+    if record.get("abstained"):
+        return f"memory abstained ({', '.join(record['abstained'])}): proposal kept"
+    return "memory read: proposal confirmed"
+
+
 def _rollout(env, episode: int, echo=print):
     obs, info = env.reset(options={"episode": episode})
     frames = list(info["frames"])
     echo(f"  instruction: {obs['instruction']}")
     done = False
     while not done:
+        said = _describe_memory(info.get("memory", {}))
+        if said:
+            echo(f"     [{said}]")
         echo(f"  -> {obs['subgoal']}")
         obs, _, terminated, truncated, info = env.step(obs["subgoal"])
         frames += info["frames"]
@@ -26,20 +62,24 @@ def _rollout(env, episode: int, echo=print):
 
 
 def demo(args) -> int:
-    import gymnasium as gym
-
-    import simplearm_gym  # noqa: F401
     from simplearm_gym.video import write_video
 
-    for composer in args.composers:
-        env = gym.make(f"SimpleARM/{args.task}-v0", composer=composer, executor=args.executor, split=args.split)
+    outcomes = []
+    for agent in args.agents:
+        env = _make(agent, args)
         t0 = time.time()
-        print(f"{args.task} {args.split} episode {args.episode}: composer={composer}, executor={args.executor}")
+        print(f"{args.task} {args.split} episode {args.episode}: agent={agent}, executor={args.executor}")
         info, frames = _rollout(env, args.episode)
-        path = write_video(frames, f"{args.out}/{args.task}_{args.split}{args.episode}_{composer}_{args.executor}.mp4")
+        stem = f"{args.out}/{args.task}_{args.split}{args.episode}_{agent}_{args.executor}"
+        path = write_video(frames, stem + ".mp4")
+        extra = ""
+        if agent == "memory":
+            extra = f"  trace: {env.export_trace(stem + '_trace.jsonl')}"
         print(f"  status={info['status']}  decisions={info['decisions']}  control steps={info['elapsed_steps']}  "
-              f"{time.time() - t0:.1f} s  video: {path}")
+              f"{time.time() - t0:.1f} s  video: {path}{extra}")
+        outcomes.append((agent, info["status"], info["decisions"]))
         env.close()
+    print("\noutcomes: " + ", ".join(f"{a}={s} ({d} decisions)" for a, s, d in outcomes))
     return 0
 
 
@@ -55,12 +95,12 @@ def tasks(args) -> int:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="simplearm", description="SimpleARM memory tasks on ManiSkill3")
     sub = ap.add_subparsers(dest="command", required=True)
-    d = sub.add_parser("demo", help="one episode per composer, printed and saved as mp4")
+    d = sub.add_parser("demo", help="the same episode without memory, with MemoryWrapper and with the oracle")
     d.add_argument("--task", default="ButtonUnmaskSwap")
-    d.add_argument("--episode", type=int, default=0, help="episode index in the split")
+    d.add_argument("--episode", type=int, default=3, help="episode index in the split")
     d.add_argument("--split", default="val", choices=["train", "val", "test"])
     d.add_argument("--executor", default="fast", choices=["fast", "motion_planning"])
-    d.add_argument("--composers", nargs="+", default=["current_view", "oracle"])
+    d.add_argument("--agents", nargs="+", default=list(AGENTS), choices=AGENTS)
     d.add_argument("--out", default="videos")
     d.set_defaults(fn=demo)
     t = sub.add_parser("tasks", help="list the tasks by suite")

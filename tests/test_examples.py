@@ -19,3 +19,27 @@ def test_run_composers_example_writes_videos(tmp_path):
     assert results["current_view"] in ("success", "fail", "timeout")
     videos = sorted(tmp_path.glob("*.mp4"))
     assert len(videos) == 2 and all(v.stat().st_size > 10_000 for v in videos)
+
+
+def test_wrapping_your_own_composer_and_policy(capsys):
+    results = load("wrap_your_agent").main(["--episodes", "2"])
+    assert results["with"] == ["success", "success"]
+    assert "fail" in results["without"]  # a guessed move is wrong somewhere along the route
+    assert "with MemoryWrapper: 2/2 succeeded" in capsys.readouterr().out
+
+
+def test_reading_a_memory_trace(tmp_path):
+    out = load("read_memory_trace").main(["--task", "SwingXtimes", "--episode", "0", "--out", str(tmp_path)])
+    assert out["status"] == "success"
+    assert out["ops"]["specify"] == 1 and out["ops"]["write"] >= 6 and out["ops"]["read"] >= 6
+    assert Path(out["path"]).exists()
+
+
+def test_demo_runs_one_episode_three_ways(tmp_path, capsys):
+    from simplearm_gym.cli import main
+
+    assert main(["demo", "--task", "PatternLock", "--episode", "1", "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "outcomes: nomem=fail" in out and "memory=success" in out and "oracle=success" in out
+    assert "memory rewrote" in out
+    assert len(list(tmp_path.glob("*.mp4"))) == 3 and len(list(tmp_path.glob("*_trace.jsonl"))) == 1

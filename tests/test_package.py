@@ -49,4 +49,4 @@ def test_cli_lists_tasks_and_documents_demo():
     assert "ButtonUnmaskSwap" in out.stdout and "(planned)" in out.stdout
     out = subprocess.run([sys.executable, "-m", "simplearm_gym.cli", "demo", "--help"], capture_output=True,
                          text=True, timeout=120)
-    assert "--executor" in out.stdout
+    assert "--executor" in out.stdout and "--agents" in out.stdout

@@ -43,3 +43,28 @@ def test_flow_tracker_follows_a_moving_patch():
     tr.step(img0, np.array([[60.0, 60.0]]))
     pts, ok = tr.step(img1, np.array([[60.0, 60.0]]))
     assert ok[0] and np.allclose(pts[0], [63, 65], atol=0.5)
+
+
+def test_hue_mask_is_the_circular_hue_interval():
+    from simplearm_gym.memory.perception import hue_mask
+
+    rng = np.random.default_rng(0)
+    hsv = np.stack([rng.integers(0, 180, (64, 64)), rng.integers(0, 256, (64, 64)),
+                    rng.integers(0, 256, (64, 64))], -1).astype(np.uint8)
+    for centre, half, smin, vmin in [(0, 6, 190, 90), (60, 10, 190, 90), (175, 10, 0, 0), (3, 10, 5, 5)]:
+        dh = np.abs(((hsv[..., 0].astype(int) - centre + 90) % 180) - 90)
+        expected = (dh <= half) & (hsv[..., 1] >= smin) & (hsv[..., 2] >= vmin)
+        assert (hue_mask(hsv, (centre, half, smin, vmin)) == expected).all()
+
+
+def test_noise_estimate_separates_renders_from_camera_noise():
+    from simplearm_gym.memory.perception import NOISE_SMOOTH_ABOVE, denoise, noise_sigma
+
+    rng = np.random.default_rng(1)
+    ys, xs = np.mgrid[:128, :128]
+    smooth = np.stack([80 + ys * 0.5, 90 + xs * 0.3, 70 + 0 * xs], -1)  # shading, no noise
+    clean = smooth.astype(np.uint8)
+    noisy = np.clip(smooth + rng.normal(0, 10, smooth.shape), 0, 255).astype(np.uint8)
+    assert noise_sigma(clean) < NOISE_SMOOTH_ABOVE < noise_sigma(noisy)
+    assert 8 < noise_sigma(noisy) < 12
+    assert denoise(clean) is clean and noise_sigma(denoise(noisy)) < NOISE_SMOOTH_ABOVE

@@ -167,7 +167,8 @@ class SimpleARMEnv(gym.Env):
             self.task.instruction = instruction
         self._instruction = self.task.instruction
         self._status, self._decisions, self._frames = "ongoing", 0, []
-        self.composer.reset(seed=self.composer_seed if self.composer_seed is not None else ep_seed)
+        if self.composer is not None:
+            self.composer.reset(seed=self.composer_seed if self.composer_seed is not None else ep_seed)
         self._play_demonstration()
         self._capture()  # the first frame the agent acts on
         self._settle()

@@ -126,10 +126,17 @@ def hsv_of(rgb: np.ndarray) -> np.ndarray:
 
 
 def hue_mask(hsv: np.ndarray, spec) -> np.ndarray:
+    """Pixels whose hue lies within ``half`` of ``centre`` on the hue circle (OpenCV's 0-179), with
+    saturation and value at least ``smin`` and ``vmin``."""
     centre, half, smin, vmin = spec
-    h = hsv[..., 0].astype(np.int16)
-    dh = np.abs(((h - centre + 90) % 180) - 90)
-    return (dh <= half) & (hsv[..., 1] >= smin) & (hsv[..., 2] >= vmin)
+    lo, hi = centre - half, centre + half
+    hsv = np.ascontiguousarray(hsv)
+    mask = cv2.inRange(hsv, (max(lo, 0), smin, vmin), (min(hi, 179), 255, 255))
+    if lo < 0:  # the interval wraps past red
+        mask |= cv2.inRange(hsv, (180 + lo, smin, vmin), (179, 255, 255))
+    if hi > 179:
+        mask |= cv2.inRange(hsv, (0, smin, vmin), (hi - 180, 255, 255))
+    return mask > 0
 
 
 def components(mask: np.ndarray, min_area: int = 6):
