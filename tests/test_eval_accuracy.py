@@ -1,0 +1,73 @@
+"""Scoring the memory against the oracle at decisive reads (evaluation code: it may read the oracle)."""
+import numpy as np
+import pytest
+
+from simplearm_gym.eval.accuracy import AccuracyMeter, score_read
+from simplearm_gym.wrappers.noise import ImageNoise, parse_noise
+
+BUS_ORACLE = {"buttons_pressed": ["a", "b"], "bindings": {"red": "container_0", "blue": "container_1"},
+              "container_positions": {"container_0": [0.10, -0.02], "container_1": [0.13, 0.15],
+                                      "container_2": [0.04, 0.10]}}
+
+
+def bus_read(binding, tracks, picks_done=0, pressed=2):
+    return {"read": True, "subgoal": "pick up the container at <1, 2> that hides the red cube",
+            "state": {"buttons_pressed": pressed, "binding": binding, "tracks": tracks, "picks_done": picks_done}}
+
+
+def test_binding_is_scored_for_the_colour_due_now():
+    good = bus_read({"red": 0, "blue": 1}, {"0": [0.11, -0.02], "1": [0.13, 0.14]})
+    assert score_read("ButtonUnmaskSwap", good, BUS_ORACLE) is True
+    swapped = bus_read({"red": 1, "blue": 0}, {"0": [0.11, -0.02], "1": [0.13, 0.14]})
+    assert score_read("ButtonUnmaskSwap", swapped, BUS_ORACLE) is False
+    # after the red pick, only blue's cover matters; red's lifted container may have moved anywhere
+    later = bus_read({"red": 0, "blue": 1}, {"0": [0.30, 0.30], "1": [0.13, 0.14]}, picks_done=1)
+    assert score_read("ButtonUnmaskSwap", later, BUS_ORACLE) is True
+    assert score_read("ButtonUnmaskSwap", bus_read({"red": 0, "blue": 1}, {"0": [0.11, -0.02]}, pressed=1),
+                      BUS_ORACLE) is False  # the press count is part of the decision
+    not_decisive = {**good, "subgoal": "press the first button at <3, 4>"}
+    assert score_read("ButtonUnmaskSwap", not_decisive, BUS_ORACLE) is None
+
+
+def test_count_and_route_comparators():
+    swing = {"read": True, "subgoal": "x", "state": {"swings": 2, "visits": ["right", "left"] * 2}}
+    oracle = {"subgoal_verb": "move_to", "swings_done": 2, "zone_entries": 4}
+    assert score_read("SwingXtimes", swing, oracle) is True
+    assert score_read("SwingXtimes", swing, {**oracle, "swings_done": 1}) is False
+    assert score_read("SwingXtimes", swing, {**oracle, "subgoal_verb": "press"}) is None
+    route = {"read": True, "subgoal": "move left", "state": {"route": ["left", "forward"], "route_index": 1}}
+    pl = {"moves": ["left", "forward"], "route_index": 1}
+    assert score_read("PatternLock", route, pl) is True
+    assert score_read("PatternLock", route, {**pl, "moves": ["left", "right"]}) is False
+    assert score_read("PatternLock", route, {**pl, "route_index": 2}) is None  # route finished
+    assert score_read("NoSuchTask", route, pl) is None
+
+
+def test_meter_summarises_an_episode():
+    meter = AccuracyMeter("PatternLock")
+    route = {"read": True, "subgoal": "move left", "state": {"route": ["left"], "route_index": 0}}
+    meter.update({"memory": route, "oracle": {"moves": ["left"], "route_index": 0}})
+    meter.update({"memory": {**route, "read": False}, "oracle": {"moves": ["left"], "route_index": 0}})
+    meter.update({"oracle": {}})  # no memory in this info
+    assert meter.summary() == {"decisive_reads": 1, "correct_reads": 1, "memory_accurate": True}
+    assert AccuracyMeter("PatternLock").summary()["memory_accurate"] is None
+
+
+def test_image_noise_settings_parse_and_bad_ones_say_what_is_accepted():
+    assert parse_noise("gauss5") == {"sigma": 5.0, "brightness": 1.0}
+    assert parse_noise("bright-20") == {"sigma": 0.0, "brightness": 0.8}
+    assert parse_noise("gauss10,bright+20") == {"sigma": 10.0, "brightness": 1.2}
+    with pytest.raises(ValueError, match="accepted"):
+        parse_noise("blur3")
+
+
+def test_image_noise_perturbs_images_only():
+    env = ImageNoise.__new__(ImageNoise)
+    env.sigma, env.brightness, env._rng = 0.0, 1.2, np.random.default_rng(0)
+    obs = {"front_rgb": np.full((2, 2, 3), 100, np.uint8), "front_depth": np.ones((2, 2, 1), np.float32)}
+    info = {"frames": [dict(obs)]}
+    out, out_info = env._apply(obs, info)
+    assert (out["front_rgb"] == 120).all() and (out["front_depth"] == 1).all()
+    assert (out_info["frames"][0]["front_rgb"] == 120).all() and (obs["front_rgb"] == 100).all()
+    with pytest.raises(ValueError, match="sigma"):
+        ImageNoise(None, sigma=-1)
