@@ -200,3 +200,28 @@ def test_recorded_episode_loads_without_pickle_and_rejects_other_files(tmp_path)
     np.savez(tmp_path / "other.npz", meta=np.asarray('{"format": "x"}'))
     with pytest.raises(ValueError, match="not a recorded episode"):
         load_episode(tmp_path / "other.npz")
+
+
+def _play(env, episode):
+    obs, info = env.reset(options={"episode": episode})
+    done = False
+    while not done:
+        obs, _, term, trunc, info = env.step(obs["subgoal"])
+        done = term or trunc
+    return info
+
+
+def test_disabling_the_mechanism_a_task_reads_loses_the_episode(env_factory):
+    base = env_factory("PatternLock", composer="current_view")
+    assert _play(MemoryWrapper(base), 1)["status"] == "success"
+    info = _play(MemoryWrapper(base, disable=("route",)), 1)
+    assert info["status"] == "fail" and "route" not in info["memory"]["modules"]
+    assert _play(MemoryWrapper(base, disable=("count", "binding")), 1)["status"] == "success"  # not read here
+
+
+def test_memory_keeps_its_route_under_camera_noise(env_factory):
+    from simplearm_gym.wrappers.noise import ImageNoise
+
+    info = _play(MemoryWrapper(ImageNoise(env_factory("PatternLock", composer="current_view"), sigma=10.0)), 3)
+    assert info["status"] == "success"
+    assert info["memory"]["state"]["route"] == info["oracle"]["moves"]  # the test reads the oracle; memory doesn't
