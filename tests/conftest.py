@@ -6,7 +6,7 @@ import pytest
 import simplearm_gym  # noqa: F401
 
 os.environ.setdefault("MPLBACKEND", "Agg")
-TASKS = ("ButtonUnmaskSwap", "SwingXtimes", "PatternLock")
+TASKS = tuple(simplearm_gym.IMPLEMENTED_TASKS)
 _CACHE = {}
 
 

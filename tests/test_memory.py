@@ -58,7 +58,8 @@ def run(env, **reset):
     return info, records
 
 
-@pytest.mark.parametrize("task,episode", [("ButtonUnmaskSwap", 3), ("SwingXtimes", 3), ("PatternLock", 3)])
+@pytest.mark.parametrize("task,episode", [("ButtonUnmaskSwap", 3), ("SwingXtimes", 3), ("PatternLock", 3),
+                                          ("VideoUnmask", 3), ("VideoUnmaskSwap", 3), ("ButtonUnmask", 3)])
 def test_memory_solves_a_hard_episode_without_the_oracle(env_factory, task, episode):
     base = env_factory(task, composer="current_view", split="val")
     hidden = HideOracle(base)
@@ -71,6 +72,10 @@ def test_memory_solves_a_hard_episode_without_the_oracle(env_factory, task, epis
     params = oracle["params"]
     if task == "ButtonUnmaskSwap":
         assert state["buttons_pressed"] == 2 and state["picks_done"] == params["n_picks"]
+    elif task == "ButtonUnmask":
+        assert state["buttons_pressed"] == 1 and state["picks_done"] == params["n_picks"]
+    elif task in ("VideoUnmask", "VideoUnmaskSwap"):
+        assert state["picks_done"] == params["n_picks"] and all(v is not None for v in state["binding"].values())
     elif task == "SwingXtimes":
         assert state["swings"] == params["n_swings"]
     else:

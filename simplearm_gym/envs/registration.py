@@ -7,6 +7,9 @@ from gymnasium.envs.registration import register, registry
 
 #: Tasks implemented so far, by suite, with the module and class of each.
 TASK_MODULES = {
+    "VideoUnmask": ("simplearm_gym.envs.permanence.video_unmask", "VideoUnmaskEnv"),
+    "VideoUnmaskSwap": ("simplearm_gym.envs.permanence.video_unmask_swap", "VideoUnmaskSwapEnv"),
+    "ButtonUnmask": ("simplearm_gym.envs.permanence.button_unmask", "ButtonUnmaskEnv"),
     "ButtonUnmaskSwap": ("simplearm_gym.envs.permanence.button_unmask_swap", "ButtonUnmaskSwapEnv"),
     "SwingXtimes": ("simplearm_gym.envs.counting.swing_xtimes", "SwingXtimesEnv"),
     "PatternLock": ("simplearm_gym.envs.imitation.pattern_lock", "PatternLockEnv"),

@@ -29,14 +29,18 @@ def _nearest(xy, positions: dict) -> tuple[str, float]:
     return names[i], d[i]
 
 
+@comparator("VideoUnmask")
+@comparator("VideoUnmaskSwap")
+@comparator("ButtonUnmask")
 @comparator("ButtonUnmaskSwap")
-def _button_unmask_swap(record: dict, state: dict, oracle: dict):
-    """At a container pick: both presses counted, and the cover bound to the colour due now is the
-    container that really hides it (containers already lifted need no tracking)."""
+def _unmask(record: dict, state: dict, oracle: dict):
+    """At a container pick: the presses counted (tasks with buttons), and the cover bound to the
+    colour due now is the container that really hides it (containers already lifted need no tracking)."""
     if not record["subgoal"].startswith("pick up the container"):
         return None
     tracks = {str(k): v for k, v in (state.get("tracks") or {}).items()}
-    if state.get("buttons_pressed") != len(oracle["buttons_pressed"]):
+    pressed = len(oracle.get("buttons_pressed") or [])
+    if pressed and state.get("buttons_pressed") != pressed:
         return False
     binding = state.get("binding") or {}
     due = list(binding)[state.get("picks_done", 0):][:1]  # the colour this pick is for (instruction order)

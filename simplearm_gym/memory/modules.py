@@ -16,6 +16,7 @@ from ..subgoal import Subgoal
 from .perception import FlowTracker, detect, nearest
 from .stores import REACQUIRED, UNCERTAIN, VERIFIED, MAX_RECOVERIES
 
+MAX_FLOW_STEP = 0.035  # metres a tracked cover may move between two frames (swaps: about 2 cm)
 HOLD_WIDTH = (0.01, 0.075)  # gripper opening while it holds a cube or a handle
 DIRS = {(1, 0): "forward", (-1, 0): "backward", (0, 1): "left", (0, -1): "right", (1, 1): "forward-left",
         (1, -1): "forward-right", (-1, 1): "backward-left", (-1, -1): "backward-right"}
@@ -84,9 +85,11 @@ class BindingModule(Module):
             pts = np.array([self.pixels[i] for i in ids])
             moved, ok = self.flow.step(ctx.current["front_rgb"], pts)
             for i, p, good in zip(ids, moved, ok):
-                if good:
+                xy = ctx.camera.ray_point_on_plane(p, 0.05)[:2]
+                # a cover moves a few cm between frames; a jump means the flow followed the arm across it
+                if good and np.linalg.norm(xy - self.tracks[i]) < MAX_FLOW_STEP:
                     self.pixels[i] = p
-                    self.tracks[i] = ctx.camera.ray_point_on_plane(p, 0.05)[:2]
+                    self.tracks[i] = xy
         elif "flow" not in ctx.disabled:
             self.flow.step(ctx.current["front_rgb"], np.zeros((0, 2)))
         pairs = sorted(((float(np.linalg.norm(self.tracks[i] - b.position[:2])), i, k)
@@ -146,8 +149,9 @@ class BindingModule(Module):
     def executed(self, subgoal, frames):
         if subgoal.verb != "pick" or not frames:
             return
-        top = max(frames, key=lambda f: ee(f)[2])
-        if ee(top)[2] > 0.14 and holding(top):
+        held = [f for f in frames if holding(f)]  # the arm may have started higher than it lifts
+        top = max(held, key=lambda f: ee(f)[2]) if held else None
+        if top is not None and ee(top)[2] > 0.14:
             xy = ee(frames[0])[:2] if not subgoal.point else self.ctx.camera.ray_point_on_plane(subgoal.point, 0.06)[:2]
             tid = min(self.tracks, key=lambda i: np.linalg.norm(self.tracks[i] - xy), default=None)
             bound = {self.ctx.entities.get(f"cube:{c}").bearer: c for c in self.colors

@@ -59,7 +59,10 @@ class ButtonUnmaskSwapEnv(SimpleARMTask):
         for side in ("left", "right"):
             art = build_button(self.scene, f"button_{side}")
             self.add_object(f"button_{side}", "button", art, visible_link=art.links_map[f"button_{side}_cap"])
-        for i in range(4):
+        self._build_containers_and_cubes(4)
+
+    def _build_containers_and_cubes(self, n_containers: int):
+        for i in range(n_containers):
             self.add_object(f"container_{i}", "container", build_container(self.scene, f"container_{i}"),
                             half_size=CONTAINER_REST_Z, rest_z=CONTAINER_REST_Z)
         for c in CUBE_COLORS:
@@ -75,29 +78,39 @@ class ButtonUnmaskSwapEnv(SimpleARMTask):
         for side, y in (("left", -0.1), ("right", 0.1)):
             xy = np.array([-0.2, y]) + rng.uniform(-0.025, 0.025, 2)
             set_actor_pose(self.objects[f"button_{side}"].entity, [xy[0], xy[1], 0.0])
-        layout = self._layout(rng, n)
-        while True:
-            try:
-                feet = sample_placements(rng, [self._jitter(p) for p in layout], min_gap=0.02)
-                break
-            except RuntimeError:
-                layout = self._layout(rng, n)
-        self.containers = [f"container_{i}" for i in range(n)]
-        for name, fp in zip(self.containers, feet):
-            self.place_on_table(name, fp.xy, fp.yaw)
-        colors = list(rng.permutation(CUBE_COLORS))
-        self.binding = {c: f"container_{i}" for i, c in enumerate(colors)}  # colour -> container
-        targets = colors[:2]
-        self.pick_colors = targets[: self.n_picks]
-        self._put_cubes_under_containers()
-        self.pressed: list[str] = []
-        self._was_pressed = {b: False for b in ("button_left", "button_right")}
-        self.lifted: str | None = None
+        self._place_containers(rng, lambda: self._layout(rng, n))
+        self._assign_cubes(rng)
         second = f", finally pick up another container hiding the {self.pick_colors[1]} cube" if self.n_picks == 2 else ""
         self.instruction = (f"first press both buttons on the table, then pick up the container hiding the "
                             f"{self.pick_colors[0]} cube{second}")
         self.params = dict(n_containers=n, n_swaps=self.n_swaps, n_picks=self.n_picks,
                            pick_colors=list(self.pick_colors))
+
+    def _place_containers(self, rng, draw_layout):
+        """Jitter each layout point into a container footprint; redraw the layout until all fit."""
+        layout = draw_layout()
+        while True:
+            try:
+                feet = sample_placements(rng, [self._jitter(p) for p in layout], min_gap=0.02)
+                break
+            except RuntimeError:
+                layout = draw_layout()
+        self.containers = [f"container_{i}" for i in range(len(feet))]
+        for name, fp in zip(self.containers, feet):
+            self.place_on_table(name, fp.xy, fp.yaw)
+
+    def _assign_cubes(self, rng):
+        """Shuffle the colours under containers 0-2; the instruction asks for the first one or two."""
+        colors = list(rng.permutation(CUBE_COLORS))
+        self.binding = {c: f"container_{i}" for i, c in enumerate(colors)}  # colour -> container
+        self.pick_colors = colors[:2][: self.n_picks]
+        self._put_cubes_under_containers()
+        self.pressed: list[str] = []
+        self._was_pressed = {b: False for b in self.button_names()}
+        self.lifted: str | None = None
+
+    def button_names(self) -> list[str]:
+        return [n for n in ("button_left", "button_right", "button") if n in self.objects]
 
     def _layout(self, rng, n):
         if n == 4:
@@ -152,7 +165,7 @@ class ButtonUnmaskSwapEnv(SimpleARMTask):
                 self.park(self.objects[f"cube_{c}"].entity)
         elif any(isinstance(e, SwapObjects) and t == e.end for e in self.events):
             self._put_cubes_under_containers()
-        for b in ("button_left", "button_right"):
+        for b in self.button_names():
             now = self.button_pressed(b)
             if now and not self._was_pressed[b] and b not in self.pressed:
                 self.pressed.append(b)
@@ -170,12 +183,16 @@ class ButtonUnmaskSwapEnv(SimpleARMTask):
         return (remaining[0],) if remaining else ("button_left",)
 
     def build_plan(self):
-        plan = [
+        return [
             PlanStep("press the first button", "press the first button at <>", "press",
                      success=lambda: len(self.pressed) >= 1, ground=self._next_button),
             PlanStep("press the second button", "press the second button at <>", "press",
                      success=lambda: len(self.pressed) >= 2, ground=self._next_button),
-        ]
+        ] + self._pick_plan()
+
+    def _pick_plan(self):
+        """Lift the container of each instructed colour, putting the previous one down between."""
+        plan = []
         for k, color in enumerate(self.pick_colors):
             cont = self.binding[color]
             if k > 0:

@@ -1,0 +1,89 @@
+"""ButtonUnmask: remember which container hides which cube while you press a button.
+
+**Task Description:**
+The robot must press the button, then lift the container that hides the cube of the instructed
+colour (hard: put it down and lift the one hiding a second colour).  During the robot's own first
+32 steps the containers are off the table and the three cubes are visible; at step 32 identical
+containers come down over them.  Pressing the button changes nothing in this timeline: by the time
+it is pressed every container looks the same, and only the robot's early frames carry the mapping.
+
+**Randomizations:**
+- button at (-0.2, 0) +-5 cm
+- container positions uniform in [-0.17, 0.17]^2, gap >= 4 cm from each other and the button, yaw in
+  [0, 90 deg); easy 3 containers, medium 5, hard 8; one pick (easy, medium) or two (hard)
+- which colours (red, green, blue) go under containers 0-2; the others are empty decoys
+
+**Success Conditions:**
+- the button pressed, then the container hiding the first colour lifted above 15 cm; for hard, that
+  container put down and the one hiding the second colour lifted
+- while the button is due, lifting a container is neither rewarded nor penalised; afterwards a
+  wrong container lifted above 15 cm during a pick or put-down subgoal fails the episode
+
+**Memory:**
+entity-container binding formed live during the robot's first steps, plus progress (the press).
+
+**RoboMME defects fixed (TASKS.md section 17):**
+- hard asks for 15 containers and keeps whatever fits before the first failed placement (10); here
+  hard always has 8.
+"""
+from __future__ import annotations
+
+import re
+
+import numpy as np
+
+from ..base import CurrentView, PlanStep
+from ..events import set_actor_pose
+from ..sampling import Footprint
+from ..scene import build_button
+from ...control.subgoal import Subgoal
+from .video_unmask import MAX_CONTAINERS, VideoUnmaskEnv
+
+BUTTON_CLEARANCE = 0.045  # radius kept free around the button's centre
+
+
+class ButtonUnmaskEnv(VideoUnmaskEnv):
+    task_name = "ButtonUnmask"
+    memory = "entity-container binding formed live, plus progress"
+    max_decisions = 12
+
+    def build_scene(self):
+        art = build_button(self.scene, "button")
+        self.add_object("button", "button", art, visible_link=art.links_map["button_cap"])
+        self._build_containers_and_cubes(MAX_CONTAINERS)
+
+    def initialize_task(self, rng, difficulty):
+        xy = np.array([-0.2, 0.0]) + rng.uniform(-0.05, 0.05, 2)
+        set_actor_pose(self.objects["button"].entity, [xy[0], xy[1], 0.0])
+        self._button_xy = xy
+        super().initialize_task(rng, difficulty)
+        second = f", finally pick up another container hiding the {self.pick_colors[1]} cube" if self.n_picks == 2 else ""
+        self.instruction = (f"first press the button, then pick up the container hiding the {self.pick_colors[0]} "
+                            f"cube{second}")
+
+    def _keep_clear(self):
+        return [Footprint(self._button_xy, radius=BUTTON_CLEARANCE)]
+
+    def demonstration(self):
+        return []  # the reveal happens in the robot's own time
+
+    def build_plan(self):
+        return [PlanStep("press the button", "press the button at <>", "press",
+                         success=lambda: len(self.pressed) >= 1, ground=("button",))] + self._pick_plan()
+
+    # ---------------------------------------------------------------- memoryless composer
+    @staticmethod
+    def propose_from_view(instruction: str, view: CurrentView, rng: np.random.Generator) -> Subgoal:
+        colors = re.findall(r"hiding the (\w+) cube", instruction)
+        if view.holding == "container":
+            return Subgoal("put_down", "put down the container")
+        options = [Subgoal("press", "press the button at <>", (b.pixel,)) for b in view.of_kind("button")[:1]]
+        containers = view.of_kind("container")
+        if containers and colors:
+            # whether the press is done, which colour is due and which container hides it are history
+            color = colors[int(rng.integers(len(colors)))]
+            pick = containers[int(rng.integers(len(containers)))]
+            options.append(Subgoal("pick", f"pick up the container at <> that hides the {color} cube", (pick.pixel,)))
+        if not options:
+            return Subgoal("wait", "remain static")
+        return options[int(rng.integers(len(options)))]
