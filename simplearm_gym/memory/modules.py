@@ -16,7 +16,6 @@ from ..subgoal import Subgoal
 from .perception import FlowTracker, detect, nearest
 from .stores import REACQUIRED, UNCERTAIN, VERIFIED, MAX_RECOVERIES
 
-MAX_FLOW_STEP = 0.035  # metres a tracked cover may move between two frames (swaps: about 2 cm)
 HOLD_WIDTH = (0.01, 0.075)  # gripper opening while it holds a cube or a handle
 DIRS = {(1, 0): "forward", (-1, 0): "backward", (0, 1): "left", (0, -1): "right", (1, 1): "forward-left",
         (1, -1): "forward-right", (-1, 1): "backward-left", (-1, -1): "backward-right"}
@@ -85,11 +84,9 @@ class BindingModule(Module):
             pts = np.array([self.pixels[i] for i in ids])
             moved, ok = self.flow.step(ctx.current["front_rgb"], pts)
             for i, p, good in zip(ids, moved, ok):
-                xy = ctx.camera.ray_point_on_plane(p, 0.05)[:2]
-                # a cover moves a few cm between frames; a jump means the flow followed the arm across it
-                if good and np.linalg.norm(xy - self.tracks[i]) < MAX_FLOW_STEP:
+                if good:
                     self.pixels[i] = p
-                    self.tracks[i] = xy
+                    self.tracks[i] = ctx.camera.ray_point_on_plane(p, 0.05)[:2]
         elif "flow" not in ctx.disabled:
             self.flow.step(ctx.current["front_rgb"], np.zeros((0, 2)))
         pairs = sorted(((float(np.linalg.norm(self.tracks[i] - b.position[:2])), i, k)
