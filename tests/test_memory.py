@@ -59,7 +59,7 @@ def run(env, **reset):
 
 
 @pytest.mark.parametrize("task,episode", [("ButtonUnmaskSwap", 3), ("SwingXtimes", 3), ("PatternLock", 3),
-                                          ("VideoUnmask", 3), ("VideoUnmaskSwap", 3), ("ButtonUnmask", 3)])
+                                          ("VideoUnmask", 3), ("VideoUnmaskSwap", 3), ("ButtonUnmask", 7)])
 def test_memory_solves_a_hard_episode_without_the_oracle(env_factory, task, episode):
     base = env_factory(task, composer="current_view", split="val")
     hidden = HideOracle(base)
