@@ -37,6 +37,7 @@ from ..events import set_actor_pose
 from ..sampling import Footprint
 from ..scene import build_button
 from ...control.subgoal import Subgoal
+from .button_unmask_swap import guess_container_pick
 from .video_unmask import MAX_CONTAINERS, VideoUnmaskEnv
 
 BUTTON_CLEARANCE = 0.045  # radius kept free around the button's centre
@@ -79,11 +80,8 @@ class ButtonUnmaskEnv(VideoUnmaskEnv):
             return Subgoal("put_down", "put down the container")
         options = [Subgoal("press", "press the button at <>", (b.pixel,)) for b in view.of_kind("button")[:1]]
         containers = view.of_kind("container")
-        if containers and colors:
-            # whether the press is done, which colour is due and which container hides it are history
-            color = colors[int(rng.integers(len(colors)))]
-            pick = containers[int(rng.integers(len(containers)))]
-            options.append(Subgoal("pick", f"pick up the container at <> that hides the {color} cube", (pick.pixel,)))
+        if containers and colors:  # whether the press is done is history too: press and pick are both options
+            options.append(guess_container_pick(colors, containers, rng))
         if not options:
             return Subgoal("wait", "remain static")
         return options[int(rng.integers(len(options)))]

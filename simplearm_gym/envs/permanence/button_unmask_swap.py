@@ -224,10 +224,15 @@ class ButtonUnmaskSwapEnv(SimpleARMTask):
             options += [Subgoal("press", "press the first button at <>", (buttons[1].pixel,)),
                         Subgoal("press", "press the second button at <>", (buttons[0].pixel,))]
         if containers and colors:
-            # which colour is due and which container hides it are history: guess both
-            color = colors[int(rng.integers(len(colors)))]
-            pick = containers[int(rng.integers(len(containers)))]
-            options.append(Subgoal("pick", f"pick up the container at <> that hides the {color} cube", (pick.pixel,)))
+            options.append(guess_container_pick(colors, containers, rng))
         if not options:
             return Subgoal("wait", "remain static")
         return options[int(rng.integers(len(options)))]
+
+
+def guess_container_pick(colors, containers, rng: np.random.Generator) -> Subgoal:
+    """A memoryless pick: which colour is due and which container hides it are history, so both are
+    drawn among the instructed colours and the visible containers."""
+    color = colors[int(rng.integers(len(colors)))]
+    pick = containers[int(rng.integers(len(containers)))]
+    return Subgoal("pick", f"pick up the container at <> that hides the {color} cube", (pick.pixel,))
