@@ -38,6 +38,26 @@ def to_robomme(frames, current_obs):
     }
 
 
+class Secret:
+    """RoboMME's oracle text: any use of it (str, compare, format, attribute) fails the test."""
+
+    def __getattr__(self, name):
+        raise AssertionError(f"the oracle's subgoal text was used ({name})")
+
+    def __str__(self):
+        raise AssertionError("the oracle's subgoal text was read")
+
+    __repr__ = __str__
+
+    def __eq__(self, other):
+        raise AssertionError("the oracle's subgoal text was compared")
+
+    __hash__ = object.__hash__
+
+
+SECRET = Secret()
+
+
 class RecordedRoboMME:
     """Serves a recorded episode of ours in RoboMME's format, whatever action it is given."""
 
@@ -57,7 +77,7 @@ class RecordedRoboMME:
         obs = to_robomme(frames + [cur], step["obs"])
         info = {"task_goal": [self.instruction, "another phrasing"], "status": "ongoing",
                 "front_camera_intrinsic": step["obs"]["front_intrinsic"],
-                "simple_subgoal_online": "SECRET simple", "grounded_subgoal_online": "SECRET grounded at <1, 2>"}
+                "simple_subgoal_online": SECRET, "grounded_subgoal_online": SECRET}
         return obs, info
 
     def reset(self, seed=None, options=None):
@@ -111,9 +131,13 @@ def test_memory_on_robomme_format_makes_the_native_decisions(native_run):
         done = term or trunc
     assert out == rewritten
     assert env.memory.state()["route"] and env.memory.spec.family == "grid_route"
-    # the oracle's text is kept in info["oracle"], never in what the composer or the memory saw
-    assert info["oracle"]["grounded_subgoal_online"].startswith("SECRET")
-    assert not any("SECRET" in str(o.get("subgoal", "")) for o in seen)
+    # RoboMME's oracle text was never used by the adapter, the memory or the composer (Secret raises
+    # on any use); it stays in the info, untouched, where evaluation reads it
+    from simplearm_gym.eval.robomme import robomme_oracle
+
+    assert info["grounded_subgoal_online"] is SECRET and "oracle" not in info
+    assert robomme_oracle(info)["subgoal"] is SECRET and robomme_oracle(info)["simple_subgoal"] is SECRET
+    assert all(o["subgoal"] == "" for o in seen)  # the adapter proposes nothing itself
     assert all(o["instruction"] == episode[0]["obs"]["instruction"] for o in seen)
     assert obs["front_depth"].dtype == np.float32 and obs["front_depth"].shape[-1] == 1
 

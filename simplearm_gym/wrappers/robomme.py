@@ -3,9 +3,10 @@
 RoboMME returns every observation value as a list (the frames since the last step, or the
 conditioning video at reset, with the current frame last), depth as int16 millimetres, the
 end-effector as ``[x, y, z, roll, pitch, yaw]``, each finger's opening separately, and the
-instruction as ``info["task_goal"]``, a list of phrasings.  Its ``simple_subgoal_online`` and
-``grounded_subgoal_online`` are the oracle's text: they go to ``info["oracle"]`` and never to the
-proposal, which on RoboMME comes from the user's composer.
+instruction as ``info["task_goal"]``, a list of phrasings.  RoboMME's own subgoal texts are the
+oracle's: the adapter leaves them where RoboMME put them, for evaluation
+(:func:`simplearm_gym.eval.robomme.robomme_oracle`), and never reads them; the proposal comes from
+the user's composer.
 
 Nothing here imports a simulator or relies on gymnasium 1.x behaviour of the environment, which on
 RoboMME is a gymnasium 0.29 one.
@@ -20,7 +21,6 @@ ROBOMME_REQUIRED = ("front_rgb_list", "front_depth_list", "eef_state_list", "gri
                     "front_camera_extrinsic_list")
 ROBOMME_OPTIONAL = ("wrist_rgb_list", "wrist_depth_list", "joint_state_list", "wrist_camera_extrinsic_list")
 INTRINSIC_KEYS = ("front_camera_intrinsic", "front_camera_intrinsic_list")
-ORACLE_KEYS = ("simple_subgoal_online", "grounded_subgoal_online", "status", "available_multi_choices")
 
 
 def rpy_to_quat_wxyz(rpy) -> np.ndarray:
@@ -129,8 +129,7 @@ class RoboMMEAdapter:
         out["wrist_intrinsic"] = K  # RoboMME states the wrist intrinsic only in its dataset set-up
         out["instruction"] = self.instruction
         out["subgoal"] = ""  # RoboMME proposes nothing: the proposal comes from the user's composer
-        new_info = {"frames": frames, "oracle": {k: info[k] for k in ORACLE_KEYS if k in info},
-                    "status": info.get("status", "ongoing")}
+        new_info = {"frames": frames, "status": info.get("status", "ongoing")}
         return out, new_info
 
     @staticmethod
