@@ -15,7 +15,6 @@ import gymnasium as gym
 import numpy as np
 
 import simplearm_gym  # noqa: F401  (registers SimpleARM/<Task>-v0)
-from simplearm_gym.subgoal import VERBS
 from simplearm_gym.wrappers.memory import MemoryWrapper
 
 MOVES = ["forward", "backward", "left", "right", "forward-left", "forward-right", "backward-left", "backward-right"]
@@ -43,8 +42,7 @@ def run(env, composer, episode: int, wrapped: bool) -> str:
         if wrapped:  # the wrapper called the composer and wrote the (maybe rewritten) subgoal into obs
             action = my_policy(obs)
         else:  # without it, the policy executes the composer's proposal
-            proposal = composer(obs)
-            action = proposal
+            action = composer(obs)
         obs, _, terminated, truncated, info = env.step(action)
         done = terminated or truncated
     return info["status"]
@@ -68,8 +66,6 @@ def main(argv=None) -> dict:
     plain.close()
     return results
 
-
-assert "move_forward" in VERBS  # the composer's texts parse to these verbs
 
 if __name__ == "__main__":
     main()

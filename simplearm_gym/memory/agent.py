@@ -95,7 +95,7 @@ class SimpleARMMemory:
         frame = {**frame, "front_rgb": denoise(frame["front_rgb"])}
         self.ctx.current = frame
         blobs = detect(frame["front_rgb"], frame["front_depth"], self.ctx.camera, kinds=self.kinds,
-                       exclude=np.asarray(frame["ee_pose"], dtype=np.float64)[:3]) if self.modules else []
+                       exclude=np.asarray(frame["ee_pose"], dtype=np.float64)[:3])
         for m in self.modules:
             m.frame(frame, blobs)
 

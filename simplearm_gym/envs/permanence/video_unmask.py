@@ -62,8 +62,8 @@ class VideoUnmaskEnv(VideoUnmaskSwapEnv):
     def build_scene(self):
         self._build_containers_and_cubes(MAX_CONTAINERS)
 
-    def _place_containers(self, rng, draw_layout=None):
-        feet = place_in_region(rng, self.counts[self.difficulty]["containers"], self._keep_clear())
+    def _place_layout(self, rng, n):
+        feet = place_in_region(rng, n, self._keep_clear())
         self.containers = [f"container_{i}" for i in range(len(feet))]
         for name, fp in zip(self.containers, feet):
             self.place_on_table(name, fp.xy, fp.yaw)

@@ -57,11 +57,14 @@ class VideoUnmaskSwapEnv(ButtonUnmaskSwapEnv):
         n = counts["containers"]
         self.n_swaps = int(rng.integers(counts["swaps"][0], counts["swaps"][1] + 1))
         self.n_picks = int(rng.integers(counts["picks"][0], counts["picks"][1] + 1))
-        self._place_containers(rng, lambda: self._rotated_layout(rng, n))
+        self._place_layout(rng, n)
         self._assign_cubes(rng)
         self.instruction = self.video_instruction()
         self.params = dict(n_containers=n, n_swaps=self.n_swaps, n_picks=self.n_picks,
                            pick_colors=list(self.pick_colors))
+
+    def _place_layout(self, rng, n):
+        self._place_containers(rng, lambda: self._rotated_layout(rng, n))
 
     def _rotated_layout(self, rng, n):
         if n == 4:
