@@ -20,7 +20,7 @@ from transforms3d.quaternions import mat2quat, quat2mat
 
 from ..envs.events import set_actor_pose
 
-from .skills import Grip, Idle, SkillError, SkillLibrary
+from .skills import Grip, Idle, Move, SkillError, SkillLibrary, Until
 from .subgoal import Subgoal
 
 EXECUTORS = ("fast", "motion_planning")
@@ -90,6 +90,18 @@ class Executor:
             if not self.tick(physics=self.physics_when_idle):
                 return
 
+    def wait_until(self, seg: Until) -> bool:
+        """Hold until the lead segments, started now, would end at ``seg.step``."""
+        lead = sum(self.duration(s) for s in seg.lead)
+        while self.task.clock < seg.step - lead:
+            if not self.run_segment(Idle(1)):
+                return False
+        return True
+
+    def duration(self, seg) -> int:
+        """Clock steps a segment takes from the current state."""
+        return seg.steps
+
     def run_segment(self, seg):  # pragma: no cover - interface
         raise NotImplementedError
 
@@ -145,6 +157,8 @@ class FastExecutor(Executor):
 
     def run_segment(self, seg) -> bool:
         task = self.task
+        if isinstance(seg, Until):
+            return self.wait_until(seg)
         if isinstance(seg, Idle):
             for _ in range(seg.steps):
                 self.follow()
@@ -221,7 +235,8 @@ class FastExecutor(Executor):
                            euler2quat(0, 0, yaw))
             task.kinematic_grasp = None
             self.grasp_offset = None
-            if p[2] > rest + 0.01:  # released in the air: let physics drop it
+            if p[2] > rest + 0.01:  # released in the air: open, then let physics drop it
+                self.set_fingers(0.04)
                 self.settle(6)
         self.set_fingers(0.04)
 
@@ -277,11 +292,21 @@ class MotionPlanningExecutor(Executor):
     def reset(self) -> None:
         self.solver = self._make_solver()
 
+    def duration(self, seg) -> int:
+        if not isinstance(seg, Move):
+            return seg.steps
+        import sapien
+
+        plan = self.solver.move_to_pose_with_screw(sapien.Pose(p=seg.pose[:3], q=seg.pose[3:]), dry_run=True)
+        return len(plan["position"]) if plan != -1 else seg.steps
+
     def run_segment(self, seg) -> bool:
         import sapien
 
         s = self.solver
         try:
+            if isinstance(seg, Until):
+                return self.wait_until(seg)
             if isinstance(seg, Idle):
                 for _ in range(seg.steps):
                     self.tick(self.task.hold_action(getattr(s, "gripper_state", None)))

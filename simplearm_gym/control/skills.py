@@ -8,6 +8,7 @@ motion planning and physics).
 """
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 
 import numpy as np
@@ -23,6 +24,10 @@ HOVER = 0.08
 MOVE_TO_Z = 0.10
 STICK_Z = 0.07
 WAIT_STEPS = 10
+MAX_WAIT_STEPS = 400
+BOARD_TOP = 0.05  # BinFill's board: a cube is released over its hole and falls through
+_FOR_STEPS = re.compile(r"\bfor (\d+) steps?\b")
+_AT_STEP = re.compile(r"\bat step (\d+)\b")
 DIRECTIONS = {  # robot-centric: forward = +x, left = +y
     "forward": (1, 0), "backward": (-1, 0), "left": (0, 1), "right": (0, -1),
     "forward_left": (1, 1), "forward_right": (1, -1), "backward_left": (-1, 1), "backward_right": (-1, -1),
@@ -46,6 +51,15 @@ class Grip:
 @dataclass
 class Idle:
     steps: int
+
+
+@dataclass
+class Until:
+    """Hold still until the clock reaches ``step`` minus the time the segments ``lead`` take, so that
+    they end (a press: the cap goes down) at ``step``.  Already too late: go on at once."""
+
+    step: int
+    lead: list
 
 
 class SkillError(RuntimeError):
@@ -136,7 +150,10 @@ class SkillLibrary:
         return [Idle(1)]
 
     def _wait(self, sg, frame):
-        return [Idle(WAIT_STEPS)]
+        """``remain static`` holds for a fixed time; ``remain static for N steps`` for N steps."""
+        m = _FOR_STEPS.search(sg.phrase)
+        steps = min(int(m.group(1)), MAX_WAIT_STEPS) if m else WAIT_STEPS
+        return [Idle(max(1, steps))]
 
     def grasp_yaw(self, obj) -> float:
         q = obj.entity.pose.q[0].cpu().numpy().astype(np.float64)
@@ -181,6 +198,8 @@ class SkillLibrary:
         xy = self.task.position(target.name)[:2] if target.kind != "button" else world[:2]
         q = self.task.tcp_pose()[3:]
         z = self._release_height(held)
+        if target.kind == "board":  # let go just above the board: the cube falls through its hole
+            z += BOARD_TOP + 0.006
         return [Move(pose([xy[0], xy[1], max(z + HOVER, CARRY_Z)], q), 14),
                 Move(pose([xy[0], xy[1], z], q), 8, straight=True), Grip(False, 4),
                 Move(pose([xy[0], xy[1], z + HOVER], q), 8, straight=True)]
@@ -195,22 +214,45 @@ class SkillLibrary:
                 Move(pose([xy[0], xy[1], z + HOVER], tcp[3:]), 8, straight=True)]
 
     def _press(self, sg, frame):
+        """Press the button at the point.  From right above it with the fingers closed (after
+        ``move to the top of the button``) only the push is left.  ``... at step T`` times the push
+        so that the cap goes down at clock step T."""
         if self.task.held_object() is not None:
             raise SkillError("press: the gripper holds an object")
         button, _ = self.resolve(sg.point, frame, ("button",))
         top = self.task.button_cap_top(button.name)
         q = yaw_quat(tcp_yaw(self.task.tcp_pose()[3:]))
-        return [Grip(True, 3), Move(pose(top + [0, 0, HOVER], q), 14),
-                Move(pose(top + [0, 0, -0.010], q), 8, straight=True), Idle(2),
-                Move(pose(top + [0, 0, HOVER], q), 8, straight=True), Grip(False, 2)]
+        tcp = self.task.tcp_pose()
+        script = []
+        if not self._fingers_closed():
+            script.append(Grip(True, 3))
+            script.append(Move(pose(top + [0, 0, HOVER], q), 14))
+        elif np.linalg.norm(tcp[:3] - (top + [0, 0, HOVER])) > 0.005:
+            script.append(Move(pose(top + [0, 0, HOVER], q), 14))
+        push = Move(pose(top + [0, 0, -0.010], q), 8, straight=True)
+        m = _AT_STEP.search(sg.phrase)
+        if m:  # the cap goes down one step before the push ends
+            script.append(Until(int(m.group(1)) + 1, [push]))
+        return script + [push, Idle(2), Move(pose(top + [0, 0, HOVER], q), 8, straight=True), Grip(False, 2)]
+
+    def _fingers_closed(self) -> bool:
+        return not self.task.has_gripper or float(self.task.qpos()[7]) < 0.005
 
     def _move_to(self, sg, frame):
-        self._held("move to")
+        """Carry the held object to the top of a target; with nothing held, bring the closed
+        gripper to hover over it (``move to the top of the button to prepare``)."""
         target, _ = self.resolve(sg.point, frame, ("target", "button", "board", "box"), radius=0.07)
-        xy = self.task.position(target.name)[:2]
         held = self.task.held_object()
-        offset = self.task.tcp_pose()[2] - self.task.position(held.name)[2]
         q = self.task.tcp_pose()[3:]
+        if held is None:
+            if target.kind == "button":
+                top = self.task.button_cap_top(target.name) + [0, 0, HOVER]
+            else:
+                top = np.r_[self.task.position(target.name)[:2], MOVE_TO_Z]
+            q = yaw_quat(tcp_yaw(q))
+            return [Grip(True, 3), Move(pose(top, q), 16), Idle(2)]
+        xy = self.task.position(target.name)[:2]
+        offset = self.task.tcp_pose()[2] - self.task.position(held.name)[2]
         return [Move(pose([xy[0], xy[1], MOVE_TO_Z + offset], q), 16), Idle(4)]
 
     def _stick_move(self, direction: str):

@@ -463,7 +463,7 @@ class SimpleARMTask(BaseEnv):
         return self.plan[self.stage] if self.stage < len(self.plan) else None
 
     def oracle_subgoal(self, frame: dict):
-        from ..control.subgoal import Subgoal  # control depends on envs, not the reverse, at import
+        from ..control.subgoal import POINT_VERBS, Subgoal  # control depends on envs, not the reverse, at import
 
         step = self.current_plan_step()
         if step is None:
@@ -472,6 +472,8 @@ class SimpleARMTask(BaseEnv):
         points = [self.ground_point(n, frame) for n in names]
         if names and all(p is not None for p in points):
             return Subgoal(step.verb, step.phrase, tuple(points))
+        if step.verb in POINT_VERBS:  # what it acts on is off the table for now (it will come back)
+            return Subgoal("wait", "remain static")
         return Subgoal(step.verb, step.name)
 
     def oracle_info(self, frame: dict) -> dict:

@@ -11,7 +11,10 @@ TASK_MODULES = {
     "VideoUnmaskSwap": ("simplearm_gym.envs.permanence.video_unmask_swap", "VideoUnmaskSwapEnv"),
     "ButtonUnmask": ("simplearm_gym.envs.permanence.button_unmask", "ButtonUnmaskEnv"),
     "ButtonUnmaskSwap": ("simplearm_gym.envs.permanence.button_unmask_swap", "ButtonUnmaskSwapEnv"),
+    "BinFill": ("simplearm_gym.envs.counting.bin_fill", "BinFillEnv"),
+    "PickXtimes": ("simplearm_gym.envs.counting.pick_xtimes", "PickXtimesEnv"),
     "SwingXtimes": ("simplearm_gym.envs.counting.swing_xtimes", "SwingXtimesEnv"),
+    "StopCube": ("simplearm_gym.envs.counting.stop_cube", "StopCubeEnv"),
     "PatternLock": ("simplearm_gym.envs.imitation.pattern_lock", "PatternLockEnv"),
 }
 SUITES = {

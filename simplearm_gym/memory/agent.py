@@ -12,7 +12,8 @@ from typing import Callable
 import numpy as np
 
 from ..subgoal import Subgoal
-from .modules import BindingModule, Module, PressModule, RouteModule, SwingModule
+from .modules import BindingModule, DepositModule, Module, PickPlaceModule, PressModule, RouteModule, \
+    SwingModule, VisitModule
 from .perception import Camera, denoise, detect
 from .spec import StateSpec, compile_instruction
 from .stores import EntityStore, ProgressStore, Trace, TrajectoryStore, _plain
@@ -78,9 +79,14 @@ class SimpleARMMemory:
                 continue
             if c.event == "button_press":
                 mods.append(PressModule(self.ctx, c, next_stage=binding.pick_subgoal if binding else None))
-            elif c.event == "swing":
+            elif c.event in ("swing", "pick_place"):
                 color = next((r.colors[0] for r in spec.relations if r.colors), None)
-                mods.append(SwingModule(self.ctx, c, color))
+                cls = SwingModule if c.event == "swing" else PickPlaceModule
+                mods.append(cls(self.ctx, c, color))
+            elif c.event == "deposit":
+                mods.append(DepositModule(self.ctx, c))
+            elif c.event == "visit":
+                mods.append(VisitModule(self.ctx, c))
         if binding is not None:
             mods.append(binding)
         for p in spec.procedures:

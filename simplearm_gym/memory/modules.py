@@ -376,6 +376,334 @@ class SwingModule(Module):
         return {"swings": self.swings, "visits": list(self.visits), "target": self.target}
 
 
+# ------------------------------------------------------------------------------------------ grip events
+class GripWatch:
+    """Grasps and releases seen in proprioception: the gripper closing on something (its opening
+    comes to rest at an object's width) and opening again, with the hand's place at each."""
+
+    def __init__(self):
+        self.was_holding = False
+        self.events: list[tuple[str, int, np.ndarray]] = []  # (grasp | release, clock step, ee xyz)
+
+    def update(self, frame) -> str | None:
+        now = holding(frame)
+        event = None
+        if now != self.was_holding:
+            event = "grasp" if now else "release"
+            self.events.append((event, int(frame.get("elapsed_steps", -1)), ee(frame)))
+        self.was_holding = now
+        return event
+
+
+def button_press(ctx, buttons: list, view, phrase: str = "press the button at <>") -> Subgoal | None:
+    """A press of the first known button, grounded in the current view (else its remembered place)."""
+    if not buttons:
+        ctx.trace.log("abstain", module="count", reason="no button seen yet")
+        return None
+    blob = nearest(view, buttons[0], "button", 0.04)
+    px = blob.pixel if blob is not None else ctx.camera.project(np.r_[buttons[0], 0.03])
+    return Subgoal("press", phrase, (px,))
+
+
+def remember_buttons(buttons: list, blobs) -> None:
+    for b in blobs:
+        if b.kind == "button" and b.area >= 40 and all(np.linalg.norm(b.position[:2] - k) > 0.04 for k in buttons):
+            buttons.append(b.position[:2].copy())
+
+
+# ------------------------------------------------------------------------------------------ pick and place
+class PickPlaceModule(Module):
+    """How many pick-and-place cycles are done: a cycle counts when the hand lets go low over the
+    target (proprioception) and (gate) the cube, where it can be seen, lies on the target."""
+
+    name = "count"
+    kinds = ("cube", "target", "button")
+
+    def __init__(self, ctx, counter, color):
+        super().__init__(ctx)
+        self.target = counter.target or 1
+        self.color = color
+        self.goal: np.ndarray | None = None  # the target's place (world xy)
+        self.buttons: list[np.ndarray] = []
+        self.grip = GripWatch()
+        self.pending: np.ndarray | None = None  # a release over the target, waiting for a look
+
+    def frame(self, frame, blobs):
+        remember_buttons(self.buttons, blobs)
+        targets = sorted((b for b in blobs if b.kind == "target" and b.area >= 30), key=lambda b: -b.area)
+        if self.goal is None and targets:
+            self.goal = targets[0].position[:2].copy()
+            self.ctx.entities.write("target:0", "target", gate=True, evidence="flat disc", status=VERIFIED,
+                                    position=targets[0].position)
+        cubes = [b for b in blobs if b.kind == "cube" and (self.color is None or b.color == self.color)]
+        if self.grip.update(frame) == "release" and self.goal is not None:
+            hand = ee(frame)
+            over = float(np.linalg.norm(hand[:2] - self.goal)) < 0.05 and hand[2] < 0.12
+            self.pending = hand if over else None
+            if not over:
+                self.ctx.trace.log("write_rejected", store="progress", counter="pick_place",
+                                   evidence=f"let go {np.linalg.norm(hand[:2] - self.goal):.3f} m from the target")
+        elif self.pending is not None and not self.grip.was_holding:
+            on = [b for b in cubes if np.linalg.norm(b.position[:2] - self.goal) < 0.05]
+            off = [b for b in cubes if np.linalg.norm(b.position[:2] - self.goal) >= 0.05]
+            if on or not off or "gates" in self.ctx.disabled:
+                self.ctx.progress.add("pick_place", gate=True, evidence="let go over the target" +
+                                      (" and the cube lies on it" if on else " (the cube hidden by the hand)"))
+            else:
+                self.ctx.progress.add("pick_place", gate=False, evidence="the cube lies off the target")
+            self.pending = None
+
+    @property
+    def done(self) -> int:
+        return self.ctx.progress.count("pick_place")
+
+    def wants(self, proposal):
+        return proposal.verb in ("pick", "press", "wait")
+
+    def read(self, proposal, view):
+        if holding(self.ctx.current):
+            return None
+        if self.done >= self.target:
+            if proposal.verb == "press":
+                return proposal
+            return button_press(self.ctx, self.buttons, view, "press the button at <> to stop")
+        k = ORD[min(self.done + 1, 10)]
+        color = f"{self.color} " if self.color else ""
+        phrase = f"pick up the {color}cube at <> for the {k} time"
+        if proposal.verb == "pick" and proposal.point:
+            return Subgoal("pick", phrase, proposal.points)
+        cubes = [b for b in view if b.kind == "cube" and (self.color is None or b.color == self.color)]
+        if not cubes:
+            self.ctx.trace.log("abstain", module=self.name, reason="the cube is not in view")
+            return None
+        return Subgoal("pick", phrase, (cubes[0].pixel,))
+
+    def state(self):
+        return {"placements": self.done, "target": self.target}
+
+
+# ------------------------------------------------------------------------------------------ deposits
+class DepositModule(Module):
+    """The tally per colour of cubes put into the bin: a deposit counts when the hand lets go of a cube
+    of a colour seen in its grasp and (gate) no cube of that colour lies there afterwards (what goes
+    into the bin leaves the table)."""
+
+    name = "count"
+    kinds = ("cube", "button")
+
+    def __init__(self, ctx, counter):
+        super().__init__(ctx)
+        self.quota = dict(counter.per_color) or {}
+        self.buttons: list[np.ndarray] = []
+        self.grip = GripWatch()
+        self.held_color: str | None = None
+        self.pending: tuple[str, np.ndarray] | None = None
+        self.recent: list = []  # blobs of the last frame
+
+    def frame(self, frame, blobs):
+        remember_buttons(self.buttons, blobs)
+        cubes = [b for b in blobs if b.kind == "cube"]
+        event = self.grip.update(frame)
+        hand = ee(frame)
+        if event == "grasp":
+            near = min(cubes, key=lambda b: np.linalg.norm(b.position - hand), default=None)
+            before = min((b for b in self.recent if b.kind == "cube"),
+                         key=lambda b: np.linalg.norm(b.position[:2] - hand[:2]), default=None)
+            pick = near if near is not None and np.linalg.norm(near.position - hand) < 0.04 else before
+            self.held_color = pick.color if pick is not None else None
+        elif event == "release":
+            self.pending = (self.held_color, hand) if self.held_color else None
+            self.held_color = None
+        elif self.pending is not None and not self.grip.was_holding and hand[2] > self.pending[1][2] + 0.02:
+            color, at = self.pending
+            left = [b for b in cubes if b.color == color and np.linalg.norm(b.position[:2] - at[:2]) < 0.06]
+            self.ctx.progress.add(f"deposit_{color}", gate=not left or "gates" in self.ctx.disabled,
+                                  evidence=f"let go of a {color} cube" +
+                                  (" and it is gone from the table" if not left else ", and it still lies there"),
+                                  value=at[:2])
+            self.pending = None
+        self.recent = blobs
+
+    def tally(self) -> dict:
+        return {c: self.ctx.progress.count(f"deposit_{c}") for c in self.quota}
+
+    def needed(self) -> list[str]:
+        return [c for c, n in self.quota.items() if self.ctx.progress.count(f"deposit_{c}") < n]
+
+    def wants(self, proposal):
+        return proposal.verb in ("pick", "press", "wait")
+
+    def read(self, proposal, view):
+        if holding(self.ctx.current):
+            return None
+        needed = self.needed()
+        if not needed:
+            return proposal if proposal.verb == "press" else button_press(self.ctx, self.buttons, view)
+        asked = re.search(r"\b(red|green|blue) cube", proposal.phrase)
+        cubes = [b for b in view if b.kind == "cube" and b.color in needed]
+        if proposal.verb == "pick" and proposal.point and asked and asked.group(1) in needed:
+            fits = [b for b in cubes if b.color == asked.group(1) and
+                    np.hypot(b.pixel[0] - proposal.point[0], b.pixel[1] - proposal.point[1]) < 12]
+            if fits:
+                cubes = fits
+        if not cubes:  # what is still owed is not on the table (yet): cubes may appear later
+            return Subgoal("wait", "remain static")
+        pick = cubes[0]
+        k = ORD[min(self.ctx.progress.count(f"deposit_{pick.color}") + 1, 10)]
+        return Subgoal("pick", f"pick up the {k} {pick.color} cube at <>", (pick.pixel,))
+
+    def state(self):
+        return {"tally": self.tally(), "quota": dict(self.quota)}
+
+
+# ------------------------------------------------------------------------------------------ visits
+class VisitModule(Module):
+    """Visits of a moving object to the target, and when the next one comes.
+
+    The mover is the low object, of any colour, that leaves where it was first seen; the low objects
+    that stay put are buttons.  A visit is a crossing of the target, timed by interpolating between
+    the frames either side of it.  A back-and-forth motion is symmetric about each turn-around, so the
+    next visit comes as long after the turn as the last one came before it; once two visits are
+    seen, their spacing gives the period directly."""
+
+    name = "count"
+    kinds = ("block", "target")
+    HORIZON = 40  # time the press once the visit is at most this many steps away
+    SETTLE = 8  # steps after the first frame by which the mover has left its place
+
+    def __init__(self, ctx, counter):
+        super().__init__(ctx)
+        self.target = counter.target or 1
+        self.goal: np.ndarray | None = None
+        self.first: tuple[int, list] | None = None  # (step, block places) of the first frame
+        self.statics: list[np.ndarray] | None = None
+        self.samples: list[tuple[int, np.ndarray]] = []  # (step, xy) of the mover
+        self.crossings: list[float] = []
+        self.turns: list[float] = []
+        self.start_turn: float | None = None
+        self.now = 0  # the step of the latest frame (observations carry no clock)
+
+    def frame(self, frame, blobs):
+        t = self.now = int(frame.get("elapsed_steps", 0))
+        if self.goal is None:
+            targets = sorted((b for b in blobs if b.kind == "target" and b.area >= 30), key=lambda b: -b.area)
+            if targets:
+                self.goal = targets[0].position[:2].copy()
+                self.ctx.entities.write("target:0", "target", gate=True, evidence="flat disc", status=VERIFIED,
+                                        position=targets[0].position)
+        blocks = [b.position[:2] for b in blobs if b.kind == "block"]
+        if self.first is None:
+            self.first = (t, blocks)
+            return
+        if self.statics is None:
+            if t - self.first[0] < self.SETTLE:
+                return
+            self.statics = [p for p in self.first[1] if any(np.linalg.norm(p - q) < 0.006 for q in blocks)]
+            for i, p in enumerate(self.statics):
+                self.ctx.entities.write(f"button:{i}", "static", gate=True, evidence="low object that stays put",
+                                        status=VERIFIED, position=np.r_[p, 0.03])
+        movers = [q for q in blocks if all(np.linalg.norm(q - p) > 0.025 for p in self.statics)]
+        if self.goal is None or not movers:
+            return
+        if self.samples:  # the one nearest to where the mover was: one object moves
+            last = self.samples[-1][1]
+            xy = min(movers, key=lambda q: np.linalg.norm(q - last))
+        else:
+            xy = max(movers, key=lambda q: np.linalg.norm(q - self.goal))
+        self.samples.append((t, xy))
+        self._update()
+
+    def _axis(self) -> np.ndarray | None:
+        pts = np.array([p for _, p in self.samples])
+        if len(pts) < 3 or np.ptp(pts, axis=0).max() < 0.05:
+            return None
+        _, _, vt = np.linalg.svd(pts - pts.mean(axis=0))
+        return vt[0]
+
+    def _update(self):
+        axis = self._axis()
+        if axis is None:
+            return
+        ts = [t for t, _ in self.samples]
+        s = [float((p - self.goal) @ axis) for _, p in self.samples]
+        i = len(s) - 1
+        if i >= 1 and s[i - 1] * s[i] < 0 and abs(s[i - 1]) < 0.2 and abs(s[i]) < 0.2:
+            tc = ts[i - 1] + (ts[i] - ts[i - 1]) * abs(s[i - 1]) / (abs(s[i - 1]) + abs(s[i]))
+            if not self.crossings or tc - self.crossings[-1] > 8:
+                self.ctx.progress.add("visit", gate=True, evidence=f"crossed the target at step {tc:.1f}", value=tc)
+                self.crossings.append(tc)
+        if i >= 2 and abs(s[i - 1]) > 0.12 and abs(s[i - 1]) >= abs(s[i - 2]) and abs(s[i - 1]) > abs(s[i]):
+            tv = _vertex(ts[i - 2:i + 1], [abs(v) for v in s[i - 2:i + 1]])
+            if tv is not None and (not self.turns or tv - self.turns[-1] > 8):
+                self.turns.append(tv)
+                self.ctx.trace.log("write", store="progress", counter="turn", value=round(tv, 1),
+                                   evidence="farthest from the target")
+        if self.start_turn is None and len(s) >= 2 and abs(s[0]) > 0.2 and abs(s[0]) >= abs(s[1]) \
+                and abs(s[0]) - abs(s[1]) < 0.01 * (ts[1] - ts[0]):
+            self.start_turn = float(self.first[0])  # it set off from rest at the first frame
+
+    def predict(self) -> float | None:
+        """The step of visit number ``target``, or None (not enough seen yet, or already past)."""
+        n, k = len(self.crossings), self.target
+        if n >= k:
+            return None
+        last = self.crossings[-1] if n else None
+        if n >= 2:
+            half = float(np.mean(np.diff(self.crossings)))
+        elif n == 1 and self.turns and self.turns[-1] > last:
+            half = 2 * (self.turns[-1] - last)
+        elif n == 1 and self.start_turn is not None:
+            half = 2 * (last - self.start_turn)
+        else:
+            return None
+        nxt = 2 * self.turns[-1] - last if self.turns and self.turns[-1] > last else last + half
+        return nxt + (k - n - 1) * half
+
+    def wants(self, proposal):
+        return proposal.verb in ("press", "wait")
+
+    def read(self, proposal, view):
+        now = self.now
+        when = self.predict()
+        if when is None:
+            if len(self.crossings) >= self.target:
+                self.ctx.trace.log("abstain", module=self.name, reason="the visit asked for has passed")
+                return None
+            return Subgoal("wait", "remain static")
+        if when - now > self.HORIZON:
+            return Subgoal("wait", "remain static")
+        if proposal.verb == "press" and proposal.point:
+            point = proposal.point
+        elif self.statics:
+            blob = nearest(view, self.statics[0], "block", 0.03)
+            point = blob.pixel if blob is not None else self.ctx.camera.project(np.r_[self.statics[0], 0.03])
+        else:
+            self.ctx.trace.log("abstain", module=self.name, reason="no button located")
+            return None
+        return Subgoal("press", f"press the button at <> to stop the cube on the target at step {int(round(when))}",
+                       (point,))
+
+    def state(self):
+        when = self.predict()
+        return {"visits": len(self.crossings), "target": self.target,
+                "next_visit_step": None if when is None else round(when, 1),
+                "crossings": [round(c, 1) for c in self.crossings]}
+
+
+def _vertex(ts, vs) -> float | None:
+    """Time of the extremum of the parabola through three samples."""
+    (t0, t1, t2), (v0, v1, v2) = ts, vs
+    A = np.array([[t0 * t0, t0, 1], [t1 * t1, t1, 1], [t2 * t2, t2, 1]], dtype=np.float64)
+    try:
+        a, b, _ = np.linalg.solve(A, np.array([v0, v1, v2], dtype=np.float64))
+    except np.linalg.LinAlgError:
+        return None
+    if a >= 0:
+        return None
+    tv = -b / (2 * a)
+    return float(tv) if t0 <= tv <= t2 else None
+
+
 # ------------------------------------------------------------------------------------------ routes
 class RouteModule(Module):
     """The route of moves the demonstration traced, read from the order in which targets flashed, and

@@ -15,6 +15,7 @@ import numpy as np
 #: Calibrated predicates: (hue centre, hue half-width, min saturation, min value).
 CUBE_COLORS = {"red": (0, 6, 190, 90), "green": (60, 10, 190, 90), "blue": (120, 10, 190, 90)}
 FLASH_RED = (0, 6, 120, 120)
+TARGET_PURPLE = (141, 8, 100, 80)  # the rings of a purple target render at H 141-142, S ~153
 #: A lit target's disc covers 50-140 px in the front view near the camera but far fewer at the far
 #: edge of the table, so the area floor is low; memory confirms a flash on the next frame instead.
 FLASH_MIN_AREA = 16
@@ -24,7 +25,8 @@ TABLE_HUE = (6, 16)
 #: Heights (metres above the table) that separate the kinds of objects.
 FLAT_MAX = 0.012  # targets, flashes and highlight discs lie flat
 CUBE_HEIGHT = (0.008, 0.06)
-CONTAINER_HEIGHT = (0.042, 0.09)  # the container's roof and handle; a button's cap tops out at 0.033
+CONTAINER_HEIGHT = (0.042, 0.09)
+BLOCK_HEIGHT = (0.012, 0.05)  # anything low that stands off the table, whatever its colour  # the container's roof and handle; a button's cap tops out at 0.033
 #: The workspace on the table (world x, y ranges); the robot's base and the far table lie outside.
 WORKSPACE = ((-0.36, 0.32), (-0.36, 0.36))
 
@@ -173,14 +175,16 @@ def detect(rgb: np.ndarray, depth: np.ndarray, camera: Camera, kinds=("cube", "c
     * ``cube``: saturated red/green/blue pixels standing off the table;
     * ``flash``: saturated red pixels lying flat (a flashing target's rings), away from red cubes;
     * ``container``: unsaturated pixels 4-9 cm above the table;
-    * ``target``: unsaturated flat discs on the table;
-    * ``button``: unsaturated caps 1.2-4 cm high, apart from any container.
+    * ``target``: flat discs on the table, grey or purple (with their white rings);
+    * ``button``: unsaturated caps 1.2-4 cm high, apart from any container;
+    * ``block``: anything 1.2-5 cm high, of any colour (a button, a cube of an unknown colour).
 
-    ``exclude`` is a world xyz (the gripper, from proprioception): nothing within 6 cm of it
-    horizontally and above 2 cm is proposed, so that the robot's own fingers are not taken for objects.
+    ``exclude`` is a world xyz (the gripper, from proprioception): no grey object within 6 cm of it
+    horizontally and above 2 cm is proposed, so that the robot's own fingers are not taken for objects
+    (saturated cubes are proposed wherever they are, in the gripper too).
     """
     hsv = hsv_of(rgb)
-    height = camera.heights(depth)
+    height = raw_height = camera.heights(depth)
     if exclude is not None and exclude[2] < 0.2:
         gripper = camera.project(exclude)
         if gripper is not None:
@@ -192,7 +196,8 @@ def detect(rgb: np.ndarray, depth: np.ndarray, camera: Camera, kinds=("cube", "c
     cubes: list[Blob] = []
     if "cube" in kinds or "flash" in kinds:
         for color, spec in CUBE_COLORS.items():
-            m = hue_mask(hsv, spec) & (height > CUBE_HEIGHT[0]) & (height < CUBE_HEIGHT[1])
+            # saturated colours are never the robot's grey fingers: no exclusion (a held cube is seen)
+            m = hue_mask(hsv, spec) & (raw_height > CUBE_HEIGHT[0]) & (raw_height < CUBE_HEIGHT[1])
             cubes += _blobs("cube", color, m, camera, depth, hsv, min_area)
     if "cube" in kinds:
         out += cubes
@@ -218,8 +223,16 @@ def detect(rgb: np.ndarray, depth: np.ndarray, camera: Camera, kinds=("cube", "c
         m = grey & (height > 0.012) & (height < 0.04) & ~near_cont
         m = cv2.morphologyEx(m.astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8)) > 0
         out += _blobs("button", None, m, camera, depth, hsv, 2 * min_area)
+    if "block" in kinds:
+        m = (height > BLOCK_HEIGHT[0]) & (height < BLOCK_HEIGHT[1])
+        m = cv2.morphologyEx(m.astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8)) > 0
+        out += _blobs("block", None, m, camera, depth, hsv, 2 * min_area)
     if "target" in kinds:
-        m = grey & (height <= FLAT_MAX) & (height > -0.01)
+        flat = (height <= FLAT_MAX) & (height > -0.01)
+        m = grey & flat
+        purple = hue_mask(hsv, TARGET_PURPLE) & flat
+        if purple.any():  # purple and white rings into one disc
+            m |= cv2.morphologyEx(purple.astype(np.uint8), cv2.MORPH_CLOSE, np.ones((5, 5), np.uint8)) > 0
         m = cv2.morphologyEx(m.astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8)) > 0
         out += _blobs("target", None, m, camera, depth, hsv, 2 * min_area)
     return out
