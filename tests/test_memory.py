@@ -59,7 +59,8 @@ def run(env, **reset):
 
 
 @pytest.mark.parametrize("task,episode", [("ButtonUnmaskSwap", 3), ("SwingXtimes", 3), ("PatternLock", 3),
-                                          ("VideoUnmask", 3), ("VideoUnmaskSwap", 3), ("ButtonUnmask", 7)])
+                                          ("VideoUnmask", 3), ("VideoUnmaskSwap", 3), ("ButtonUnmask", 7),
+                                          ("PickXtimes", 3), ("BinFill", 7), ("StopCube", 3)])
 def test_memory_solves_a_hard_episode_without_the_oracle(env_factory, task, episode):
     base = env_factory(task, composer="current_view", split="val")
     hidden = HideOracle(base)
@@ -78,6 +79,14 @@ def test_memory_solves_a_hard_episode_without_the_oracle(env_factory, task, epis
         assert state["picks_done"] == params["n_picks"] and all(v is not None for v in state["binding"].values())
     elif task == "SwingXtimes":
         assert state["swings"] == params["n_swings"]
+    elif task == "PickXtimes":
+        assert state["placements"] == params["n_repeats"]
+    elif task == "BinFill":  # the tally is earned in the agent's own frames, cubes appearing or not
+        assert state["tally"] == params["quota"] and oracle["tally"] == {**oracle["tally"], **params["quota"]}
+    elif task == "StopCube":  # k-1 visits counted when the press was timed, and timed from them
+        timed = [r for r in records if "at step" in r["subgoal"]][0]
+        assert timed["state"]["visits"] == params["stop_visit"] - 1
+        assert abs(timed["state"]["next_visit_step"] - params["visit_step"]) <= params["move_interval"] / 15
     else:
         assert state["route"] == params["moves"]
 

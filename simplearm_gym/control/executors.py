@@ -24,6 +24,7 @@ from .skills import Grip, Idle, Move, SkillError, SkillLibrary, Until
 from .subgoal import Subgoal
 
 EXECUTORS = ("fast", "motion_planning")
+PHYSICS_LAG = 2  # control steps by which the simulated arm trails its joint targets
 
 
 def _smooth(a: float) -> float:
@@ -99,7 +100,12 @@ class Executor:
         return True
 
     def duration(self, seg) -> int:
-        """Clock steps a segment takes from the current state."""
+        """Clock steps a segment takes from the current state (to its ``event_z``, if it has one)."""
+        if isinstance(seg, Move) and seg.event_z is not None:
+            z0, z1 = self.task.tcp_pose()[2], seg.pose[2]
+            for i in range(1, seg.steps + 1):
+                if z0 + _smooth(i / seg.steps) * (z1 - z0) < seg.event_z:
+                    return i
         return seg.steps
 
     def run_segment(self, seg):  # pragma: no cover - interface
@@ -298,7 +304,18 @@ class MotionPlanningExecutor(Executor):
         import sapien
 
         plan = self.solver.move_to_pose_with_screw(sapien.Pose(p=seg.pose[:3], q=seg.pose[3:]), dry_run=True)
-        return len(plan["position"]) if plan != -1 else seg.steps
+        if plan == -1:
+            return seg.steps
+        if seg.event_z is None:
+            return len(plan["position"])
+        planner = self.solver.planner  # forward kinematics of the planned joint path
+        rest = self.task.qpos()[len(plan["position"][0]):]
+        base_z = float(self.task.agent.robot.pose.p[0, 2])
+        for i, q in enumerate(plan["position"]):
+            planner.pinocchio_model.compute_forward_kinematics(np.concatenate([q, rest]))
+            if planner.pinocchio_model.get_link_pose(planner.move_group_link_id)[2] + base_z < seg.event_z:
+                return i + 1 + PHYSICS_LAG
+        return len(plan["position"])
 
     def run_segment(self, seg) -> bool:
         import sapien

@@ -39,6 +39,7 @@ class Move:
     pose: np.ndarray  # [x, y, z, qw, qx, qy, qz] of the TCP in the world
     steps: int  # nominal duration (clock steps) for the kinematic executor
     straight: bool = False  # follow a straight Cartesian line
+    event_z: float | None = None  # a timed move's moment: when the TCP comes below this height
 
 
 @dataclass
@@ -56,7 +57,8 @@ class Idle:
 @dataclass
 class Until:
     """Hold still until the clock reaches ``step`` minus the time the segments ``lead`` take, so that
-    they end (a press: the cap goes down) at ``step``.  Already too late: go on at once."""
+    their moment (the end, or a move's ``event_z``: a press's cap going down) falls at ``step``.
+    Already too late: go on at once."""
 
     step: int
     lead: list
@@ -229,10 +231,11 @@ class SkillLibrary:
             script.append(Move(pose(top + [0, 0, HOVER], q), 14))
         elif np.linalg.norm(tcp[:3] - (top + [0, 0, HOVER])) > 0.005:
             script.append(Move(pose(top + [0, 0, HOVER], q), 14))
-        push = Move(pose(top + [0, 0, -0.010], q), 8, straight=True)
+        # the cap counts as pressed 5 mm down: that is the moment a timed press aims at
+        push = Move(pose(top + [0, 0, -0.010], q), 8, straight=True, event_z=top[2] - 0.006)
         m = _AT_STEP.search(sg.phrase)
-        if m:  # the cap goes down one step before the push ends
-            script.append(Until(int(m.group(1)) + 1, [push]))
+        if m:
+            script.append(Until(int(m.group(1)), [push]))
         return script + [push, Idle(2), Move(pose(top + [0, 0, HOVER], q), 8, straight=True), Grip(False, 2)]
 
     def _fingers_closed(self) -> bool:

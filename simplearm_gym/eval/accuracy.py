@@ -7,6 +7,7 @@ how many repetitions are done, the next move of the route).  Each comparator ret
 """
 from __future__ import annotations
 
+import re
 from typing import Callable
 
 import numpy as np
@@ -66,6 +67,33 @@ def _pattern_lock(record: dict, state: dict, oracle: dict):
     if "route" not in state or oracle["route_index"] >= len(oracle["moves"]):
         return None
     return list(state["route"]) == list(oracle["moves"]) and state["route_index"] == oracle["route_index"]
+
+
+@comparator("PickXtimes")
+def _pick_xtimes(record: dict, state: dict, oracle: dict):
+    """At a pick or a press with a free gripper: the cycles counted are the cycles done."""
+    if "placements" not in state or oracle["subgoal_verb"] not in ("pick", "press"):
+        return None
+    return state["placements"] == oracle["placements_done"]
+
+
+@comparator("BinFill")
+def _bin_fill(record: dict, state: dict, oracle: dict):
+    """At a pick or the press: the tally per colour is the bin's."""
+    if "tally" not in state or oracle["subgoal_verb"] not in ("pick", "press", "wait"):
+        return None
+    return all(state["tally"].get(c, 0) == oracle["tally"].get(c, 0) for c in set(state["tally"]) | set(oracle["quota"]))
+
+
+@comparator("StopCube")
+def _stop_cube(record: dict, state: dict, oracle: dict):
+    """At the timed press: the visits counted are the visits made, and the press is timed inside the
+    window of the visit asked for."""
+    m = re.search(r"at step (\d+)", record["subgoal"])
+    if "visits" not in state or not record["subgoal"].startswith("press") or not m:
+        return None
+    lo, hi = oracle["press_window"]
+    return state["visits"] == oracle["visits_done"] and lo <= int(m.group(1)) <= hi
 
 
 def score_read(task: str, memory_info: dict, oracle: dict) -> bool | None:

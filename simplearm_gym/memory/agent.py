@@ -167,8 +167,10 @@ def memory_vector(memory: "SimpleARMMemory", record: dict) -> np.ndarray:
     fam = memory.spec.family if memory.spec.family in FAMILIES else ""
     v[FAMILIES.index(fam)] = 1.0
     st = record.get("state") or memory.state()
-    count = st.get("swings", st.get("buttons_pressed"))
+    count = next((st[k] for k in ("swings", "placements", "visits", "buttons_pressed") if k in st), None)
     target = st.get("target")
+    if "tally" in st:
+        count, target = sum(st["tally"].values()), sum(st["quota"].values())
     if count is not None and target:
         v[14] = min(1.0, count / target)
         v[15] = float(count >= target)
