@@ -24,6 +24,7 @@ from .skills import Grip, Idle, Move, SkillError, SkillLibrary, Until
 from .subgoal import Subgoal
 
 EXECUTORS = ("fast", "motion_planning")
+DROP_STEPS = 4  # a cube let go in the air reaches the table in this many steps (fast executor)
 PHYSICS_LAG = 2  # control steps by which the simulated arm trails its joint targets
 
 
@@ -116,7 +117,7 @@ class Executor:
 
 
 class FastExecutor(Executor):
-    """Kinematic arm, gripper and grasped object; keyframes only; a few settling physics steps."""
+    """Kinematic arm, gripper and grasped object; keyframes only; no physics."""
 
     name = "fast"
     physics_when_idle = False
@@ -237,19 +238,18 @@ class FastExecutor(Executor):
             p = task.position(obj.name)
             yaw = quat2euler(obj.entity.pose.q[0].cpu().numpy().astype(np.float64), "sxyz")[2]
             rest = obj.rest_z if obj.rest_z is not None else obj.half_size
-            set_actor_pose(obj.entity, [p[0], p[1], max(rest, p[2]) if p[2] > rest + 0.01 else rest],
-                           euler2quat(0, 0, yaw))
+            q = euler2quat(0, 0, yaw)
             task.kinematic_grasp = None
             self.grasp_offset = None
-            if p[2] > rest + 0.01:  # released in the air: open, then let physics drop it
-                self.set_fingers(0.04)
-                self.settle(6)
+            self.set_fingers(0.04)
+            if p[2] > rest + 0.01:  # let go in the air (over the bin's hole): it falls straight down
+                for i in range(1, DROP_STEPS + 1):
+                    set_actor_pose(obj.entity, [p[0], p[1], p[2] - (p[2] - rest) * (i / DROP_STEPS) ** 2], q)
+                    if not self.tick(physics=False):
+                        return
+            else:
+                set_actor_pose(obj.entity, [p[0], p[1], rest], q)
         self.set_fingers(0.04)
-
-    def settle(self, steps: int = 2) -> None:
-        for _ in range(steps):
-            if not self.tick(physics=True):
-                return
 
 
 class _PlannerEnvProxy:

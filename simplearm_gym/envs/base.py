@@ -17,6 +17,7 @@ demonstration played at reset advances it too.  Executors drive the clock throug
 """
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
@@ -482,6 +483,6 @@ class SimpleARMTask(BaseEnv):
         info = {"subgoal": sg.text(), "subgoal_verb": sg.verb, "subgoal_points": [list(p) for p in sg.points],
                 "simple_subgoal": step.name if step else "All tasks completed",
                 "stage": self.stage, "plan": [s.name for s in self.plan], "clock": self.clock,
-                "fail_reason": self.fail_reason, "params": dict(self.params)}
+                "fail_reason": self.fail_reason, "params": copy.deepcopy(self.params)}
         info.update(self.oracle_state())
         return info
