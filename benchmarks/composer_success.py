@@ -81,9 +81,29 @@ def row_key(r: dict) -> tuple:
 _ENVS: dict = {}
 
 
+def expand_tasks(names):
+    """Task names, with suite names and 'all' expanded to the implemented tasks they hold."""
+    from simplearm_gym.envs.registration import SUITES, TASK_MODULES
+
+    out = []
+    for name in names:
+        if name == "all":
+            group = list(TASK_MODULES)
+        elif name in SUITES:
+            group = [t for t in SUITES[name] if t in TASK_MODULES]
+        elif name in TASK_MODULES:
+            group = [name]
+        else:
+            raise SystemExit(f"--tasks: {name!r} is not an implemented task or a suite; accepted: 'all', "
+                             f"{', '.join(SUITES)}, {', '.join(TASK_MODULES)}")
+        out += [t for t in group if t not in out]
+    return out
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--tasks", nargs="+", default=["ButtonUnmaskSwap", "SwingXtimes", "PatternLock"])
+    ap.add_argument("--tasks", nargs="+", default=["ButtonUnmaskSwap", "SwingXtimes", "PatternLock"],
+                    help="task names, suite names (Counting, Permanence, Reference, Imitation) or 'all'")
     ap.add_argument("--composers", nargs="+", default=["oracle", "current_view"],
                     help="oracle, current_view, memory, memory-no-<mechanism>, memory-always")
     ap.add_argument("--executor", default="fast", choices=["fast", "motion_planning"])
@@ -94,6 +114,7 @@ def main():
     ap.add_argument("--noise", nargs="+", default=["clean"], help="clean, gauss<sigma>, bright<+-percent>")
     ap.add_argument("--out", default=None)
     a = ap.parse_args()
+    a.tasks = expand_tasks(a.tasks)
     episodes = range(a.first_episode, a.first_episode + a.episodes)
     # episode-major order, so that a run stopped early has covered every configuration evenly
     jobs = [(t, c, a.executor, a.split, k, n) for k in episodes for n in a.noise for t in a.tasks for c in a.composers]

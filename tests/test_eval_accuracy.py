@@ -29,6 +29,26 @@ def test_binding_is_scored_for_the_colour_due_now():
     assert score_read("ButtonUnmaskSwap", not_decisive, BUS_ORACLE) is None
 
 
+def test_counting_comparators_score_tally_cycles_and_timing():
+    cycles = {"read": True, "subgoal": "pick up the red cube at <1, 2> for the third time",
+              "state": {"placements": 2, "target": 4}}
+    assert score_read("PickXtimes", cycles, {"subgoal_verb": "pick", "placements_done": 2}) is True
+    assert score_read("PickXtimes", cycles, {"subgoal_verb": "press", "placements_done": 3}) is False
+    assert score_read("PickXtimes", cycles, {"subgoal_verb": "place", "placements_done": 2}) is None
+    tally = {"read": True, "subgoal": "pick up the second red cube at <1, 2>",
+             "state": {"tally": {"red": 1, "blue": 0}, "quota": {"red": 2, "blue": 1}}}
+    bin_oracle = {"subgoal_verb": "pick", "tally": {"red": 1, "blue": 0, "green": 0}, "quota": {"red": 2, "blue": 1}}
+    assert score_read("BinFill", tally, bin_oracle) is True
+    assert score_read("BinFill", tally, {**bin_oracle, "tally": {"red": 1, "blue": 1, "green": 0}}) is False
+    timed = {"read": True, "subgoal": "press the button at <60, 90> to stop the cube on the target at step 180",
+             "state": {"visits": 1, "target": 2, "next_visit_step": 180.4}}
+    stop = {"visits_done": 1, "press_window": [172.0, 188.0]}
+    assert score_read("StopCube", timed, stop) is True
+    assert score_read("StopCube", {**timed, "subgoal": timed["subgoal"].replace("180", "190")}, stop) is False
+    assert score_read("StopCube", timed, {**stop, "visits_done": 2}) is False
+    assert score_read("StopCube", {**timed, "subgoal": "remain static"}, stop) is None
+
+
 def test_count_and_route_comparators():
     swing = {"read": True, "subgoal": "x", "state": {"swings": 2, "visits": ["right", "left"] * 2}}
     oracle = {"subgoal_verb": "move_to", "swings_done": 2, "zone_entries": 4}

@@ -454,7 +454,7 @@ class PickPlaceModule(Module):
             self.pending = None
 
     @property
-    def done(self) -> int:
+    def cycles(self) -> int:
         return self.ctx.progress.count("pick_place")
 
     def wants(self, proposal):
@@ -463,11 +463,11 @@ class PickPlaceModule(Module):
     def read(self, proposal, view):
         if holding(self.ctx.current):
             return None
-        if self.done >= self.target:
+        if self.cycles >= self.target:
             if proposal.verb == "press":
                 return proposal
             return button_press(self.ctx, self.buttons, view, "press the button at <> to stop")
-        k = ORD[min(self.done + 1, 10)]
+        k = ORD[min(self.cycles + 1, 10)]
         color = f"{self.color} " if self.color else ""
         phrase = f"pick up the {color}cube at <> for the {k} time"
         if proposal.verb == "pick" and proposal.point:
@@ -479,7 +479,7 @@ class PickPlaceModule(Module):
         return Subgoal("pick", phrase, (cubes[0].pixel,))
 
     def state(self):
-        return {"placements": self.done, "target": self.target}
+        return {"placements": self.cycles, "target": self.target}
 
 
 # ------------------------------------------------------------------------------------------ deposits
