@@ -6,7 +6,9 @@
 Prints a table (success rate with a Wilson 95% interval, mean decisions, seconds per episode, and
 for memory agents the share of episodes whose state matched the oracle at every decisive read) and
 writes one JSON line per episode to --out; a run given the same --out resumes where it stopped.
-``--noise gauss5 gauss10 bright+20 bright-20`` repeats the sweep with perturbed images (the memory
+The oracle and the memoryless composer run with ``frame_interval=0`` (only decision frames are
+rendered): their outcome does not depend on the frames in between (tested), and rendering is most
+of an episode's cost.  ``--noise gauss5 gauss10 bright+20 bright-20`` repeats the sweep with perturbed images (the memory
 sees them; the built-in composers and the simulator do not).
 """
 from __future__ import annotations
@@ -36,7 +38,9 @@ def make_agent_env(task, agent, executor, split, noise="clean"):
     import simplearm_gym  # noqa: F401
 
     composer = agent if agent in ("oracle", "current_view") else "current_view"
-    env = gym.make(f"SimpleARM/{task}-v0", composer=composer, executor=executor, split=split)
+    # the built-in composers read only the frame they decide on: rendering the others changes nothing
+    frames = 0 if agent in FRAMELESS else None
+    env = gym.make(f"SimpleARM/{task}-v0", composer=composer, executor=executor, split=split, frame_interval=frames)
     if noise != "clean":
         from simplearm_gym.wrappers.noise import ImageNoise, parse_noise
 
@@ -79,6 +83,7 @@ def row_key(r: dict) -> tuple:
 
 
 _ENVS: dict = {}
+FRAMELESS = ("oracle", "current_view")  # agents that read no frame but the one they decide on
 
 
 def expand_tasks(names):

@@ -80,3 +80,16 @@ def test_memoryless_is_worse_than_oracle_on_buttonunmaskswap(env_factory):
     env = env_factory("ButtonUnmaskSwap", composer="current_view", split="val")
     statuses = [run_episode(env, options={"episode": k})[0][-1]["status"] for k in range(4)]
     assert statuses.count("success") < 4
+
+
+@pytest.mark.parametrize("task", ["ButtonUnmaskSwap", "StopCube"])
+def test_decision_frames_only_change_nothing_for_the_builtin_composers(env_factory, task):
+    """Sweeps render only decision frames for the oracle and the memoryless composer; the episode
+    (proposals, steps, outcome) must be the one played with every frame recorded."""
+    for composer in ("current_view", "oracle"):
+        runs = []
+        for every in (None, 0):
+            infos, proposals = run_episode(env_factory(task, composer=composer, split="val", frame_interval=every),
+                                           options={"episode": 1})
+            runs.append((proposals, [i["elapsed_steps"] for i in infos], infos[-1]["status"]))
+        assert runs[0] == runs[1]

@@ -145,3 +145,16 @@ def test_frames_carry_demonstration_flags(env_factory):
     env2 = env_factory("SwingXtimes", composer="oracle")
     _, info2 = env2.reset(seed=21)
     assert not any(f["demonstration"] for f in info2["frames"])  # no video in SwingXtimes
+
+
+def test_timed_wait_and_press_land_on_the_requested_steps(env_factory):
+    env = env_factory("StopCube", composer="oracle", split="val")
+    obs, info = env.reset(options={"episode": 0})
+    obs, *_, info = env.step(obs["subgoal"])  # move to the top of the button to prepare
+    button = info["oracle"]["subgoal_points"][0]
+    t0 = info["elapsed_steps"]
+    obs, *_, info = env.step("remain static for 7 steps")
+    assert info["elapsed_steps"] == t0 + 7
+    when = t0 + 40
+    obs, *_, info = env.step(f"press the button at <{button[0]}, {button[1]}> to stop the cube at step {when}")
+    assert info["oracle"]["pressed_at"] == when

@@ -42,7 +42,9 @@ class SimpleARMEnv(gym.Env):
             ``"pd_joint_pos"`` (an action is one low-level control step).
         difficulty: ``"easy" | "medium" | "hard"``, or None to take the episode's own.
         split: ``"train" | "val" | "test"``: the episodes ``reset(options={"episode": k})`` picks from.
-        frame_interval: clock steps between recorded frames (default 4 fast, 2 motion planning).
+        frame_interval: clock steps between recorded frames (default 4 fast, 2 motion planning); 0
+            records only the frames decisions are made on (an agent that reads no history runs far
+            faster, since rendering is most of an episode's cost; the simulation is the same).
         max_decisions / max_steps: the budget in subgoals and in control steps.
         composer_seed: the memoryless composer's seed (default: the episode seed).
     """
@@ -65,7 +67,10 @@ class SimpleARMEnv(gym.Env):
         self.task_cls, self.control, self.split = task_cls, control, split
         self.executor_name, self.fixed_difficulty = executor, difficulty
         self.render_mode = render_mode
-        self.frame_interval = int(frame_interval or DEFAULT_FRAME_INTERVAL[executor])
+        if frame_interval is not None and (not isinstance(frame_interval, (int, np.integer)) or frame_interval < 0):
+            raise ValueError(f"frame_interval={frame_interval!r} not accepted; accepted: None, 0 (decision frames "
+                             "only) or a positive int")
+        self.frame_interval = DEFAULT_FRAME_INTERVAL[executor] if frame_interval is None else int(frame_interval)
         self.max_decisions = int(max_decisions or task_cls.max_decisions)
         self.max_steps = int(max_steps or task_cls.max_steps)
         self.composer_seed = composer_seed
@@ -115,7 +120,8 @@ class SimpleARMEnv(gym.Env):
 
     # ------------------------------------------------------------------ frames
     def _after_tick(self):
-        if self._record and (self.task.clock % self.frame_interval == 0 or self.task.done):
+        every = self.frame_interval
+        if self._record and ((every and self.task.clock % every == 0) or self.task.done):
             self._capture()
 
     def _capture(self) -> dict:
