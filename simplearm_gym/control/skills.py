@@ -113,8 +113,8 @@ class SkillLibrary:
         return p
 
     def resolve(self, point, frame: dict, kinds, radius: float = 0.05):
-        """The object of one of ``kinds`` that the pixel designates: among those visible in the frame,
-        the one nearest to the camera ray through the pixel (the depth at the pixel may belong to
+        """The object of one of ``kinds`` that the pixel designates: the one the pixel lies on, else,
+        among those visible in the frame, the one nearest to the camera ray through the pixel (the depth at the pixel may belong to
         the arm in front of the object, and a cube hidden under a container cannot be meant)."""
         world = self.locate(point, frame)
         K, E = frame["front_intrinsic"].astype(np.float64), frame["front_extrinsic"].astype(np.float64)
@@ -124,6 +124,9 @@ class SkillLibrary:
         ray /= np.linalg.norm(ray)
         candidates = [o for o in self.task.objects.values() if o.kind in kinds and not self.task.is_parked(o.entity)]
         seen = [o for o in candidates if len(self.task.pixels_of(o.name, frame["_segmentation"])) >= 4]
+        under = self._object_at(point, frame, seen)
+        if under is not None:  # the pixel lies on one of them: that is the one meant
+            return under, world
         best = None
         for pool in (seen, candidates):  # what is in view first; the arm may hide the whole object
             best_d = radius
@@ -138,6 +141,14 @@ class SkillLibrary:
             raise SkillError(f"no {'/'.join(kinds)} within {radius * 100:.0f} cm of the ray through pixel "
                              f"{tuple(point)} (depth point {np.round(world, 3).tolist()})")
         return best, world
+
+    def _object_at(self, point, frame: dict, objects):
+        seg = frame["_segmentation"]
+        y, x = min(max(int(point[0]), 0), seg.shape[0] - 1), min(max(int(point[1]), 0), seg.shape[1] - 1)
+        for obj in objects:
+            if seg[y, x] in self.task._seg_index.get(obj.name, ()):
+                return obj
+        return None
 
     # --------------------------------------------------------------- scripts
     def script(self, sg: Subgoal, frame: dict) -> list:

@@ -71,9 +71,12 @@ class PlanStep:
     success: Callable[[], bool]
     failure: Callable[[], bool] = field(default=lambda: False)
     ground: tuple[str, ...] | Callable[[], tuple[str, ...]] = ()  # names, or a function giving them
+    ground_sees_frame: bool = False  # the function takes the current frame (to prefer what is in view)
 
-    def ground_names(self) -> tuple[str, ...]:
-        return tuple(self.ground() if callable(self.ground) else self.ground)
+    def ground_names(self, frame: dict | None = None) -> tuple[str, ...]:
+        if not callable(self.ground):
+            return tuple(self.ground)
+        return tuple(self.ground(frame) if self.ground_sees_frame else self.ground())
 
 
 @dataclass
@@ -469,7 +472,7 @@ class SimpleARMTask(BaseEnv):
         step = self.current_plan_step()
         if step is None:
             return Subgoal("none", "All tasks completed")
-        names = step.ground_names()
+        names = step.ground_names(frame)
         points = [self.ground_point(n, frame) for n in names]
         if names and all(p is not None for p in points):
             return Subgoal(step.verb, step.phrase, tuple(points))

@@ -147,7 +147,13 @@ class BinFillEnv(SimpleARMTask):
         return name not in self.deposited and not self.is_parked(self.objects[name].entity)
 
     def _next_cube(self, color: str):
-        return lambda: tuple([n for n in self.spawned[color] if self._on_table(n)][:1])
+        """The first spawned cube of the colour still on the table, preferring one in view (the arm
+        can hide one, and any cube of the colour will do)."""
+        def ground(frame):
+            left = [n for n in self.spawned[color] if self._on_table(n)]
+            seen = [n for n in left if frame is not None and self.centroid(n, frame["_segmentation"]) is not None]
+            return tuple((seen or left)[:1])
+        return ground
 
     def build_plan(self):
         pressed = lambda: self.button_pressed("button")  # noqa: E731
@@ -157,7 +163,7 @@ class BinFillEnv(SimpleARMTask):
                 plan.append(PlanStep(f"pick up the {ordinal(i + 1)} {color} cube",
                                      f"pick up the {ordinal(i + 1)} {color} cube at <>", "pick",
                                      success=lambda: any(self.picked(n) for n in self.cubes), failure=pressed,
-                                     ground=self._next_cube(color)))
+                                     ground=self._next_cube(color), ground_sees_frame=True))
                 done += 1
                 plan.append(PlanStep("put it into the bin", "put it into the bin at <>", "place",
                                      success=lambda done=done: len(self.deposited) >= done, failure=pressed,
