@@ -127,8 +127,11 @@ class SkillLibrary:
         under = self._object_at(point, frame, seen)
         if under is not None:  # the pixel lies on one of them: that is the one meant
             return under, world
+        pools = (seen, candidates)  # what is in view first; the arm may hide the whole object
+        if self._on_robot(point, frame):  # the pixel lies on the arm: what is meant is behind it
+            pools = ([o for o in candidates if o not in seen], seen)
         best = None
-        for pool in (seen, candidates):  # what is in view first; the arm may hide the whole object
+        for pool in pools:
             best_d = radius
             for obj in pool:
                 v = self.reference_point(obj) - origin
@@ -141,6 +144,11 @@ class SkillLibrary:
             raise SkillError(f"no {'/'.join(kinds)} within {radius * 100:.0f} cm of the ray through pixel "
                              f"{tuple(point)} (depth point {np.round(world, 3).tolist()})")
         return best, world
+
+    def _on_robot(self, point, frame: dict) -> bool:
+        seg = frame["_segmentation"]
+        y, x = min(max(int(point[0]), 0), seg.shape[0] - 1), min(max(int(point[1]), 0), seg.shape[1] - 1)
+        return int(seg[y, x]) in getattr(self.task, "_robot_seg_ids", ())
 
     def _object_at(self, point, frame: dict, objects):
         seg = frame["_segmentation"]

@@ -402,6 +402,8 @@ class SimpleARMTask(BaseEnv):
             name = by_entity_name.get(getattr(ent, "name", None))
             if name is not None:
                 index.setdefault(name, []).append(int(seg_id))
+        self._robot_seg_ids = {int(k) for k, ent in self.segmentation_id_map.items()
+                               if getattr(ent, "articulation", None) is self.agent.robot}
         return index
 
     def pixels_of(self, name: str, segmentation: np.ndarray) -> np.ndarray:

@@ -113,8 +113,8 @@ class AccuracyMeter:
         self.correct = 0
 
     def update(self, info: dict) -> None:
-        if "memory" not in info:
-            return
+        if "memory" not in info or info.get("status", "ongoing") != "ongoing":
+            return  # a read on the terminal observation decides nothing
         verdict = score_read(self.task, info["memory"], info["oracle"])
         if verdict is not None:
             self.reads += 1

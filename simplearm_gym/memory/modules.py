@@ -458,10 +458,17 @@ class PickPlaceModule(Module):
         return self.ctx.progress.count("pick_place")
 
     def wants(self, proposal):
-        return proposal.verb in ("pick", "press", "wait")
+        return proposal.verb in ("pick", "press", "wait", "put_down")
 
     def read(self, proposal, view):
-        if holding(self.ctx.current):
+        if holding(self.ctx.current):  # the cube goes onto the target, also when the arm hides it
+            if self.goal is None:
+                return None
+            blob = nearest(view, self.goal, "target", 0.05)
+            px = blob.pixel if blob is not None else self.ctx.camera.project(np.r_[self.goal, 0.0])
+            color = f"{self.color} " if self.color else ""
+            return Subgoal("place", f"place the {color}cube onto the target at <>", (px,))
+        if proposal.verb == "put_down":
             return None
         if self.cycles >= self.target:
             if proposal.verb == "press":
@@ -499,13 +506,18 @@ class DepositModule(Module):
         self.held_color: str | None = None
         self.pending: tuple[str, np.ndarray] | None = None
         self.recent: list = []  # blobs of the last frame
+        self.places: dict[str, list[np.ndarray]] = {}  # where cubes of each colour were last seen
 
     def frame(self, frame, blobs):
         remember_buttons(self.buttons, blobs)
         cubes = [b for b in blobs if b.kind == "cube"]
         event = self.grip.update(frame)
         hand = ee(frame)
+        for color in {b.color for b in cubes}:
+            self.places[color] = [b.position[:2] for b in cubes if b.color == color]
         if event == "grasp":
+            for color, places in self.places.items():  # the one taken is no longer where it lay
+                self.places[color] = [p for p in places if np.linalg.norm(p - hand[:2]) > 0.03]
             near = min(cubes, key=lambda b: np.linalg.norm(b.position - hand), default=None)
             before = min((b for b in self.recent if b.kind == "cube"),
                          key=lambda b: np.linalg.norm(b.position[:2] - hand[:2]), default=None)
@@ -546,11 +558,28 @@ class DepositModule(Module):
                     np.hypot(b.pixel[0] - proposal.point[0], b.pixel[1] - proposal.point[1]) < 12]
             if fits:
                 cubes = fits
-        if not cubes:  # what is still owed is not on the table (yet): cubes may appear later
-            return Subgoal("wait", "remain static")
+        if not cubes:
+            hidden = self._hidden_place(needed)
+            if hidden is not None:  # seen there before, and the arm stands in front of it now
+                color, xy = hidden
+                k = ORD[min(self.ctx.progress.count(f"deposit_{color}") + 1, 10)]
+                self.ctx.trace.log("recovery", module=self.name, reason=f"a {color} cube hidden by the arm")
+                return Subgoal("pick", f"pick up the {k} {color} cube at <>", (self.ctx.camera.project(np.r_[xy, 0.02]),))
+            return Subgoal("wait", "remain static")  # not on the table (yet): cubes may appear later
         pick = cubes[0]
         k = ORD[min(self.ctx.progress.count(f"deposit_{pick.color}") + 1, 10)]
         return Subgoal("pick", f"pick up the {k} {pick.color} cube at <>", (pick.pixel,))
+
+    def _hidden_place(self, colors):
+        cam, cur = self.ctx.camera, self.ctx.current
+        heights = cam.heights(cur["front_depth"])
+        h, w = heights.shape[:2]
+        for color in colors:
+            for xy in self.places.get(color, []):
+                px = cam.project(np.r_[xy, 0.02])
+                if px is not None and 0 <= px[0] < h and 0 <= px[1] < w and float(heights[px[0], px[1]]) > 0.08:
+                    return color, xy
+        return None
 
     def state(self):
         return {"tally": self.tally(), "quota": dict(self.quota)}

@@ -130,8 +130,10 @@ class PickXtimesEnv(SimpleARMTask):
         guess = ordinal(int(rng.integers(1, n + 1)))  # which repetition this is: history, so a guess
         targets, buttons = view.of_kind("target"), view.of_kind("button")
         cubes = view.of_kind("cube", color)
-        if view.holding == "cube" and targets:
-            return Subgoal("place", f"place the {color} cube onto the target at <>", (targets[0].pixel,))
+        if view.holding == "cube":
+            if targets:
+                return Subgoal("place", f"place the {color} cube onto the target at <>", (targets[0].pixel,))
+            return Subgoal("put_down", f"put the {color} cube on the table")  # the arm hides the target
         if view.holding is None and cubes:
             pick = Subgoal("pick", f"pick up the {color} cube at <> for the {guess} time", (cubes[0].pixel,))
             on_target = targets and np.hypot(*np.subtract(cubes[0].pixel, targets[0].pixel)) < NEAR_TARGET_PX
