@@ -56,7 +56,7 @@ def test_current_view_hides_identity(env_factory):
 
 @pytest.mark.parametrize("task", TASKS)
 def test_oracle_solves_the_first_val_episodes(env_factory, task):
-    env = env_factory(task, composer="oracle", split="val")
+    env = env_factory(task, composer="oracle", split="val", frame_interval=0)  # it reads no frames between decisions
     for k in (0, 3):  # an easy and a hard episode
         infos, _ = run_episode(env, options={"episode": k})
         assert infos[-1]["status"] == "success", infos[-1]["oracle"]
@@ -77,7 +77,7 @@ def test_user_composer_callable(env_factory):
 
 
 def test_memoryless_is_worse_than_oracle_on_buttonunmaskswap(env_factory):
-    env = env_factory("ButtonUnmaskSwap", composer="current_view", split="val")
+    env = env_factory("ButtonUnmaskSwap", composer="current_view", split="val", frame_interval=0)
     statuses = [run_episode(env, options={"episode": k})[0][-1]["status"] for k in range(4)]
     assert statuses.count("success") < 4
 

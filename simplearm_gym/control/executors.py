@@ -25,7 +25,7 @@ from .subgoal import Subgoal
 
 EXECUTORS = ("fast", "motion_planning")
 DROP_STEPS = 4  # a cube let go in the air reaches the table in this many steps (fast executor)
-PHYSICS_LAG = 2  # control steps by which the simulated arm trails its joint targets
+CONTACT_LEAD = 1  # with physics the cap goes down a step before the planned TCP passes event_z (measured)
 
 
 def _smooth(a: float) -> float:
@@ -314,7 +314,7 @@ class MotionPlanningExecutor(Executor):
         for i, q in enumerate(plan["position"]):
             planner.pinocchio_model.compute_forward_kinematics(np.concatenate([q, rest]))
             if planner.pinocchio_model.get_link_pose(planner.move_group_link_id)[2] + base_z < seg.event_z:
-                return i + 1 + PHYSICS_LAG
+                return max(1, i + 1 - CONTACT_LEAD)
         return len(plan["position"])
 
     def run_segment(self, seg) -> bool:
