@@ -14,7 +14,7 @@ OBS_KEYS = {"front_rgb", "front_depth", "wrist_rgb", "wrist_depth", "front_intri
 
 @pytest.mark.parametrize("task", TASKS)
 def test_check_env_passes_in_subgoal_mode(env_factory, task):
-    env = env_factory(task, composer="current_view")
+    env = env_factory(task, composer="current_view", frame_interval=0)  # spaces and API, not frames
     check_env(env.unwrapped, skip_render_check=True)
 
 
@@ -22,8 +22,15 @@ def test_check_env_passes_in_subgoal_mode(env_factory, task):
 def test_same_seed_same_frames_and_oracle_subgoals(env_factory, task):
     env = env_factory(task, composer="oracle")
 
-    def rollout():
-        infos, proposals = run_episode(env, seed=1234)
+    def rollout(decisions=4):  # the first decisions: the demonstration, events, grasps and drops
+        obs, info = env.reset(seed=1234)
+        infos, proposals = [info], [obs["subgoal"]]
+        for _ in range(decisions):
+            obs, _, term, trunc, info = env.step(obs["subgoal"])
+            infos.append(info)
+            proposals.append(obs["subgoal"])
+            if term or trunc:
+                break
         frames = [f["front_rgb"].tobytes() + f["wrist_rgb"].tobytes() for i in infos for f in i["frames"]]
         return frames, proposals, [i["oracle"]["subgoal"] for i in infos], infos[-1]["status"]
 

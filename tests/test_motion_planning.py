@@ -4,8 +4,13 @@ import pytest
 from .conftest import TASKS, run_episode
 
 
+#: one task per robot and kind of motion in the default tier (gripper and containers, the timed
+#: press, the stick); the others with ``-m slow``
+DEFAULT_TIER = ("ButtonUnmaskSwap", "StopCube", "PatternLock")
+
+
 @pytest.mark.motion_planning
-@pytest.mark.parametrize("task", TASKS)
+@pytest.mark.parametrize("task", [t if t in DEFAULT_TIER else pytest.param(t, marks=pytest.mark.slow) for t in TASKS])
 def test_oracle_with_motion_planning_succeeds(env_factory, task):
     env = env_factory(task, composer="oracle", executor="motion_planning", split="val")
     infos, _ = run_episode(env, options={"episode": 0})
