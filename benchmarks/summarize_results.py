@@ -16,12 +16,8 @@ from pathlib import Path
 
 from composer_success import wilson
 
-SUITES = {
-    "Counting": ("BinFill", "PickXtimes", "SwingXtimes", "StopCube"),
-    "Permanence": ("VideoUnmask", "VideoUnmaskSwap", "ButtonUnmask", "ButtonUnmaskSwap"),
-    "Reference": ("PickHighlight", "VideoRepick", "VideoPlaceButton", "VideoPlaceOrder"),
-    "Imitation": ("MoveCube", "InsertPeg", "PatternLock", "RouteStick"),
-}
+from simplearm_gym.envs.registration import SUITES
+
 TASK_ORDER = [t for tasks in SUITES.values() for t in tasks]
 
 

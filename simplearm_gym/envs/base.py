@@ -32,7 +32,8 @@ from mani_skill.utils.scene_builder.table import TableSceneBuilder
 from . import agents as _agents  # noqa: F401  (registers our robots)
 from .agents import FINGERS_OPEN, HOME_QPOS
 from .events import SceneEvent, actor_pq, set_actor_pose
-from .scene import BUTTON_PRESS_DEPTH, CONTAINER_REST_Z
+from .sampling import Footprint
+from .scene import BUTTON_PRESS_DEPTH, CONTAINER_REST_Z, build_button
 
 FRONT_RESOLUTION = 256
 FRONT_EYE = (0.3, 0.0, 0.4)
@@ -227,6 +228,18 @@ class SimpleARMTask(BaseEnv):
         obj = SceneObject(name, kind, entity, **kwargs)
         self.objects[name] = obj
         return obj
+
+    def add_button(self, name: str = "button") -> SceneObject:
+        """A spring-loaded button (TASKS.md 0.3), grounded by its cap's pixels."""
+        art = build_button(self.scene, name)
+        return self.add_object(name, "button", art, visible_link=art.links_map[f"{name}_cap"])
+
+    def place_button(self, rng: np.random.Generator, name: str = "button", centre=(-0.2, 0.0),
+                     spread=(0.05, 0.2)) -> Footprint:
+        """Put the button uniformly within ``spread`` of ``centre``; returns its footprint."""
+        xy = np.asarray(centre, dtype=np.float64) + rng.uniform(-np.asarray(spread), np.asarray(spread))
+        set_actor_pose(self.objects[name].entity, [xy[0], xy[1], 0.0])
+        return Footprint(xy, half=(0.04, 0.04))
 
     def of_kind(self, kind: str) -> list[SceneObject]:
         return [o for o in self.objects.values() if o.kind == kind]

@@ -379,18 +379,14 @@ class SwingModule(Module):
 # ------------------------------------------------------------------------------------------ grip events
 class GripWatch:
     """Grasps and releases seen in proprioception: the gripper closing on something (its opening
-    comes to rest at an object's width) and opening again, with the hand's place at each."""
+    comes to rest at an object's width) and opening again."""
 
     def __init__(self):
         self.was_holding = False
-        self.events: list[tuple[str, int, np.ndarray]] = []  # (grasp | release, clock step, ee xyz)
 
     def update(self, frame) -> str | None:
         now = holding(frame)
-        event = None
-        if now != self.was_holding:
-            event = "grasp" if now else "release"
-            self.events.append((event, int(frame.get("elapsed_steps", -1)), ee(frame)))
+        event = None if now == self.was_holding else ("grasp" if now else "release")
         self.was_holding = now
         return event
 

@@ -44,7 +44,7 @@ from ..base import CurrentView, PlanStep, SimpleARMTask
 from ..events import HideObjects, set_actor_pose
 from ..language import number_word, ordinal, parse_count
 from ..sampling import Footprint, sample_placements
-from ..scene import CUBE_HALF_SIZE, build_binfill_board, build_button, build_cube
+from ..scene import CUBE_HALF_SIZE, build_binfill_board, build_cube
 from ...control.subgoal import Subgoal
 
 COLORS = ("red", "blue", "green")  # the instruction's fixed order
@@ -64,8 +64,7 @@ class BinFillEnv(SimpleARMTask):
     max_decisions = 40
 
     def build_scene(self):
-        art = build_button(self.scene, "button")
-        self.add_object("button", "button", art, visible_link=art.links_map["button_cap"])
+        self.add_button()
         self.add_object("board", "board", build_binfill_board(self.scene, "board"))
         for c in COLORS:
             for i in range(POOL):
@@ -86,13 +85,12 @@ class BinFillEnv(SimpleARMTask):
             c = present[int(rng.integers(len(present)))]
             if per_color[c] < POOL:
                 per_color[c] += 1
-        bxy = np.array([-0.2, 0.0]) + rng.uniform([-0.05, -0.2], [0.05, 0.2])
-        set_actor_pose(self.objects["button"].entity, [bxy[0], bxy[1], 0.0])
+        button = self.place_button(rng)
         board_xy = np.array([0.15 + rng.uniform(-0.2, 0.0), rng.uniform(-0.2, 0.2)])
         board_yaw = float(np.deg2rad(rng.uniform(-20, 20)))
         set_actor_pose(self.objects["board"].entity, [board_xy[0], board_xy[1], 0.0],
                        [np.cos(board_yaw / 2), 0, 0, np.sin(board_yaw / 2)])
-        placed = [Footprint(bxy, half=(0.04, 0.04)), Footprint(board_xy, half=(BOARD_HALF, BOARD_HALF), yaw=board_yaw)]
+        placed = [button, Footprint(board_xy, half=(BOARD_HALF, BOARD_HALF), yaw=board_yaw)]
         order = [(c, i) for c in present for i in range(per_color[c])]
         order = [order[j] for j in rng.permutation(len(order))]  # spawned in shuffled order
         feet = sample_placements(rng, [self._cube_proposal] * len(order), placed=placed, min_gap=0.02)

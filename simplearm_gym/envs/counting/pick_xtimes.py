@@ -33,7 +33,7 @@ from ..base import CurrentView, PlanStep, SimpleARMTask
 from ..events import set_actor_pose
 from ..language import number_word, ordinal, parse_count
 from ..sampling import Footprint, sample_placements
-from ..scene import CUBE_HALF_SIZE, build_button, build_cube, build_target
+from ..scene import CUBE_HALF_SIZE, build_cube, build_target
 from ...control.subgoal import Subgoal
 
 COLORS = ("red", "blue", "green")
@@ -50,8 +50,7 @@ class PickXtimesEnv(SimpleARMTask):
     max_decisions = 24
 
     def build_scene(self):
-        art = build_button(self.scene, "button")
-        self.add_object("button", "button", art, visible_link=art.links_map["button_cap"])
+        self.add_button()
         for c in COLORS:
             self.add_object(f"cube_{c}", "cube", build_cube(self.scene, f"cube_{c}", c), color=c,
                             half_size=CUBE_HALF_SIZE)
@@ -64,15 +63,12 @@ class PickXtimesEnv(SimpleARMTask):
         colors = list(rng.permutation(COLORS))[:n_cubes]
         self.target_color = colors[int(rng.integers(n_cubes))]
         self.cubes = [f"cube_{c}" for c in colors]
-        bxy = np.array([-0.2, 0.0]) + rng.uniform([-0.05, -0.2], [0.05, 0.2])
-        set_actor_pose(self.objects["button"].entity, [bxy[0], bxy[1], 0.0])
-        placed = [Footprint(bxy, half=(0.04, 0.04))]
+        placed = [self.place_button(rng)]
         feet = sample_placements(rng, [self._cube_proposal] * n_cubes, placed=placed, min_gap=0.02)
         for name, fp in zip(self.cubes, feet):
             self.place_on_table(name, fp.xy, fp.yaw)
         target = sample_placements(rng, [self._target_proposal], placed=placed + feet, min_gap=0.04)[0]
         set_actor_pose(self.objects["target"].entity, [target.xy[0], target.xy[1], 0.0])
-        self.placements = 0
         c, n = self.target_color, self.n_repeats
         if n > 1:
             templates = [
@@ -105,20 +101,16 @@ class PickXtimesEnv(SimpleARMTask):
                                  f"pick up the {c} cube at <> for the {ordinal(i)} time", "pick",
                                  success=lambda: self.picked(cube), failure=too_few, ground=(cube,)))
             plan.append(PlanStep(f"place the {c} cube onto the target", f"place the {c} cube onto the target at <>",
-                                 "place", success=lambda: self._placed(cube), failure=too_few, ground=("target",)))
+                                 "place", success=lambda: self.dropped_onto(cube, "target"), failure=too_few,
+                                 ground=("target",)))
         plan.append(PlanStep("press the button to stop", "press the button at <> to stop", "press",
                              success=lambda: self.button_pressed("button"),
                              failure=lambda: any(self.picked(o) for o in self.cubes), ground=("button",)))
         return plan
 
-    def _placed(self, cube: str) -> bool:
-        if self.dropped_onto(cube, "target"):
-            self.placements += 1
-            return True
-        return False
-
     def oracle_state(self):
-        return {"placements_done": self.placements, "n_repeats": self.n_repeats}
+        done = sum(step.verb == "place" for step in self.plan[:self.stage])
+        return {"placements_done": done, "n_repeats": self.n_repeats}
 
     # ---------------------------------------------------------------- memoryless composer
     @staticmethod

@@ -41,7 +41,7 @@ import sapien
 from ..base import CurrentView, PlanStep, SimpleARMTask
 from ..events import set_actor_pose, smoothstep
 from ..language import ordinal
-from ..scene import CUBE_HALF_SIZE, build_button, build_cube, build_target
+from ..scene import build_cube, build_target
 
 MOVE_INTERVALS = (60, 80, 120)
 STOP_VISITS = (2, 3, 4, 5)
@@ -61,15 +61,13 @@ class StopCubeEnv(SimpleARMTask):
     max_steps = 1300
 
     def build_scene(self):
-        art = build_button(self.scene, "button")
-        self.add_object("button", "button", art, visible_link=art.links_map["button_cap"])
+        self.add_button()
         self.add_object("target", "target", build_target(self.scene, "target", TARGET_RADIUS, 0.01, "purple"))
         cube = build_cube(self.scene, "cube", (0.5, 0.5, 0.5), body_type="kinematic", collision=False)
         self.add_object("cube", "cube", cube, rest_z=CUBE_Z)
 
     def initialize_task(self, rng, difficulty):
-        bxy = np.array([-0.2, 0.0]) + rng.uniform([-0.05, -0.2], [0.05, 0.2])
-        set_actor_pose(self.objects["button"].entity, [bxy[0], bxy[1], 0.0])
+        self.place_button(rng)
         txy = rng.uniform(-0.1, 0.1, 2)
         set_actor_pose(self.objects["target"].entity, [txy[0], txy[1], 0.0])
         turn = np.deg2rad(rng.uniform(-30, 30))

@@ -31,7 +31,7 @@ from ..base import CurrentView, PlanStep, SimpleARMTask
 from ..events import Flash, set_actor_pose
 from ..language import number_word, ordinal, parse_count
 from ..sampling import Footprint, sample_placements
-from ..scene import CUBE_HALF_SIZE, build_button, build_cube, build_target
+from ..scene import CUBE_HALF_SIZE, build_cube, build_target
 from ...control.subgoal import Subgoal
 
 COLORS = ("red", "green", "blue")
@@ -47,8 +47,7 @@ class SwingXtimesEnv(SimpleARMTask):
     max_decisions = 24
 
     def build_scene(self):
-        art = build_button(self.scene, "button")
-        self.add_object("button", "button", art, visible_link=art.links_map["button_cap"])
+        self.add_button()
         for c in COLORS:
             self.add_object(f"cube_{c}", "cube", build_cube(self.scene, f"cube_{c}", c), color=c,
                             half_size=CUBE_HALF_SIZE)
@@ -65,9 +64,7 @@ class SwingXtimesEnv(SimpleARMTask):
         colors = list(rng.permutation(COLORS))[:n_cubes]
         self.target_color = colors[int(rng.integers(n_cubes))]
         self.cubes = [f"cube_{c}" for c in colors]
-        bxy = np.array([-0.2, 0.0]) + rng.uniform([-0.05, -0.2], [0.05, 0.2])
-        set_actor_pose(self.objects["button"].entity, [bxy[0], bxy[1], 0.0])
-        placed = [Footprint(bxy, half=(0.04, 0.04))]
+        placed = [self.place_button(rng)]
         for side, y in (("right", -0.2), ("left", 0.2)):
             xy = np.array([-0.1, y]) + rng.uniform(-0.06, 0.06, 2)
             set_actor_pose(self.objects[f"target_{side}"].entity, [xy[0], xy[1], 0.0])

@@ -35,7 +35,6 @@ import numpy as np
 from ..base import CurrentView, PlanStep
 from ..events import set_actor_pose
 from ..sampling import Footprint
-from ..scene import build_button
 from ...control.subgoal import Subgoal
 from .button_unmask_swap import guess_container_pick
 from .video_unmask import MAX_CONTAINERS, VideoUnmaskEnv
@@ -49,8 +48,7 @@ class ButtonUnmaskEnv(VideoUnmaskEnv):
     max_decisions = 12
 
     def build_scene(self):
-        art = build_button(self.scene, "button")
-        self.add_object("button", "button", art, visible_link=art.links_map["button_cap"])
+        self.add_button()
         self._build_containers_and_cubes(MAX_CONTAINERS)
 
     def initialize_task(self, rng, difficulty):

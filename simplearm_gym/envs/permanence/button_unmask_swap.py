@@ -36,7 +36,7 @@ from ..base import CurrentView, PlanStep, SimpleARMTask
 from ..events import HideObjects, SwapObjects, set_actor_pose
 from ..sampling import Footprint, sample_placements
 from ..scene import (CONTAINER_INNER_HALF, CONTAINER_REST_Z, CONTAINER_WALL, HIDDEN_CUBE_HALF_SIZE,
-                     build_button, build_container, build_cube)
+                     build_container, build_cube)
 from ...control.subgoal import Subgoal
 
 CUBE_COLORS = ("red", "green", "blue")
@@ -57,8 +57,7 @@ class ButtonUnmaskSwapEnv(SimpleARMTask):
     # ---------------------------------------------------------------- scene
     def build_scene(self):
         for side in ("left", "right"):
-            art = build_button(self.scene, f"button_{side}")
-            self.add_object(f"button_{side}", "button", art, visible_link=art.links_map[f"button_{side}_cap"])
+            self.add_button(f"button_{side}")
         self._build_containers_and_cubes(4)
 
     def _build_containers_and_cubes(self, n_containers: int):
