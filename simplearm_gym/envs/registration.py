@@ -15,6 +15,7 @@ TASK_MODULES = {
     "PickXtimes": ("simplearm_gym.envs.counting.pick_xtimes", "PickXtimesEnv"),
     "SwingXtimes": ("simplearm_gym.envs.counting.swing_xtimes", "SwingXtimesEnv"),
     "StopCube": ("simplearm_gym.envs.counting.stop_cube", "StopCubeEnv"),
+    "PickHighlight": ("simplearm_gym.envs.reference.pick_highlight", "PickHighlightEnv"),
     "PatternLock": ("simplearm_gym.envs.imitation.pattern_lock", "PatternLockEnv"),
 }
 SUITES = {

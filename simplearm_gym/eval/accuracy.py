@@ -96,6 +96,29 @@ def _stop_cube(record: dict, state: dict, oracle: dict):
     return state["visits"] == oracle["visits_done"] and lo <= int(m.group(1)) <= hi
 
 
+def _same_places(remembered, true_xy, tol: float = 0.03) -> bool:
+    """Each true place has one remembered place within ``tol``, and nothing else is remembered."""
+    if len(remembered) != len(true_xy):
+        return False
+    left = [np.asarray(p) for p in remembered]
+    for xy in true_xy:
+        d = [float(np.linalg.norm(p - np.asarray(xy))) for p in left]
+        if not d or min(d) > tol:
+            return False
+        left.pop(int(np.argmin(d)))
+    return True
+
+
+@comparator("PickHighlight")
+def _pick_highlight(record: dict, state: dict, oracle: dict):
+    """At a pick: the cubes remembered as highlighted are the highlighted ones, and the count of
+    those picked is right."""
+    if "marks" not in state or not record["subgoal"].startswith("pick up"):
+        return None
+    return (_same_places([m["xy"] for m in state["marks"]], oracle["highlighted"].values())
+            and state["marks_picked"] == len(oracle["highlighted_picked"]))
+
+
 def score_read(task: str, memory_info: dict, oracle: dict) -> bool | None:
     """Score one step's ``info["memory"]`` against that step's ``info["oracle"]``."""
     fn = COMPARATORS.get(task)

@@ -15,6 +15,7 @@ from ..subgoal import Subgoal
 from .modules import BindingModule, DepositModule, Module, PickPlaceModule, PressModule, RouteModule, \
     SwingModule, VisitModule
 from .perception import Camera, denoise, detect
+from .reference import HandledModule, MarkModule, PlacementModule
 from .spec import StateSpec, compile_instruction
 from .stores import EntityStore, ProgressStore, Trace, TrajectoryStore, _plain
 
@@ -71,8 +72,9 @@ class SimpleARMMemory:
     def _build_modules(self, spec: StateSpec) -> list[Module]:
         mods: list[Module] = []
         binding = None
-        for rel in spec.relations:
-            if rel.relation == "hidden_under" and "binding" not in self.disabled:
+        relations = [] if "binding" in self.disabled else list(spec.relations)
+        for rel in relations:
+            if rel.relation == "hidden_under":
                 binding = BindingModule(self.ctx, rel, spec.counters)
         for c in spec.counters:
             if "count" in self.disabled:
@@ -87,11 +89,19 @@ class SimpleARMMemory:
                 mods.append(DepositModule(self.ctx, c))
             elif c.event == "visit":
                 mods.append(VisitModule(self.ctx, c))
+        by_relation = {r.relation: r for r in relations}
+        counters = {c.event: c for c in spec.counters}
+        if "highlighted" in by_relation and "pick_marked" in counters:
+            mods.append(MarkModule(self.ctx, counters["pick_marked"]))
+        if "handled_in_demo" in by_relation and "repick" in counters:
+            mods.append(HandledModule(self.ctx, counters["repick"], by_relation["handled_in_demo"]))
         if binding is not None:
             mods.append(binding)
         for p in spec.procedures:
             if p.kind == "grid_route" and "route" not in self.disabled:
                 mods.append(RouteModule(self.ctx))
+            elif p.kind == "placement_sequence" and "placed_on" in by_relation:
+                mods.append(PlacementModule(self.ctx, p, by_relation["placed_on"]))
         return mods
 
     def _frame(self, frame: dict) -> None:

@@ -1,0 +1,2 @@
+"""The Reference suite: which object the history singled out (highlighted, handled in the video,
+placed before or after a press, or k-th in a sequence)."""

@@ -1,0 +1,384 @@
+"""State maintainers for object references: which object the history singled out.
+
+* :class:`MarkModule`: objects that carried a transient mark (a highlight disc under them), kept as
+  entity-mark relations after the mark is gone, with a counter of those picked up since.
+* :class:`HandledModule`: the object the demonstration handled, followed through the swaps that
+  come after it among look-alikes, with a counter of the agent's own repetitions.
+* :class:`PlacementModule`: the sequence of places the demonstration set an object down on, and
+  where a button press fell in it, with the places followed through later moves; it resolves an
+  ordinal ("the second target it was placed on") or an event-relative reference ("the target right
+  before the button was pressed").
+
+Like every module they see observations only: detections, proprioception, the demonstration flag
+of a frame, and the subgoals that were executed.
+"""
+from __future__ import annotations
+
+import re
+
+import numpy as np
+
+from ..subgoal import Subgoal
+from .modules import GripWatch, Module, ORD, button_press, ee, holding, remember_buttons
+from .perception import nearest
+from .stores import VERIFIED
+
+LIFTED_Z = 0.06  # a held object counts as picked up once the hand is this high
+HIDDEN_Z = 0.08  # a place whose pixel shows something this high is hidden by the arm
+
+
+class BlobTracker:
+    """Identities of look-alike objects from frame to frame.
+
+    Each track is predicted at constant velocity and takes the nearest unclaimed detection of its
+    colour within ``gate`` (nearest pairs first).  A track that finds none stays where it was (the
+    arm hides it); one held in the gripper follows the hand.  Detections far from every track start
+    new tracks.
+    """
+
+    def __init__(self, gate: float = 0.05, spawn: float = 0.05):
+        self.gate, self.spawn = gate, spawn
+        self.xy: dict[int, np.ndarray] = {}
+        self.vel: dict[int, np.ndarray] = {}
+        self.color: dict[int, str | None] = {}
+        self.seen: dict[int, int] = {}
+        self.held: int | None = None
+        self._next = 0
+
+    def update(self, blobs, hand: np.ndarray | None = None) -> None:
+        ids = [i for i in self.xy if i != self.held]
+        guess = {i: self.xy[i] + self.vel[i] for i in ids}
+        pairs = sorted((float(np.linalg.norm(guess[i] - b.position[:2])), i, k) for i in ids
+                       for k, b in enumerate(blobs) if self.color[i] == b.color)
+        used_t, used_b = set(), set()
+        for d, i, k in pairs:
+            if d > self.gate or i in used_t or k in used_b:
+                continue
+            used_t.add(i)
+            used_b.add(k)
+            new = blobs[k].position[:2].copy()
+            self.vel[i] = 0.5 * self.vel[i] + 0.5 * (new - self.xy[i])
+            self.xy[i] = new
+            self.seen[i] += 1
+        for i in ids:
+            if i not in used_t:  # hidden: stop where it was last seen
+                self.vel[i] = np.zeros(2)
+        if self.held is not None and hand is not None:
+            self.xy[self.held] = hand[:2].copy()
+        for k, b in enumerate(blobs):
+            if k in used_b or any(np.linalg.norm(b.position[:2] - p) < self.spawn for p in self.xy.values()):
+                continue
+            self.xy[self._next], self.vel[self._next] = b.position[:2].copy(), np.zeros(2)
+            self.color[self._next], self.seen[self._next] = b.color, 1
+            self._next += 1
+
+    def nearest(self, xy, max_dist: float = 0.04, color: str | None = None) -> int | None:
+        best, best_d = None, max_dist
+        for i, p in self.xy.items():
+            d = float(np.linalg.norm(p - np.asarray(xy)[:2]))
+            if d < best_d and (color is None or self.color[i] == color):
+                best, best_d = i, d
+        return best
+
+
+def _hidden(ctx, xy, z: float = 0.02) -> bool:
+    """Is the place hidden behind something well above it (the arm) in the current view?"""
+    cam, cur = ctx.camera, ctx.current
+    px = cam.project(np.r_[xy, z])
+    if px is None:
+        return False
+    heights = cam.heights(cur["front_depth"])
+    h, w = heights.shape[:2]
+    return 0 <= px[0] < h and 0 <= px[1] < w and float(heights[px[0], px[1]]) > HIDDEN_Z
+
+
+def _ground(ctx, view, xy, kind: str, color: str | None = None, z: float = 0.02, radius: float = 0.035):
+    """The pixel of the object remembered at ``xy``: its detection in the current view, else its
+    projected place when the arm hides it; None when it is visibly not there."""
+    cands = [b for b in view if b.kind == kind and (color is None or b.color == color)]
+    blob = nearest(cands, xy, kind, radius) if "grounding" not in ctx.disabled else None
+    if blob is not None:
+        return blob.pixel
+    if "grounding" in ctx.disabled or _hidden(ctx, xy, z):
+        if "grounding" not in ctx.disabled:
+            ctx.trace.log("recovery", module="reference", reason="place hidden by the arm; using the memory")
+        return ctx.camera.project(np.r_[xy, z])
+    return None
+
+
+# ------------------------------------------------------------------------------------------ marks
+class MarkModule(Module):
+    """Cubes that stood on a highlight disc while it showed: a mark is written when the same cube is
+    seen on a disc in two frames, and kept after the discs are gone; a pick of a marked cube counts
+    once the hand lifts it, and where it is put back becomes the mark's place."""
+
+    name = "marks"
+    kinds = ("cube", "target", "button")
+    ON_DISC = 0.035  # a cube this close (horizontally) to a disc's centre stands on it
+    GONE_AFTER = 3  # frames without any disc after which the highlights are over
+
+    def __init__(self, ctx, counter):
+        super().__init__(ctx)
+        self.press_when_done = counter.then == "press_button"
+        self.marks: list[dict] = []  # color, xy, seen, picked
+        self.buttons: list[np.ndarray] = []
+        self.grip = GripWatch()
+        self.recent: list = []
+        self.in_hand: int | None = None
+        self.lifted = False
+        self.phase = "before"  # before | shown | over
+        self._without = 0
+
+    def frame(self, frame, blobs):
+        remember_buttons(self.buttons, blobs)
+        cubes = [b for b in blobs if b.kind == "cube"]
+        discs = [b for b in blobs if b.kind == "target" and b.area >= 40]
+        if discs:
+            self.phase, self._without = "shown", 0
+        elif self.phase == "shown":
+            self._without += 1
+            if self._without >= self.GONE_AFTER:
+                self.phase = "over"
+                self.ctx.trace.log("write", store="entity", key="highlights", evidence="no disc in view any more")
+        for d in discs:
+            on = nearest(cubes, d.position, "cube", self.ON_DISC)
+            if on is not None:
+                self._see_mark(on)
+        self._grip(frame, cubes)
+        self.recent = cubes
+
+    def _see_mark(self, cube):
+        for k, m in enumerate(self.marks):
+            if m["color"] == cube.color and np.linalg.norm(m["xy"] - cube.position[:2]) < 0.03:
+                m["seen"] += 1
+                m["xy"] = cube.position[:2].copy()
+                if m["seen"] == 2 or (m["seen"] == 1 and "gates" in self.ctx.disabled):
+                    self.ctx.entities.write(f"mark:{k}", "highlighted", gate=True, evidence="on a disc in two frames",
+                                            status=VERIFIED, position=np.r_[m["xy"], 0.02])
+                return
+        self.marks.append({"color": cube.color, "xy": cube.position[:2].copy(), "seen": 1, "picked": False})
+        if "gates" in self.ctx.disabled:
+            self._see_mark(cube)
+
+    def verified(self) -> list[int]:
+        need = 1 if "gates" in self.ctx.disabled else 2
+        return [k for k, m in enumerate(self.marks) if m["seen"] >= need]
+
+    def _grip(self, frame, cubes):
+        event, hand = self.grip.update(frame), ee(frame)
+        if event == "grasp":
+            pool = self.recent or cubes  # where the cubes lay before the fingers closed
+            took = nearest(pool, hand, "cube", 0.04)
+            self.in_hand = None
+            if took is not None:
+                near = [k for k in self.verified() if self.marks[k]["color"] == took.color
+                        and np.linalg.norm(self.marks[k]["xy"] - took.position[:2]) < 0.03]
+                self.in_hand = near[0] if near else None
+            self.lifted = False
+        elif event == "release":
+            if self.in_hand is not None:  # put back: the mark moves with it
+                self.marks[self.in_hand]["xy"] = hand[:2].copy()
+            self.in_hand = None
+        elif self.grip.was_holding and not self.lifted and hand[2] > LIFTED_Z:
+            self.lifted = True
+            k = self.in_hand
+            ok = k is not None and not self.marks[k]["picked"] and "count" not in self.ctx.disabled
+            if self.ctx.progress.add("pick_marked", gate=ok, evidence="lifted a marked cube" if k is not None
+                                     else "lifted a cube with no mark"):
+                self.marks[k]["picked"] = True
+
+    def wants(self, proposal):
+        return proposal.verb in ("pick", "press", "wait")
+
+    def read(self, proposal, view):
+        if holding(self.ctx.current):
+            return None
+        marks = self.verified()
+        left = [k for k in marks if not self.marks[k]["picked"]]
+        if not marks:
+            if self.phase == "before" and proposal.verb in ("pick", "wait"):
+                return Subgoal("wait", "remain static")  # nothing marked yet: a pick now is a guess
+            self.ctx.trace.log("abstain", module=self.name, reason="no mark verified")
+            return None
+        if not left:
+            if self.press_when_done:
+                return proposal if proposal.verb == "press" else button_press(self.ctx, self.buttons, view,
+                                                                              "press the button at <> again to stop")
+            return proposal
+        m = self.marks[left[0]]
+        px = _ground(self.ctx, view, m["xy"], "cube", m["color"])
+        if px is None:
+            self.ctx.trace.log("abstain", module=self.name, reason=f"the marked {m['color']} cube is not in view")
+            return None
+        word = "" if len(marks) == 1 else f"{ORD[min(len(marks) - len(left) + 1, 10)]} "
+        return Subgoal("pick", f"pick up the {word}highlighted cube at <>, which is {m['color']}", (px,))
+
+    def state(self):
+        return {"marks": [{"color": self.marks[k]["color"], "xy": self.marks[k]["xy"], "picked": self.marks[k]["picked"]}
+                          for k in self.verified()],
+                "marks_picked": sum(self.marks[k]["picked"] for k in self.verified()),
+                "highlight_phase": self.phase}
+
+
+# ------------------------------------------------------------------------------------------ handled object
+class HandledModule(Module):
+    """The cube the demonstration picked up, followed through the swaps among look-alikes that come
+    after, and how many times the agent has picked it up and put it down again since."""
+
+    name = "handled"
+    kinds = ("cube", "button")
+
+    def __init__(self, ctx, counter, relation):
+        super().__init__(ctx)
+        self.target = counter.target or 1
+        self.put_down_first = counter.then == "put_down_then_press"
+        self.tracker = BlobTracker(gate=0.045, spawn=0.03)
+        self.buttons: list[np.ndarray] = []
+        self.grip = GripWatch()
+        self.handled: int | None = None  # the track the demonstration picked up
+        self.in_hand: int | None = None
+        self.lifted = False
+        self.track_motion = relation.track_motion and "flow" not in ctx.disabled
+
+    def frame(self, frame, blobs):
+        remember_buttons(self.buttons, blobs)
+        hand = ee(frame)
+        cubes = [b for b in blobs if b.kind == "cube"]
+        event = self.grip.update(frame)
+        if event == "grasp":
+            self.in_hand = self.tracker.nearest(hand, 0.04)
+            self.tracker.held = self.in_hand
+            self.lifted = False
+            if frame.get("demonstration") and self.in_hand is not None:
+                self.ctx.entities.write("handled", "handled_in_demo", gate=True, status=VERIFIED,
+                                        evidence="the demonstration closed the gripper on it", bearer=self.in_hand,
+                                        position=np.r_[self.tracker.xy[self.in_hand], 0.02])
+                self.handled = self.in_hand
+        elif event == "release":
+            self.tracker.held = None
+            if self.in_hand is not None and not frame.get("demonstration") and self.lifted:
+                ok = self.in_hand == self.handled and "count" not in self.ctx.disabled
+                self.ctx.progress.add("repick", gate=ok, evidence="put the demonstrated cube down again" if ok
+                                      else "put down a cube that was not the demonstrated one")
+            self.in_hand = None
+        elif self.grip.was_holding and hand[2] > LIFTED_Z:
+            self.lifted = True
+        if self.track_motion or self.handled is None or not frame.get("demonstration"):
+            self.tracker.update(cubes, hand)
+        else:  # no tracking: identities are taken as fixed places
+            self.tracker.update([], hand)
+
+    @property
+    def cycles(self) -> int:
+        return self.ctx.progress.count("repick")
+
+    def wants(self, proposal):
+        return proposal.verb in ("pick", "press", "put_down", "wait")
+
+    def read(self, proposal, view):
+        if holding(self.ctx.current):
+            return Subgoal("put_down", "put it down")
+        if self.cycles >= self.target:
+            return proposal if proposal.verb == "press" else button_press(self.ctx, self.buttons, view,
+                                                                          "press the button at <> to finish")
+        if self.handled is None:
+            self.ctx.trace.log("abstain", module=self.name, reason="the demonstration's cube was not identified")
+            return None
+        xy = self.tracker.xy[self.handled]
+        px = _ground(self.ctx, view, xy, "cube", self.tracker.color[self.handled])
+        if px is None:
+            self.ctx.trace.log("abstain", module=self.name, reason="the demonstrated cube is not where it was followed to")
+            return None
+        return Subgoal("pick", f"pick up the correct cube at <> for the {ORD[min(self.cycles + 1, 10)]} time", (px,))
+
+    def state(self):
+        return {"handled_xy": None if self.handled is None else self.tracker.xy[self.handled],
+                "repicks": self.cycles, "target": self.target}
+
+
+# ------------------------------------------------------------------------------------------ placements
+class PlacementModule(Module):
+    """Where the demonstration set the cube down, in order, and when it pressed the button.
+
+    A placement is the hand letting go low over a target; a press is the closed, empty gripper going
+    down to a button's height.  The targets are followed as tracks (they look alike and may swap
+    places later), so the answer is a track, grounded in the current view when it is asked for."""
+
+    name = "placements"
+    kinds = ("cube", "target", "button")
+    PRESS_Z = 0.045
+
+    def __init__(self, ctx, procedure, relation):
+        super().__init__(ctx)
+        self.ordinal = procedure.ordinal
+        self.anchor_relative = procedure.relative if procedure.anchor == "button_press" else ""
+        self.color = relation.colors[0] if relation.colors else None
+        self.tracker = BlobTracker(gate=0.05, spawn=0.05)
+        self.buttons: list[np.ndarray] = []
+        self.grip = GripWatch()
+        self.sequence: list[int] = []  # target tracks, in the order the cube was set on them
+        self.presses: list[int] = []  # how many placements came before each press
+        self._pressing = False
+
+    def frame(self, frame, blobs):
+        remember_buttons(self.buttons, blobs)
+        hand = ee(frame)
+        targets = [b for b in blobs if b.kind == "target" and b.area >= 20]
+        if "flow" in self.ctx.disabled and self.tracker.xy:
+            targets = []  # no tracking: the places stay where they were first seen
+        self.tracker.update(targets)
+        if not frame.get("demonstration"):
+            return
+        event = self.grip.update(frame)
+        if event == "release" and hand[2] < 0.12:
+            where = self.tracker.nearest(hand, 0.05)
+            if self.ctx.progress.add("placement", gate=where is not None,
+                                     evidence="let go over a target" if where is not None else "let go off the targets",
+                                     value=where):
+                self.sequence.append(where)
+        low = hand[2] < self.PRESS_Z and not holding(frame)
+        near = any(np.linalg.norm(hand[:2] - b) < 0.04 for b in self.buttons)
+        if low and near and not self._pressing:
+            self._pressing = True
+            self.ctx.progress.add("button_press", gate=True, evidence="the empty gripper went down on a button",
+                                  value=len(self.sequence))
+            self.presses.append(len(self.sequence))
+        elif hand[2] > self.PRESS_Z + 0.02:
+            self._pressing = False
+
+    def answer(self) -> int | None:
+        """The track asked for: the k-th placement, or the one right before or after the press."""
+        seq = self.sequence
+        if self.ordinal is not None:
+            k = self.ordinal - 1 if self.ordinal > 0 else len(seq) - 1
+            return seq[k] if 0 <= k < len(seq) else None
+        if self.anchor_relative and self.presses:
+            n = self.presses[0]
+            k = n - 1 if self.anchor_relative == "before" else n
+            return seq[k] if 0 <= k < len(seq) else None
+        return None
+
+    def wants(self, proposal):
+        return proposal.verb in ("place", "move_to", "put_down") or (
+            proposal.verb == "pick" and self.color is not None)
+
+    def read(self, proposal, view):
+        if not holding(self.ctx.current):
+            if proposal.verb == "pick" and self.color is not None and not re.search(self.color, proposal.phrase):
+                return None  # the memory holds no cube identity here; a pick of another colour is left alone
+            return None if proposal.verb != "pick" else proposal
+        track = self.answer()
+        if track is None:
+            self.ctx.trace.log("abstain", module=self.name, reason="the placement asked for was not seen")
+            return None
+        px = _ground(self.ctx, view, self.tracker.xy[track], "target", z=0.0, radius=0.04)
+        if px is None:
+            self.ctx.trace.log("abstain", module=self.name, reason="the remembered target is not in view")
+            return None
+        return Subgoal("place", "place the cube onto the correct target at <>", (px,))
+
+    def state(self):
+        track = self.answer()
+        return {"placements": len(self.sequence), "press_after": list(self.presses),
+                "answer_xy": None if track is None else self.tracker.xy[track],
+                "sequence_xy": [self.tracker.xy[t] for t in self.sequence]}
