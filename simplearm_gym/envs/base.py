@@ -203,6 +203,26 @@ class SimpleARMTask(BaseEnv):
         """Subgoals the oracle executes at reset, as ``(Subgoal, recorded)`` pairs."""
         return []
 
+    def demo_step(self, verb: str, phrase: str, *names: str):
+        """A demonstration subgoal, grounded when it starts on the named objects' oracle pixels
+        (a ``demonstration()`` item)."""
+        def run(executor):
+            from ..control.subgoal import Subgoal
+
+            frame = self.capture()
+            executor.execute(Subgoal(verb, phrase, tuple(self.ground_point(n, frame) for n in names)), frame)
+        return run
+
+    def demo_hold_at(self, xyz, steps: int, move_steps: int = 16):
+        """A demonstration item: bring the TCP to ``xyz`` (pointing down) and hold it there."""
+        def run(executor):
+            from ..control.skills import Move, pose, tcp_yaw, yaw_quat
+
+            q = yaw_quat(tcp_yaw(self.tcp_pose()[3:]))
+            executor.run_segment(Move(pose(xyz, q), move_steps))
+            executor.idle(steps)
+        return run
+
     def after_demonstration(self) -> None:
         """Runs once the demonstration has been played (unrecorded resets of the scene)."""
 

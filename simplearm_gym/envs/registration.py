@@ -16,6 +16,7 @@ TASK_MODULES = {
     "SwingXtimes": ("simplearm_gym.envs.counting.swing_xtimes", "SwingXtimesEnv"),
     "StopCube": ("simplearm_gym.envs.counting.stop_cube", "StopCubeEnv"),
     "PickHighlight": ("simplearm_gym.envs.reference.pick_highlight", "PickHighlightEnv"),
+    "VideoRepick": ("simplearm_gym.envs.reference.video_repick", "VideoRepickEnv"),
     "PatternLock": ("simplearm_gym.envs.imitation.pattern_lock", "PatternLockEnv"),
 }
 SUITES = {

@@ -119,6 +119,17 @@ def _pick_highlight(record: dict, state: dict, oracle: dict):
             and state["marks_picked"] == len(oracle["highlighted_picked"]))
 
 
+@comparator("VideoRepick")
+def _video_repick(record: dict, state: dict, oracle: dict):
+    """At a pick: the cube followed from the video is the one it picked, and the repetitions counted
+    are those done."""
+    if "handled_xy" not in state or not record["subgoal"].startswith("pick up"):
+        return None
+    xy = state["handled_xy"]
+    return (xy is not None and float(np.linalg.norm(np.subtract(xy, oracle["target_xy"]))) < 0.03
+            and state["repicks"] == oracle["repicks_done"])
+
+
 def score_read(task: str, memory_info: dict, oracle: dict) -> bool | None:
     """Score one step's ``info["memory"]`` against that step's ``info["oracle"]``."""
     fn = COMPARATORS.get(task)

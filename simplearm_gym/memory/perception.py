@@ -168,6 +168,22 @@ def _blobs(kind, color, mask, camera, depth, hsv, min_area, max_area=100000):
     return blobs
 
 
+DEPTH_EDGE = 0.015  # metres between neighbouring pixels: a cube's own faces never jump this much
+
+
+def depth_edges(depth: np.ndarray, jump: float = DEPTH_EDGE) -> np.ndarray:
+    """Pixels whose depth differs from a 4-neighbour's by more than ``jump`` (object boundaries)."""
+    d = depth[..., 0] if depth.ndim == 3 else depth
+    edge = np.zeros(d.shape, bool)
+    dy = np.abs(np.diff(d, axis=0)) > jump
+    dx = np.abs(np.diff(d, axis=1)) > jump
+    edge[1:] |= dy
+    edge[:-1] |= dy
+    edge[:, 1:] |= dx
+    edge[:, :-1] |= dx
+    return edge
+
+
 def detect(rgb: np.ndarray, depth: np.ndarray, camera: Camera, kinds=("cube", "container", "target", "flash"),
            min_area: int = 8, exclude: np.ndarray | None = None) -> list[Blob]:
     """Object proposals of the current front view.
@@ -195,9 +211,10 @@ def detect(rgb: np.ndarray, depth: np.ndarray, camera: Camera, kinds=("cube", "c
     out: list[Blob] = []
     cubes: list[Blob] = []
     if "cube" in kinds or "flash" in kinds:
+        apart = ~depth_edges(depth)  # two same-coloured cubes, one behind the other, touch in the image
         for color, spec in CUBE_COLORS.items():
             # saturated colours are never the robot's grey fingers: no exclusion (a held cube is seen)
-            m = hue_mask(hsv, spec) & (raw_height > CUBE_HEIGHT[0]) & (raw_height < CUBE_HEIGHT[1])
+            m = hue_mask(hsv, spec) & (raw_height > CUBE_HEIGHT[0]) & (raw_height < CUBE_HEIGHT[1]) & apart
             cubes += _blobs("cube", color, m, camera, depth, hsv, min_area)
     if "cube" in kinds:
         out += cubes
