@@ -17,6 +17,8 @@ TASK_MODULES = {
     "StopCube": ("simplearm_gym.envs.counting.stop_cube", "StopCubeEnv"),
     "PickHighlight": ("simplearm_gym.envs.reference.pick_highlight", "PickHighlightEnv"),
     "VideoRepick": ("simplearm_gym.envs.reference.video_repick", "VideoRepickEnv"),
+    "VideoPlaceButton": ("simplearm_gym.envs.reference.video_place_button", "VideoPlaceButtonEnv"),
+    "VideoPlaceOrder": ("simplearm_gym.envs.reference.video_place_order", "VideoPlaceOrderEnv"),
     "PatternLock": ("simplearm_gym.envs.imitation.pattern_lock", "PatternLockEnv"),
 }
 SUITES = {

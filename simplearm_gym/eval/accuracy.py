@@ -130,6 +130,20 @@ def _video_repick(record: dict, state: dict, oracle: dict):
             and state["repicks"] == oracle["repicks_done"])
 
 
+@comparator("VideoPlaceButton")
+@comparator("VideoPlaceOrder")
+def _video_place(record: dict, state: dict, oracle: dict):
+    """At the place: the target the memory answers with lies where the correct target is now (on its
+    disc, and nearer to it than to any other target)."""
+    if "answer_xy" not in state or not record["subgoal"].startswith("place"):
+        return None
+    xy = state["answer_xy"]
+    if xy is None:
+        return False
+    name, dist = _nearest(xy, oracle["target_positions"])
+    return dist < 0.04 and oracle["target_positions"][name] == oracle["correct_target_xy"]
+
+
 def score_read(task: str, memory_info: dict, oracle: dict) -> bool | None:
     """Score one step's ``info["memory"]`` against that step's ``info["oracle"]``."""
     fn = COMPARATORS.get(task)

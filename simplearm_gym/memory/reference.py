@@ -14,8 +14,6 @@ of a frame, and the subgoals that were executed.
 """
 from __future__ import annotations
 
-import re
-
 import numpy as np
 
 from ..subgoal import Subgoal
@@ -30,46 +28,76 @@ HIDDEN_Z = 0.08  # a place whose pixel shows something this high is hidden by th
 class BlobTracker:
     """Identities of look-alike objects from frame to frame.
 
-    Each track is predicted at constant velocity and takes the nearest unclaimed detection of its
-    colour within ``gate`` (nearest pairs first).  A track that finds none stays where it was (the
-    arm hides it); one held in the gripper follows the hand.  Detections far from every track start
-    new tracks.
+    Each track is predicted at constant velocity (on the table and in the image) and takes the
+    nearest unclaimed detection of its colour within ``gate`` (nearest pairs first).  A detection
+    that two tracks' predicted pixels both fall in is two objects run together in the image, so it is
+    nobody's.  A track left without a detection coasts on its velocity for a few frames and then
+    stays put (the arm hides it); tracks left over have the first claim on a detection that turns up
+    unexplained within ``recover``.  One held in the gripper follows the hand.  Detections far from every track
+    start new tracks.
     """
 
-    def __init__(self, gate: float = 0.05, spawn: float = 0.05):
-        self.gate, self.spawn = gate, spawn
+    COAST = 4
+
+    def __init__(self, gate: float = 0.05, spawn: float = 0.05, recover: float = 0.15):
+        self.gate, self.spawn, self.recover = gate, spawn, recover
         self.xy: dict[int, np.ndarray] = {}
         self.vel: dict[int, np.ndarray] = {}
+        self.px: dict[int, np.ndarray] = {}
+        self.pvel: dict[int, np.ndarray] = {}
         self.color: dict[int, str | None] = {}
-        self.seen: dict[int, int] = {}
+        self.missed: dict[int, int] = {}
         self.held: int | None = None
         self._next = 0
 
-    def update(self, blobs, hand: np.ndarray | None = None) -> None:
-        ids = [i for i in self.xy if i != self.held]
-        guess = {i: self.xy[i] + self.vel[i] for i in ids}
+    def _shared(self, blob, ids, guess_px) -> bool:
+        y0, x0, y1, x1 = blob.bbox
+        inside = [i for i in ids if self.color[i] == blob.color
+                  and y0 - 2 <= guess_px[i][0] <= y1 + 2 and x0 - 2 <= guess_px[i][1] <= x1 + 2]
+        return len(inside) >= 2
+
+    def _claim(self, ids, blobs, guess, gate, used_t, used_b, shared) -> None:
         pairs = sorted((float(np.linalg.norm(guess[i] - b.position[:2])), i, k) for i in ids
                        for k, b in enumerate(blobs) if self.color[i] == b.color)
-        used_t, used_b = set(), set()
         for d, i, k in pairs:
-            if d > self.gate or i in used_t or k in used_b:
+            if d > gate or i in used_t or k in used_b or k in shared:
                 continue
             used_t.add(i)
             used_b.add(k)
-            new = blobs[k].position[:2].copy()
-            self.vel[i] = 0.5 * self.vel[i] + 0.5 * (new - self.xy[i])
-            self.xy[i] = new
-            self.seen[i] += 1
+            new, new_px = blobs[k].position[:2].copy(), np.asarray(blobs[k].centroid, dtype=np.float64)
+            fresh = not self.missed[i]
+            self.vel[i] = 0.5 * self.vel[i] + 0.5 * (new - self.xy[i]) if fresh else np.zeros(2)
+            self.pvel[i] = 0.5 * self.pvel[i] + 0.5 * (new_px - self.px[i]) if fresh else np.zeros(2)
+            self.xy[i], self.px[i], self.missed[i] = new, new_px, 0
+
+    def update(self, blobs, hand: np.ndarray | None = None) -> None:
+        if self.held is not None and hand is not None:  # what shows between the fingers is the held one
+            blobs = [b for b in blobs if np.linalg.norm(b.position[:2] - hand[:2]) > 0.04]
+        ids = [i for i in self.xy if i != self.held]
+        guess = {i: self.xy[i] + self.vel[i] for i in ids}
+        guess_px = {i: self.px[i] + self.pvel[i] for i in ids}
+        shared = {k for k, b in enumerate(blobs) if self._shared(b, ids, guess_px)}
+        used_t, used_b = set(), set()
+        self._claim(ids, blobs, guess, self.gate, used_t, used_b, shared)
+        lost = [i for i in ids if i not in used_t]
+        self._claim(lost, blobs, guess, self.recover, used_t, used_b, shared)  # a lost track reappearing
         for i in ids:
-            if i not in used_t:  # hidden: stop where it was last seen
-                self.vel[i] = np.zeros(2)
+            if i in used_t:
+                continue
+            self.missed[i] += 1
+            if self.missed[i] <= self.COAST:
+                self.xy[i], self.px[i] = guess[i], guess_px[i]
+            else:
+                self.vel[i], self.pvel[i] = np.zeros(2), np.zeros(2)
         if self.held is not None and hand is not None:
             self.xy[self.held] = hand[:2].copy()
         for k, b in enumerate(blobs):
-            if k in used_b or any(np.linalg.norm(b.position[:2] - p) < self.spawn for p in self.xy.values()):
+            if k in used_b or k in shared or any(np.linalg.norm(b.position[:2] - p) < self.spawn for p in self.xy.values()):
                 continue
-            self.xy[self._next], self.vel[self._next] = b.position[:2].copy(), np.zeros(2)
-            self.color[self._next], self.seen[self._next] = b.color, 1
+            i = self._next
+            self.xy[i], self.vel[i] = b.position[:2].copy(), np.zeros(2)
+            self.px[i], self.pvel[i] = np.asarray(b.centroid, dtype=np.float64), np.zeros(2)
+            self.color[i], self.missed[i] = b.color, 0
             self._next += 1
 
     def nearest(self, xy, max_dist: float = 0.04, color: str | None = None) -> int | None:
@@ -232,7 +260,7 @@ class HandledModule(Module):
         super().__init__(ctx)
         self.target = counter.target or 1
         self.put_down_first = counter.then == "put_down_then_press"
-        self.tracker = BlobTracker(gate=0.045, spawn=0.03)
+        self.tracker = BlobTracker(gate=0.045, spawn=0.03, recover=0.06)
         self.buttons: list[np.ndarray] = []
         self.grip = GripWatch()
         self.handled: int | None = None  # the track the demonstration picked up
@@ -359,14 +387,11 @@ class PlacementModule(Module):
         return None
 
     def wants(self, proposal):
-        return proposal.verb in ("place", "move_to", "put_down") or (
-            proposal.verb == "pick" and self.color is not None)
+        return proposal.verb in ("place", "move_to", "put_down")
 
     def read(self, proposal, view):
         if not holding(self.ctx.current):
-            if proposal.verb == "pick" and self.color is not None and not re.search(self.color, proposal.phrase):
-                return None  # the memory holds no cube identity here; a pick of another colour is left alone
-            return None if proposal.verb != "pick" else proposal
+            return None
         track = self.answer()
         if track is None:
             self.ctx.trace.log("abstain", module=self.name, reason="the placement asked for was not seen")
