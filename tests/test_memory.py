@@ -60,7 +60,9 @@ def run(env, **reset):
 
 @pytest.mark.parametrize("task,episode", [("ButtonUnmaskSwap", 3), ("SwingXtimes", 3), ("PatternLock", 3),
                                           ("VideoUnmask", 3), ("VideoUnmaskSwap", 3), ("ButtonUnmask", 7),
-                                          ("PickXtimes", 3), ("BinFill", 7), ("StopCube", 3)])
+                                          ("PickXtimes", 3), ("BinFill", 7), ("StopCube", 3),
+                                          ("PickHighlight", 3), ("VideoRepick", 1), ("VideoPlaceButton", 7),
+                                          ("VideoPlaceOrder", 7)])
 def test_memory_solves_a_hard_episode_without_the_oracle(env_factory, task, episode):
     base = env_factory(task, composer="current_view", split="val")
     hidden = HideOracle(base)
@@ -87,6 +89,15 @@ def test_memory_solves_a_hard_episode_without_the_oracle(env_factory, task, epis
         timed = [r for r in records if "at step" in r["subgoal"]][0]
         assert timed["state"]["visits"] == params["stop_visit"] - 1
         assert abs(timed["state"]["next_visit_step"] - params["visit_step"]) <= params["move_interval"] / 15
+    elif task == "PickHighlight":  # every highlighted cube remembered after the discs went, and picked
+        assert len(state["marks"]) == len(params["targets"]) == state["marks_picked"]
+        assert sorted(m["color"] for m in state["marks"]) == sorted(params["targets"])
+    elif task == "VideoRepick":  # followed through the video's swaps, then counted
+        assert params["n_swaps"] > 0 and state["repicks"] == params["n_repeats"]
+    elif task == "VideoPlaceButton":  # two placements with the press between, read from the video
+        assert state["placements"] == 2 and state["press_after"] == [1] and params["swap"]
+    elif task == "VideoPlaceOrder":
+        assert state["placements"] == params["sequence_length"] and state["press_after"] == [params["press_after"]]
     else:
         assert state["route"] == params["moves"]
 

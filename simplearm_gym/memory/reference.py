@@ -21,7 +21,7 @@ from .modules import GripWatch, Module, ORD, button_press, ee, holding, remember
 from .perception import nearest
 from .stores import VERIFIED
 
-LIFTED_Z = 0.06  # a held object counts as picked up once the hand is this high
+LIFTED_Z = 0.04  # a held cube counts as picked up once the hand has lifted it 2 cm
 HIDDEN_Z = 0.08  # a place whose pixel shows something this high is hidden by the arm
 
 
@@ -194,14 +194,12 @@ class MarkModule(Module):
 
     def _grip(self, frame, cubes):
         event, hand = self.grip.update(frame), ee(frame)
-        if event == "grasp":
+        if event == "grasp":  # the mark right under the closing fingers, unless a cube of another colour is there
             pool = self.recent or cubes  # where the cubes lay before the fingers closed
             took = nearest(pool, hand, "cube", 0.04)
-            self.in_hand = None
-            if took is not None:
-                near = [k for k in self.verified() if self.marks[k]["color"] == took.color
-                        and np.linalg.norm(self.marks[k]["xy"] - took.position[:2]) < 0.03]
-                self.in_hand = near[0] if near else None
+            near = sorted((float(np.linalg.norm(self.marks[k]["xy"] - hand[:2])), k) for k in self.verified())
+            k = near[0][1] if near and near[0][0] < 0.035 else None
+            self.in_hand = k if k is not None and (took is None or took.color == self.marks[k]["color"]) else None
             self.lifted = False
         elif event == "release":
             if self.in_hand is not None:  # put back: the mark moves with it
