@@ -23,6 +23,10 @@ CONTAINER_LIFT_Z = 0.22
 HOVER = 0.08
 MOVE_TO_Z = 0.10
 STICK_Z = 0.07
+ROUTE_BULGE = 0.20  # a route leg's Bezier control point: this far to one side of the chord's middle
+ROUTE_SEGMENTS = 9  # straight pieces through the curve (5 control steps each: 45 in all)
+ROUTE_SEGMENT_STEPS = 5
+ROUTE_DWELL = 5
 WAIT_STEPS = 10
 MAX_WAIT_STEPS = 400
 BOARD_TOP = 0.05  # BinFill's board: a cube is released over its hole and falls through
@@ -164,6 +168,9 @@ class SkillLibrary:
         if fn is None:
             if sg.verb.startswith("move_"):
                 return self._stick_move(sg.verb[len("move_"):])
+            if sg.verb.startswith("route_"):
+                side, rotation = sg.verb[len("route_"):].split("_")
+                return self._stick_route(side, rotation)
             raise SkillError(f"verb {sg.verb!r} has no skill in this task")
         return fn(sg, frame)
 
@@ -302,3 +309,33 @@ class SkillLibrary:
         q = tip[3:]
         mid = pose([best[0], best[1], STICK_Z], q)
         return [Move(pose([ref[0], ref[1], STICK_Z], q), 4, straight=True), Move(mid, 20, straight=True), Idle(4)]
+
+    def _stick_route(self, side: str, rotation: str):
+        """To the nearest target on the robot's ``side`` (left = larger y), around whatever stands
+        between: a quadratic Bezier at STICK_Z whose control point lies ROUTE_BULGE to one side of
+        the chord.  Clockwise keeps the obstacle on the right, so the path bulges to the chord's left."""
+        if side not in ("left", "right") or rotation not in ("clockwise", "counterclockwise"):
+            raise SkillError(f"unknown route leg {side!r} {rotation!r}")
+        tip = self.task.tcp_pose()
+        waypoints = self.task.waypoints()
+        if not len(waypoints):
+            raise SkillError("this scene has no waypoints to move between")
+        ref = waypoints[np.argmin(np.linalg.norm(waypoints[:, :2] - tip[:2], axis=1))]
+        sign = 1.0 if side == "left" else -1.0
+        ahead = [w for w in waypoints if sign * (w[1] - ref[1]) > 0.01]
+        if not ahead:  # the line ends here on that side
+            return [Idle(4)]
+        goal = min(ahead, key=lambda w: np.linalg.norm(w[:2] - ref[:2]))
+        a, b = ref[:2], goal[:2]
+        chord = b - a
+        left = np.array([-chord[1], chord[0]]) / max(1e-9, np.linalg.norm(chord))
+        control = (a + b) / 2 + (1.0 if rotation == "clockwise" else -1.0) * ROUTE_BULGE * left
+        q = tip[3:]
+        script = []
+        if np.linalg.norm(tip[:3] - [a[0], a[1], STICK_Z]) > 0.005:
+            script.append(Move(pose([a[0], a[1], STICK_Z], q), 4, straight=True))
+        for s in range(1, ROUTE_SEGMENTS + 1):
+            t = s / ROUTE_SEGMENTS
+            p = (1 - t) ** 2 * a + 2 * t * (1 - t) * control + t ** 2 * b
+            script.append(Move(pose([p[0], p[1], STICK_Z], q), ROUTE_SEGMENT_STEPS, straight=True))
+        return script + [Idle(ROUTE_DWELL)]

@@ -16,6 +16,7 @@ TASK_MODULES = {
     "SwingXtimes": ("simplearm_gym.envs.counting.swing_xtimes", "SwingXtimesEnv"),
     "StopCube": ("simplearm_gym.envs.counting.stop_cube", "StopCubeEnv"),
     "PatternLock": ("simplearm_gym.envs.imitation.pattern_lock", "PatternLockEnv"),
+    "RouteStick": ("simplearm_gym.envs.imitation.route_stick", "RouteStickEnv"),
 }
 SUITES = {
     "Counting": ("BinFill", "PickXtimes", "SwingXtimes", "StopCube"),
