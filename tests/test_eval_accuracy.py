@@ -61,6 +61,15 @@ def test_count_and_route_comparators():
     assert score_read("PatternLock", route, {**pl, "moves": ["left", "right"]}) is False
     assert score_read("PatternLock", route, {**pl, "route_index": 2}) is None  # route finished
     assert score_read("NoSuchTask", route, pl) is None
+    legs = ["route_left_clockwise", "route_right_counterclockwise"]
+    stick = {"read": True, "proposal": "move to the nearest right target by circling around the stick clockwise",
+             "subgoal": "move to the nearest right target by circling around the stick counterclockwise",
+             "state": {"route": legs, "route_index": 1}}
+    rs = {"legs": legs, "route_index": 1}
+    assert score_read("RouteStick", stick, rs) is True
+    assert score_read("RouteStick", stick, {**rs, "legs": legs[:1] + ["route_right_clockwise"]}) is False
+    assert score_read("RouteStick", stick, {**rs, "route_index": 0}) is False
+    assert score_read("RouteStick", {**stick, "proposal": "remain static"}, rs) is None
 
 
 def test_meter_summarises_an_episode():

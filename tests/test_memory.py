@@ -60,7 +60,7 @@ def run(env, **reset):
 
 @pytest.mark.parametrize("task,episode", [("ButtonUnmaskSwap", 3), ("SwingXtimes", 3), ("PatternLock", 3),
                                           ("VideoUnmask", 3), ("VideoUnmaskSwap", 3), ("ButtonUnmask", 7),
-                                          ("PickXtimes", 3), ("BinFill", 7), ("StopCube", 3)])
+                                          ("PickXtimes", 3), ("BinFill", 7), ("StopCube", 3), ("RouteStick", 3)])
 def test_memory_solves_a_hard_episode_without_the_oracle(env_factory, task, episode):
     base = env_factory(task, composer="current_view", split="val")
     hidden = HideOracle(base)
@@ -87,6 +87,8 @@ def test_memory_solves_a_hard_episode_without_the_oracle(env_factory, task, epis
         timed = [r for r in records if "at step" in r["subgoal"]][0]
         assert timed["state"]["visits"] == params["stop_visit"] - 1
         assert abs(timed["state"]["next_visit_step"] - params["visit_step"]) <= params["move_interval"] / 15
+    elif task == "RouteStick":  # every leg: the neighbour and the way round the slab
+        assert state["route"] == params["legs"] and state["route_index"] == len(params["legs"])
     else:
         assert state["route"] == params["moves"]
 

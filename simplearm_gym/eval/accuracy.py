@@ -69,6 +69,16 @@ def _pattern_lock(record: dict, state: dict, oracle: dict):
     return list(state["route"]) == list(oracle["moves"]) and state["route_index"] == oracle["route_index"]
 
 
+@comparator("RouteStick")
+def _route_stick(record: dict, state: dict, oracle: dict):
+    """At a route proposal: the legs remembered are the demonstrated ones (neighbour and way round)
+    and the progress is the oracle's, so the leg the memory proposes next is the one due."""
+    if "route" not in state or not record.get("proposal", record["subgoal"]).startswith("move to the nearest") \
+            or oracle["route_index"] >= len(oracle["legs"]):
+        return None
+    return list(state["route"]) == list(oracle["legs"]) and state["route_index"] == oracle["route_index"]
+
+
 @comparator("PickXtimes")
 def _pick_xtimes(record: dict, state: dict, oracle: dict):
     """At a pick or a press with a free gripper: the cycles counted are the cycles done."""

@@ -13,7 +13,7 @@ import numpy as np
 
 from ..subgoal import Subgoal
 from .modules import BindingModule, DepositModule, Module, PickPlaceModule, PressModule, RouteModule, \
-    SwingModule, VisitModule
+    StickRouteModule, SwingModule, VisitModule
 from .perception import Camera, denoise, detect
 from .spec import StateSpec, compile_instruction
 from .stores import EntityStore, ProgressStore, Trace, TrajectoryStore, _plain
@@ -92,6 +92,8 @@ class SimpleARMMemory:
         for p in spec.procedures:
             if p.kind == "grid_route" and "route" not in self.disabled:
                 mods.append(RouteModule(self.ctx))
+            elif p.kind == "stick_route" and "route" not in self.disabled:
+                mods.append(StickRouteModule(self.ctx))
         return mods
 
     def _frame(self, frame: dict) -> None:

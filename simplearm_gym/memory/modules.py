@@ -12,7 +12,7 @@ import re
 
 import numpy as np
 
-from ..subgoal import Subgoal
+from ..subgoal import DEFAULT_PHRASES, Subgoal
 from .perception import FlowTracker, detect, nearest
 from .stores import REACQUIRED, UNCERTAIN, VERIFIED, MAX_RECOVERIES
 
@@ -802,6 +802,116 @@ class RouteModule(Module):
             self.ctx.trace.log("abstain", module=self.name, reason="no verified route step left")
             return None
         return Subgoal("move_" + nxt.replace("-", "_"), f"move {nxt}")
+
+    def state(self):
+        return {"route": list(self.ctx.route.route), "route_index": self.ctx.route.index}
+
+
+class StickRouteModule(Module):
+    """The legs of a route the demonstration walked around obstacles: for each leg, which neighbour it
+    went to (left = larger world y) and which way round it went, and the progress along the legs.
+
+    Where the legs start and end comes from the targets that flashed in the demonstration; the way
+    round from the tip's own trace between two of them (proprioception): the mean signed cross
+    product of the trace against the chord is positive when the path bulged to the chord's left,
+    the obstacle on its right: clockwise.  A target may be visited more than once, so the flashes
+    give the places and the trace gives the order."""
+
+    name = "route"
+    kinds = ("flash",)
+    ARRIVAL = 0.02  # the tip this near a flashed target (horizontally) has reached it
+    SAME_TARGET = 0.03  # flashes this near one another are the same target
+    START_RADIUS = 0.06
+    LOW = 0.15  # the tip walks the route below this height
+    MIN_BULGE = 0.01  # a leg whose mean distance off its chord is below this went round nothing
+
+    def __init__(self, ctx):
+        super().__init__(ctx)
+        self.tips: list[np.ndarray] = []  # the tip's xyz in each demonstration frame
+        self.places: list[np.ndarray] = []  # the flashed targets, in the order first seen
+        self.pending: list[np.ndarray] = []
+        self.path: list[np.ndarray] = []  # the targets the legs reach, the start first
+        self.turns: list[float] = []
+        self.demo_done = False
+
+    def _place_of(self, xy, radius):
+        d = [np.linalg.norm(xy - p) for p in self.places]
+        return int(np.argmin(d)) if d and min(d) < radius else None
+
+    def frame(self, frame, blobs):
+        if not frame.get("demonstration"):
+            if not self.demo_done:
+                self._finish_demo()
+            return
+        self.tips.append(ee(frame))
+        # a flash seen on two frames in a row at the same spot is a lit target; a speck of image
+        # noise, or a disc half hidden by the moving arm, does not stand still for two frames
+        flashes = [b.position[:2] for b in blobs if b.kind == "flash"]
+        for f in self.pending:
+            same = [q for q in flashes if np.linalg.norm(f - q) < 0.015]
+            if (same or "gates" in self.ctx.disabled) and self._place_of(f, self.SAME_TARGET) is None:
+                self.places.append(same[0] if same else f)
+        self.pending = flashes
+
+    def _finish_demo(self):
+        self.demo_done = True
+        if not self.tips:
+            self.ctx.route.set_route([], gate=False, evidence="no demonstration frames")
+            return
+        first, last = self.tips[0][:2], self.tips[-1][:2]
+        # the demonstration ended with the tip on a target that may have been lit for one frame only:
+        # the tip standing on it corroborates that frame's flash
+        for f in self.pending:
+            if np.linalg.norm(f - last) < self.SAME_TARGET and self._place_of(f, self.SAME_TARGET) is None:
+                self.places.append(f)
+        # the start target lights at the first step, and the tip may be a few centimetres on its way by
+        # the first frame: the start is the lit target nearest that frame's tip, within half a leg
+        if self._place_of(first, self.START_RADIUS) is None:  # the arm hid the start's flash
+            self.places.append(first)
+        here = self._place_of(first, self.START_RADIUS)
+        self.path, self.turns, legs, since = [self.places[here]], [], [], 0
+        for i, tip in enumerate(self.tips):
+            if tip[2] >= self.LOW:
+                continue
+            reached = self._place_of(tip[:2], self.ARRIVAL)
+            if reached is None or reached == here:
+                continue
+            a, b = self.places[here], self.places[reached]
+            trace = np.array([t[:2] for t in self.tips[since:i + 1]])
+            chord = b - a
+            turn = float(np.mean(chord[0] * (trace[:, 1] - a[1]) - chord[1] * (trace[:, 0] - a[0])))
+            side = "left" if b[1] > a[1] else "right"
+            legs.append(f"route_{side}_{'clockwise' if turn > 0 else 'counterclockwise'}")
+            self.turns.append(turn / max(1e-9, float(np.linalg.norm(chord))))
+            self.path.append(b)
+            here, since = reached, i
+        lengths = [float(np.linalg.norm(b - a)) for a, b in zip(self.path, self.path[1:])]
+        # every leg goes round something, and between neighbours: legs of unequal length mean a
+        # target was missed (two legs read as one)
+        ok = bool(legs) and min(abs(t) for t in self.turns) > self.MIN_BULGE \
+            and max(lengths) < 1.5 * min(lengths)
+        self.ctx.route.set_route(legs, gate=ok or "gates" in self.ctx.disabled,
+                                 evidence=f"{len(self.places)} flashed targets, {len(legs)} legs in the tip's trace, "
+                                          f"mean offsets {np.round(self.turns, 3).tolist()} m")
+
+    def executed(self, subgoal, frames):
+        route = self.ctx.route
+        if not subgoal.verb.startswith("route_") or not frames or route.next is None:
+            return
+        target = self.path[route.index + 1] if route.index + 1 < len(self.path) else None
+        tip = ee(frames[-1])
+        gate = target is not None and np.linalg.norm(tip[:2] - target) < self.SAME_TARGET and tip[2] < self.LOW
+        route.advance(gate=gate or "gates" in self.ctx.disabled, evidence=f"tip at {np.round(tip, 3).tolist()}")
+
+    def wants(self, proposal):
+        return proposal.verb.startswith("route_")
+
+    def read(self, proposal, view):
+        nxt = self.ctx.route.next
+        if nxt is None:
+            self.ctx.trace.log("abstain", module=self.name, reason="no verified route leg left")
+            return None
+        return Subgoal(nxt, DEFAULT_PHRASES[nxt])
 
     def state(self):
         return {"route": list(self.ctx.route.route), "route_index": self.ctx.route.index}

@@ -116,6 +116,9 @@ class RouteStickEnv(SimpleARMTask):
     memory = "ordered route (demonstrated legs and their way round the slabs) with a progress index"
     robot_uid = "simplearm_panda_stick"
     max_decisions = 14
+    # the clock counts the demonstration too: with motion planning a leg takes ~120 steps, so seven
+    # demonstrated and seven walked legs need ~1700 (RoboMME's 1300 counts steps after the video only)
+    max_steps = 2600
 
     def build_scene(self):
         for k in range(N_TARGETS):
