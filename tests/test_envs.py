@@ -165,3 +165,21 @@ def test_timed_wait_and_press_land_on_the_requested_steps(env_factory):
     when = t0 + 40
     obs, *_, info = env.step(f"press the button at <{button[0]}, {button[1]}> to stop the cube at step {when}")
     assert info["oracle"]["pressed_at"] == when
+
+
+def test_route_leg_is_judged_by_its_neighbour_and_its_way_round(env_factory):
+    from simplearm_gym.subgoal import DEFAULT_PHRASES
+
+    env = env_factory("RouteStick", composer="oracle", split="val", frame_interval=0)
+    obs, info = env.reset(options={"episode": 3})
+    first = info["oracle"]["legs"][0]
+    side, rotation = first.split("_")[1:]
+    start_y = float(obs["ee_pose"][1])
+    obs, _, term, _, info = env.step(obs["subgoal"])  # the oracle's leg: the neighbour on that side
+    assert not term and info["oracle"]["route_index"] == 1
+    assert (obs["ee_pose"][1] > start_y) == (side == "left")  # left = larger world y
+    assert (info["oracle"]["turns"][0] > 0) == (rotation == "clockwise")  # bulged left of the chord
+    obs, info = env.reset(options={"episode": 3})
+    other = "counterclockwise" if rotation == "clockwise" else "clockwise"
+    _, _, term, _, info = env.step(DEFAULT_PHRASES[f"route_{side}_{other}"])  # right neighbour, wrong way round
+    assert term and info["status"] == "fail"
