@@ -822,6 +822,8 @@ class StickRouteModule(Module):
     ARRIVAL = 0.02  # the tip this near a flashed target (horizontally) has reached it
     SAME_TARGET = 0.03  # flashes this near one another are the same target
     START_RADIUS = 0.06
+    REACHED = 0.05  # an executed leg that ends this near the next target reached it (the motion may
+    # stop short of the centre once the leg is done); neighbouring targets are much farther apart
     LOW = 0.15  # the tip walks the route below this height
     MIN_BULGE = 0.01  # a leg whose mean distance off its chord is below this went round nothing
 
@@ -859,11 +861,11 @@ class StickRouteModule(Module):
             self.ctx.route.set_route([], gate=False, evidence="no demonstration frames")
             return
         first, last = self.tips[0][:2], self.tips[-1][:2]
-        # the demonstration ended with the tip on a target that may have been lit for one frame only:
-        # the tip standing on it corroborates that frame's flash
-        for f in self.pending:
-            if np.linalg.norm(f - last) < self.SAME_TARGET and self._place_of(f, self.SAME_TARGET) is None:
-                self.places.append(f)
+        # the demonstration ends with the tip standing on its last target, whose flash may have been
+        # seen on one frame only, or hidden by the arm
+        if self._place_of(last, self.SAME_TARGET) is None:
+            near = [f for f in self.pending if np.linalg.norm(f - last) < self.SAME_TARGET]
+            self.places.append(near[0] if near else last)
         # the start target lights at the first step, and the tip may be a few centimetres on its way by
         # the first frame: the start is the lit target nearest that frame's tip, within half a leg
         if self._place_of(first, self.START_RADIUS) is None:  # the arm hid the start's flash
@@ -887,9 +889,10 @@ class StickRouteModule(Module):
             here, since = reached, i
         lengths = [float(np.linalg.norm(b - a)) for a, b in zip(self.path, self.path[1:])]
         # every leg goes round something, and between neighbours: legs of unequal length mean a
-        # target was missed (two legs read as one)
+        # target was missed (two legs read as one); a route that does not end where the tip ended
+        # lost the legs to a target that was never seen lit
         ok = bool(legs) and min(abs(t) for t in self.turns) > self.MIN_BULGE \
-            and max(lengths) < 1.5 * min(lengths)
+            and max(lengths) < 1.5 * min(lengths) and np.linalg.norm(self.path[-1] - last) < self.SAME_TARGET
         self.ctx.route.set_route(legs, gate=ok or "gates" in self.ctx.disabled,
                                  evidence=f"{len(self.places)} flashed targets, {len(legs)} legs in the tip's trace, "
                                           f"mean offsets {np.round(self.turns, 3).tolist()} m")
@@ -900,7 +903,7 @@ class StickRouteModule(Module):
             return
         target = self.path[route.index + 1] if route.index + 1 < len(self.path) else None
         tip = ee(frames[-1])
-        gate = target is not None and np.linalg.norm(tip[:2] - target) < self.SAME_TARGET and tip[2] < self.LOW
+        gate = target is not None and np.linalg.norm(tip[:2] - target) < self.REACHED and tip[2] < self.LOW
         route.advance(gate=gate or "gates" in self.ctx.disabled, evidence=f"tip at {np.round(tip, 3).tolist()}")
 
     def wants(self, proposal):
