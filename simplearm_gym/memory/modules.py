@@ -821,7 +821,7 @@ class StickRouteModule(Module):
     kinds = ("flash",)
     ARRIVAL = 0.02  # the tip this near a flashed target (horizontally) has reached it
     SAME_TARGET = 0.03  # flashes this near one another are the same target
-    START_RADIUS = 0.06
+    START_RADIUS = 0.06  # the first frame's tip is this near the start target at most (half a leg)
     REACHED = 0.05  # an executed leg that ends this near the next target reached it (the motion may
     # stop short of the centre once the leg is done); neighbouring targets are much farther apart
     LOW = 0.15  # the tip walks the route below this height
@@ -830,7 +830,7 @@ class StickRouteModule(Module):
     def __init__(self, ctx):
         super().__init__(ctx)
         self.tips: list[np.ndarray] = []  # the tip's xyz in each demonstration frame
-        self.places: list[np.ndarray] = []  # the flashed targets, in the order first seen
+        self.places: list[np.ndarray] = []  # the targets seen lit (or stood on), in the order found
         self.pending: list[np.ndarray] = []
         self.path: list[np.ndarray] = []  # the targets the legs reach, the start first
         self.turns: list[float] = []
