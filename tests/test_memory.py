@@ -62,7 +62,7 @@ def run(env, **reset):
                                           ("VideoUnmask", 3), ("VideoUnmaskSwap", 3), ("ButtonUnmask", 7),
                                           ("PickXtimes", 3), ("BinFill", 7), ("StopCube", 3),
                                           ("PickHighlight", 3), ("VideoRepick", 1), ("VideoPlaceButton", 7),
-                                          ("VideoPlaceOrder", 7)])
+                                          ("VideoPlaceOrder", 7), ("RouteStick", 3)])
 def test_memory_solves_a_hard_episode_without_the_oracle(env_factory, task, episode):
     base = env_factory(task, composer="current_view", split="val")
     hidden = HideOracle(base)
@@ -98,6 +98,8 @@ def test_memory_solves_a_hard_episode_without_the_oracle(env_factory, task, epis
         assert state["placements"] == 2 and state["press_after"] == [1] and params["swap"]
     elif task == "VideoPlaceOrder":
         assert state["placements"] == params["sequence_length"] and state["press_after"] == [params["press_after"]]
+    elif task == "RouteStick":  # every leg: the neighbour and the way round the slab
+        assert state["route"] == params["legs"] and state["route_index"] == len(params["legs"])
     else:
         assert state["route"] == params["moves"]
 

@@ -20,6 +20,7 @@ TASK_MODULES = {
     "VideoPlaceButton": ("simplearm_gym.envs.reference.video_place_button", "VideoPlaceButtonEnv"),
     "VideoPlaceOrder": ("simplearm_gym.envs.reference.video_place_order", "VideoPlaceOrderEnv"),
     "PatternLock": ("simplearm_gym.envs.imitation.pattern_lock", "PatternLockEnv"),
+    "RouteStick": ("simplearm_gym.envs.imitation.route_stick", "RouteStickEnv"),
 }
 SUITES = {
     "Counting": ("BinFill", "PickXtimes", "SwingXtimes", "StopCube"),

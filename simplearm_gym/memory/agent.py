@@ -13,7 +13,7 @@ import numpy as np
 
 from ..subgoal import Subgoal
 from .modules import BindingModule, DepositModule, Module, PickPlaceModule, PressModule, RouteModule, \
-    SwingModule, VisitModule
+    StickRouteModule, SwingModule, VisitModule
 from .perception import Camera, denoise, detect
 from .reference import HandledModule, MarkModule, PlacementModule
 from .spec import StateSpec, compile_instruction
@@ -102,6 +102,8 @@ class SimpleARMMemory:
                 mods.append(RouteModule(self.ctx))
             elif p.kind == "placement_sequence" and "placed_on" in by_relation:
                 mods.append(PlacementModule(self.ctx, p, by_relation["placed_on"]))
+            elif p.kind == "stick_route" and "route" not in self.disabled:
+                mods.append(StickRouteModule(self.ctx))
         return mods
 
     def _frame(self, frame: dict) -> None:
