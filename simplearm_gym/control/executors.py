@@ -53,8 +53,8 @@ class Executor:
     def __init__(self, task, on_tick: Callable[[], None]):
         self.task = task
         self.on_tick = on_tick
-        self.skills = SkillLibrary(task)
         self.planner = _make_planner(task)
+        self.skills = SkillLibrary(task, reachable=lambda tcp_pose: self.ik(tcp_pose, task.qpos()) is not None)
 
     def ik(self, target_pose: np.ndarray, q0: np.ndarray) -> np.ndarray | None:
         """Joint positions that put the TCP at ``target_pose`` (world frame), or None."""
@@ -81,10 +81,12 @@ class Executor:
         except SkillError as e:
             self.idle(2)
             return str(e)
-        for seg in script:
+        for i, seg in enumerate(script):
             ok = self.run_segment(seg)
-            if ok is False or self.task.done:
+            if self.task.done:
                 break
+            if ok is False:
+                return f"{subgoal.verb}: step {i + 1} of {len(script)} ({type(seg).__name__}) could not be carried out"
         return ""
 
     def idle(self, steps: int) -> None:
@@ -189,6 +191,9 @@ class FastExecutor(Executor):
             return False
         n = max(1, seg.steps)
         q_prev = task.qpos()
+        pushed = task.objects[seg.carry] if seg.carry else None
+        if pushed is not None:  # pushed along in contact: it keeps its place relative to the TCP
+            p0, q_obj = task.position(pushed.name), pushed.entity.pose.q[0].cpu().numpy()
         for i in range(1, n + 1):
             a = _smooth(i / n)
             if seg.straight:
@@ -199,6 +204,9 @@ class FastExecutor(Executor):
                 arm = q0 + a * (q_goal[:7] - q0)
             self.set_arm(arm)
             q_prev = task.qpos()
+            if pushed is not None:
+                shift = task.tcp_pose()[:2] - start[:2]
+                set_actor_pose(pushed.entity, [p0[0] + shift[0], p0[1] + shift[1], p0[2]], q_obj)
             self.follow()
             if not self.tick(physics=False):
                 return False
@@ -215,6 +223,9 @@ class FastExecutor(Executor):
             ref = self.skills.reference_point(obj).copy()
             if obj.kind == "container":
                 ref[2] += 0.012
+            elif obj.kind == "peg":  # pinched at one of its links
+                ref = min((task.peg_end_centre(obj.name, e) for e in ("head", "tail")),
+                          key=lambda c: float(np.linalg.norm(c - tcp[:3])))
             d = np.linalg.norm(ref - tcp[:3])
             if d < best_d:
                 best, best_d = obj, d

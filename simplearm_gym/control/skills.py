@@ -29,6 +29,7 @@ ROUTE_SEGMENT_STEPS = 5
 ROUTE_DWELL = 5
 WAIT_STEPS = 10
 MAX_WAIT_STEPS = 400
+PUSHER_HALF = 0.012  # half the closed fingers' thickness along a push
 BOARD_TOP = 0.05  # BinFill's board: a cube is released over its hole and falls through
 _FOR_STEPS = re.compile(r"\bfor (\d+) steps?\b")
 _AT_STEP = re.compile(r"\bat step (\d+)\b")
@@ -44,6 +45,7 @@ class Move:
     steps: int  # nominal duration (clock steps) for the kinematic executor
     straight: bool = False  # follow a straight Cartesian line
     event_z: float | None = None  # a timed move's moment: when the TCP comes below this height
+    carry: str | None = None  # an object pushed along in contact (moved with the TCP by kinematic executors)
 
 
 @dataclass
@@ -102,8 +104,9 @@ def pose(p, q) -> np.ndarray:
 class SkillLibrary:
     """Turns subgoals into motion scripts for one task instance."""
 
-    def __init__(self, task):
+    def __init__(self, task, reachable=None):
         self.task = task
+        self.reachable = reachable or (lambda tcp_pose: True)  # can the arm put its TCP there (IK)?
 
     # --------------------------------------------------------------- grounding
     def locate(self, point, frame: dict) -> np.ndarray:
@@ -187,8 +190,17 @@ class SkillLibrary:
         q = obj.entity.pose.q[0].cpu().numpy().astype(np.float64)
         obj_yaw = float(quat2euler(q, "sxyz")[2])
         current = tcp_yaw(self.task.tcp_pose()[3:])
-        cands = [obj_yaw + k * np.pi / 2 for k in range(-4, 5)]
+        step = np.pi if obj.kind == "peg" else np.pi / 2  # across a peg's link, never along it
+        cands = [obj_yaw + k * step for k in range(-4, 5)]
         return min(cands, key=lambda a: abs(np.angle(np.exp(1j * (a - current)))) + 0.3 * abs(a - current) / np.pi)
+
+    def peg_grasp_point(self, obj, point, frame) -> np.ndarray:
+        link = self.task.link_at(obj.name, point, frame["_segmentation"])
+        ends = {end: self.task.peg_end_centre(obj.name, end) for end in ("head", "tail")}
+        if link is not None:
+            return ends[link.rsplit("_", 1)[-1]]
+        world = self.locate(point, frame)
+        return min(ends.values(), key=lambda c: float(np.linalg.norm(c[:2] - world[:2])))
 
     def grasp_height(self, obj) -> float:
         p = self.task.position(obj.name)
@@ -201,6 +213,8 @@ class SkillLibrary:
             raise SkillError("pick: the gripper already holds an object; put it down first")
         obj, _ = self.resolve(sg.point, frame, ("cube", "container", "peg"))
         p = self.task.position(obj.name)
+        if obj.kind == "peg":  # grasp the link the pixel lies on (the nearer end when it lies on neither)
+            p = self.peg_grasp_point(obj, sg.point, frame)
         q = yaw_quat(self.grasp_yaw(obj))
         z = self.grasp_height(obj)
         lift = CONTAINER_LIFT_Z if obj.kind == "container" else CARRY_Z
@@ -263,6 +277,61 @@ class SkillLibrary:
         if m:
             script.append(Until(int(m.group(1)), [push]))
         return script + [push, Idle(2), Move(pose(top + [0, 0, HOVER], q), 8, straight=True), Grip(False, 2)]
+
+    def _cube_and_goal(self, sg, frame, verb):
+        if len(sg.points) < 2:
+            raise SkillError(f"{verb}: needs two points, the cube and the target")
+        cube, _ = self.resolve(sg.points[0], frame, ("cube",))
+        goal, _ = self.resolve(sg.points[1], frame, ("target",), radius=0.07)
+        c, g = self.task.position(cube.name)[:2], self.task.position(goal.name)[:2]
+        if np.linalg.norm(g - c) < 1e-3:
+            raise SkillError(f"{verb}: the cube is already on the target")
+        return cube, c, g, (g - c) / np.linalg.norm(g - c)
+
+    def _push(self, sg, frame):
+        """Close the gripper and push the cube to the target: down 5 cm behind it, on to contact,
+        then on until the cube's centre is over the target's."""
+        if self.task.held_object() is not None:
+            raise SkillError("push: the gripper holds an object")
+        cube, c, g, d = self._cube_and_goal(sg, frame, "push")
+        q = yaw_quat(float(np.arctan2(d[1], d[0])))  # the fingers side by side across the push
+        z = cube.half_size
+        contact = cube.half_size + PUSHER_HALF
+        start, touch, end = c - (contact + 0.02) * d, c - contact * d, g - contact * d
+        return [Grip(True, 3), Move(pose([*start, z + HOVER], q), 16), Move(pose([*start, z], q), 8, straight=True),
+                Move(pose([*touch, z], q), 4, straight=True),
+                Move(pose([*end, z], q), max(8, int(60 * np.linalg.norm(end - touch))), straight=True, carry=cube.name),
+                Grip(False, 4), Move(pose([*end, z + HOVER], q), 8, straight=True)]
+
+    def _hook(self, sg, frame):
+        """Hook the cube to the target with the held peg: turn the peg across the line from the cube
+        to the target, come down 10 cm behind the cube and 10 cm to its side, sweep the peg through
+        until the cube is over the target, and let the peg go."""
+        held = self._held("hook")
+        if held.kind != "peg":
+            raise SkillError(f"hook: the gripper holds a {held.kind}, not a peg")
+        cube, c, g, d = self._cube_and_goal(sg, frame, "hook")
+        tcp = self.task.tcp_pose()
+        head, tail = (self.task.peg_end_centre(held.name, e) for e in ("head", "tail"))
+        grip_end = min((head, tail), key=lambda e: float(np.linalg.norm(e[:2] - tcp[:2])))
+        free_end = tail if grip_end is head else head
+        axis = (free_end - grip_end)[:2] / np.linalg.norm((free_end - grip_end)[:2])
+        n = np.array([-d[1], d[0]])
+        turns = {s: float(np.angle(np.exp(1j * (np.arctan2(s * n[1], s * n[0]) - np.arctan2(axis[1], axis[0])))))
+                 for s in (1.0, -1.0)}
+        reach = float(np.linalg.norm(free_end[:2] - grip_end[:2]))  # the peg's free part sits this far out
+        z = tcp[2] - self.task.position(held.name)[2] + held.half_size + 0.002  # the peg just off the table
+        behind = cube.half_size + held.half_size  # the peg's side meets the cube's back face here
+        for s in sorted(turns, key=lambda s: abs(turns[s])):  # the smaller turn first, if the arm reaches
+            q = yaw_quat(tcp_yaw(tcp[3:]) + turns[s])
+            start = c - 0.10 * d - reach * s * n
+            touch, end = c - behind * d - reach * s * n, g - behind * d - reach * s * n
+            if self.reachable(pose([*start, z], q)) and self.reachable(pose([*end, z], q)):
+                break
+        return [Move(pose([*start, max(z + HOVER, CARRY_Z)], q), 16), Move(pose([*start, z], q), 8, straight=True),
+                Move(pose([*touch, z], q), 6, straight=True),
+                Move(pose([*end, z], q), max(8, int(60 * np.linalg.norm(end - touch))), straight=True, carry=cube.name),
+                Grip(False, 4), Move(pose([*end, z + HOVER], q), 8, straight=True)]
 
     def _fingers_closed(self) -> bool:
         return not self.task.has_gripper or float(self.task.qpos()[7]) < 0.005

@@ -56,6 +56,7 @@ class SceneObject:
     half_size: float = 0.02  # half height of a graspable object resting on the table
     rest_z: float | None = None  # origin height when resting on the table
     visible_link: Any = None  # the link whose pixels ground the object (button cap)
+    link_length: float = 0.0  # a peg's link length (each of its two links)
 
     @property
     def graspable(self) -> bool:
@@ -318,8 +319,10 @@ class SimpleARMTask(BaseEnv):
         obj = self.objects[name]
         if self.kinematic_mode or self.kinematic_grasp is not None:
             return self.kinematic_grasp is obj
-        if not self.has_gripper or not obj.graspable or obj.kind == "peg":
+        if not self.has_gripper or not obj.graspable:
             return False
+        if obj.kind == "peg":  # an articulation: held when either link is pinched
+            return any(bool(self.agent.is_grasping(link)[0]) for link in obj.entity.links)
         return bool(self.agent.is_grasping(obj.entity)[0])
 
     def entity_grasped(self, entity) -> bool:
@@ -429,12 +432,19 @@ class SimpleARMTask(BaseEnv):
         index: dict[str, list[int]] = {}
         by_entity_name = {}
         for name, obj in self.objects.items():
-            target = obj.visible_link if obj.visible_link is not None else obj.entity
-            by_entity_name[target.name] = name
+            if obj.visible_link is not None:
+                by_entity_name[obj.visible_link.name] = name
+            elif obj.kind == "peg":  # an articulation of links: all of them are the object
+                for link in obj.entity.links:
+                    by_entity_name[link.name] = name
+            else:
+                by_entity_name[obj.entity.name] = name
+        self._link_seg: dict[str, list[int]] = {}  # a link's own segmentation ids, by link name
         for seg_id, ent in self.segmentation_id_map.items():
             name = by_entity_name.get(getattr(ent, "name", None))
             if name is not None:
                 index.setdefault(name, []).append(int(seg_id))
+                self._link_seg.setdefault(ent.name, []).append(int(seg_id))
         self._robot_seg_ids = {int(k) for k, ent in self.segmentation_id_map.items()
                                if getattr(ent, "articulation", None) is self.agent.robot}
         return index
@@ -442,6 +452,31 @@ class SimpleARMTask(BaseEnv):
     def pixels_of(self, name: str, segmentation: np.ndarray) -> np.ndarray:
         ids = self._seg_index.get(name, [])
         return np.argwhere(np.isin(segmentation, ids)) if ids else np.zeros((0, 2), int)
+
+    def link_at(self, name: str, point, segmentation: np.ndarray) -> str | None:
+        """Which link of a multi-link object (a peg's ``head`` or ``tail``) the pixel lies on."""
+        y = min(max(int(point[0]), 0), segmentation.shape[0] - 1)
+        x = min(max(int(point[1]), 0), segmentation.shape[1] - 1)
+        for link in getattr(self.objects[name].entity, "links", []):
+            if int(segmentation[y, x]) in self._link_seg.get(link.name, ()):
+                return link.name
+        return None
+
+    def peg_end_centre(self, name: str, end: str) -> np.ndarray:
+        """World centre of a peg's ``head`` (+x) or ``tail`` (-x) link (the links' frames sit at the joint)."""
+        obj = self.objects[name]
+        p, q = actor_pq(obj.entity)
+        w, x, y, z = q
+        axis = np.array([1 - 2 * (y * y + z * z), 2 * (x * y + w * z), 2 * (x * z - w * y)])
+        return p + (1.0 if end == "head" else -1.0) * obj.link_length / 2 * axis
+
+    def link_centroid(self, link_name: str, segmentation: np.ndarray, min_pixels: int = 4):
+        ids = self._link_seg.get(link_name, [])
+        pix = np.argwhere(np.isin(segmentation, ids)) if ids else np.zeros((0, 2), int)
+        if len(pix) < min_pixels:
+            return None
+        y, x = pix.mean(axis=0)
+        return int(y), int(x)
 
     def centroid(self, name: str, segmentation: np.ndarray, min_pixels: int = 4):
         pix = self.pixels_of(name, segmentation)

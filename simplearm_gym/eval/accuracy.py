@@ -154,6 +154,14 @@ def _video_place(record: dict, state: dict, oracle: dict):
     return dist < 0.04 and oracle["target_positions"][name] == oracle["correct_target_xy"]
 
 
+@comparator("MoveCube")
+def _move_cube(record: dict, state: dict, oracle: dict):
+    """At any read: the manner the memory parsed from the video is the one it showed."""
+    if "manner" not in state:
+        return None
+    return state["manner"] == oracle["manner"]
+
+
 def score_read(task: str, memory_info: dict, oracle: dict) -> bool | None:
     """Score one step's ``info["memory"]`` against that step's ``info["oracle"]``."""
     fn = COMPARATORS.get(task)

@@ -15,6 +15,7 @@ from ..subgoal import Subgoal
 from .modules import BindingModule, DepositModule, Module, PickPlaceModule, PressModule, RouteModule, \
     StickRouteModule, SwingModule, VisitModule
 from .perception import Camera, denoise, detect
+from .manner import MannerModule
 from .reference import HandledModule, MarkModule, PlacementModule
 from .spec import StateSpec, compile_instruction
 from .stores import EntityStore, ProgressStore, Trace, TrajectoryStore, _plain
@@ -100,6 +101,8 @@ class SimpleARMMemory:
         for p in spec.procedures:
             if p.kind == "grid_route" and "route" not in self.disabled:
                 mods.append(RouteModule(self.ctx))
+            elif p.kind == "manner" and "route" not in self.disabled:
+                mods.append(MannerModule(self.ctx))
             elif p.kind == "placement_sequence" and "placed_on" in by_relation:
                 mods.append(PlacementModule(self.ctx, p, by_relation["placed_on"]))
             elif p.kind == "stick_route" and "route" not in self.disabled:
