@@ -62,7 +62,8 @@ def run(env, **reset):
                                           ("VideoUnmask", 3), ("VideoUnmaskSwap", 3), ("ButtonUnmask", 7),
                                           ("PickXtimes", 3), ("BinFill", 7), ("StopCube", 3),
                                           ("PickHighlight", 3), ("VideoRepick", 1), ("VideoPlaceButton", 7),
-                                          ("VideoPlaceOrder", 7), ("RouteStick", 3)])
+                                          ("VideoPlaceOrder", 7), ("RouteStick", 3),
+                                          ("MoveCube", 2)])
 def test_memory_solves_a_hard_episode_without_the_oracle(env_factory, task, episode):
     base = env_factory(task, composer="current_view", split="val")
     hidden = HideOracle(base)
@@ -96,6 +97,8 @@ def test_memory_solves_a_hard_episode_without_the_oracle(env_factory, task, epis
         assert params["n_swaps"] > 0 and state["repicks"] == params["n_repeats"]
     elif task == "VideoPlaceButton":  # two placements with the press between, read from the video
         assert state["placements"] == 2 and state["press_after"] == [1] and params["swap"]
+    elif task == "MoveCube":  # the hook read from the video, the proposal's verb made to follow it
+        assert state["manner"] == params["manner"] == "peg_push"
     elif task == "VideoPlaceOrder":
         assert state["placements"] == params["sequence_length"] and state["press_after"] == [params["press_after"]]
     elif task == "RouteStick":  # every leg: the neighbour and the way round the slab

@@ -29,7 +29,8 @@ class BlobTracker:
     """Identities of look-alike objects from frame to frame.
 
     Each track is predicted at constant velocity (on the table and in the image) and takes the
-    nearest unclaimed detection of its colour within ``gate`` (nearest pairs first).  A detection
+    nearest unclaimed detection of its colour within ``gate`` (nearest pairs first), and moves to it
+    unless it is much smaller than the track has been seen (only a part shows).  A detection
     that two tracks' predicted pixels both fall in is two objects run together in the image, so it is
     nobody's.  A track left without a detection coasts on its velocity for a few frames and then
     stays put (the arm hides it); tracks left over have the first claim on a detection that turns up
@@ -38,6 +39,7 @@ class BlobTracker:
     """
 
     COAST = 4
+    PARTIAL = 0.6  # a detection smaller than this share of the largest seen of the track is a part view
 
     def __init__(self, gate: float = 0.05, spawn: float = 0.05, recover: float = 0.15):
         self.gate, self.spawn, self.recover = gate, spawn, recover
@@ -46,6 +48,7 @@ class BlobTracker:
         self.px: dict[int, np.ndarray] = {}
         self.pvel: dict[int, np.ndarray] = {}
         self.color: dict[int, str | None] = {}
+        self.area: dict[int, float] = {}
         self.missed: dict[int, int] = {}
         self.held: int | None = None
         self._next = 0
@@ -64,11 +67,14 @@ class BlobTracker:
                 continue
             used_t.add(i)
             used_b.add(k)
+            self.missed[i] = 0
+            self.area[i] = max(self.area[i], float(blobs[k].area))
+            if blobs[k].area < self.PARTIAL * self.area[i]:
+                continue  # a part of it shows (the arm or a cube covers the rest): its centre is not there
             new, new_px = blobs[k].position[:2].copy(), np.asarray(blobs[k].centroid, dtype=np.float64)
-            fresh = not self.missed[i]
-            self.vel[i] = 0.5 * self.vel[i] + 0.5 * (new - self.xy[i]) if fresh else np.zeros(2)
-            self.pvel[i] = 0.5 * self.pvel[i] + 0.5 * (new_px - self.px[i]) if fresh else np.zeros(2)
-            self.xy[i], self.px[i], self.missed[i] = new, new_px, 0
+            self.vel[i] = 0.5 * self.vel[i] + 0.5 * (new - self.xy[i])
+            self.pvel[i] = 0.5 * self.pvel[i] + 0.5 * (new_px - self.px[i])
+            self.xy[i], self.px[i] = new, new_px
 
     def update(self, blobs, hand: np.ndarray | None = None) -> None:
         if self.held is not None and hand is not None:  # what shows between the fingers is the held one
@@ -97,7 +103,7 @@ class BlobTracker:
             i = self._next
             self.xy[i], self.vel[i] = b.position[:2].copy(), np.zeros(2)
             self.px[i], self.pvel[i] = np.asarray(b.centroid, dtype=np.float64), np.zeros(2)
-            self.color[i], self.missed[i] = b.color, 0
+            self.color[i], self.missed[i], self.area[i] = b.color, 0, float(b.area)
             self._next += 1
 
     def nearest(self, xy, max_dist: float = 0.04, color: str | None = None) -> int | None:
@@ -357,7 +363,7 @@ class PlacementModule(Module):
             return
         event = self.grip.update(frame)
         if event == "release" and hand[2] < 0.12:
-            where = self.tracker.nearest(hand, 0.05)
+            where = self.tracker.nearest(hand, 0.06)
             if self.ctx.progress.add("placement", gate=where is not None,
                                      evidence="let go over a target" if where is not None else "let go off the targets",
                                      value=where):
@@ -394,7 +400,12 @@ class PlacementModule(Module):
         if track is None:
             self.ctx.trace.log("abstain", module=self.name, reason="the placement asked for was not seen")
             return None
-        px = _ground(self.ctx, view, self.tracker.xy[track], "target", z=0.0, radius=0.04)
+        xy = self.tracker.xy[track]
+        px = _ground(self.ctx, view, xy, "target", z=0.0, radius=0.04)
+        if px is not None and "grounding" not in self.ctx.disabled:
+            # a target seen there: point at the followed centre (two targets side by side in the
+            # image make one detection, whose centroid lies between them)
+            px = self.ctx.camera.project(np.r_[xy, 0.0])
         if px is None:
             self.ctx.trace.log("abstain", module=self.name, reason="the remembered target is not in view")
             return None
