@@ -4,7 +4,7 @@ The SimpleARM paper's schema had no field for *how* a demonstration moved someth
 adds one.  The manner is parsed from what the demonstration's gripper did, in proprioception and
 detections only:
 
-* it closed on the cube (a cube between the fingers): pick and place;
+* it closed on the cube (a cube between the fingers, still there as the hand rose): pick and place;
 * it closed on something else (the fingers stopped at an object's width away from the cube), and
   the cube ended elsewhere: hooked with a tool;
 * it closed on nothing (the fingers shut) low down, and the cube ended elsewhere: pushed with the
@@ -25,7 +25,8 @@ from .stores import VERIFIED
 
 MANNERS = ("peg_push", "gripper_push", "grasp_putdown")
 CLOSED_EMPTY = 0.01  # the fingers shut on nothing
-MOVED = 0.02  # a cube that shifts this much between frames was moved
+MOVED = 0.02  # a cube that ends this far from where it began was moved
+LIFT = 0.03  # a closing is a grasp once the hand has risen this much with the fingers still on something
 
 
 class MannerModule(Module):
@@ -39,6 +40,7 @@ class MannerModule(Module):
         self.evidence: list[str] = []
         self.grasped_cube = self.grasped_other = self.closed_low = False
         self.seen_demo = self.decided = False
+        self.grasp: tuple[float, bool] | None = None  # (hand height, on the cube) of a closing not yet confirmed
         self.first_cube: np.ndarray | None = None
         self.last_cube: np.ndarray | None = None
         self.recent_cubes: list = []
@@ -54,11 +56,19 @@ class MannerModule(Module):
         self.seen_demo = True
         hand, width = ee(frame), float(np.asarray(frame["gripper"]).reshape(-1)[0])
         cubes = [b for b in blobs if b.kind == "cube"]
-        if self.grip.update(frame) == "grasp":
-            if nearest(self.recent_cubes or cubes, hand, "cube", 0.035) is not None:
+        event = self.grip.update(frame)
+        if event == "grasp":  # a candidate: the fingers pass through an object's width as they shut, too
+            on_cube = nearest(self.recent_cubes or cubes, hand, "cube", 0.035) is not None or (
+                self.last_cube is not None and float(np.linalg.norm(self.last_cube - hand[:2])) < 0.035)  # hidden by the hand
+            self.grasp = (hand[2], on_cube)
+        elif event == "release":
+            self.grasp = None
+        elif self.grasp is not None and self.grip.was_holding and hand[2] > self.grasp[0] + LIFT:
+            if self.grasp[1]:  # still held as the hand rose: it was a grasp
                 self.grasped_cube = True
             else:
                 self.grasped_other = True
+            self.grasp = None
         if width < CLOSED_EMPTY and hand[2] < 0.06:
             self.closed_low = True
         if cubes:
