@@ -26,6 +26,8 @@ an event-relative reference: the sequence of targets the cube was placed on in t
 the button press fell in it, with the targets followed through the swap.
 
 **RoboMME differences (TASKS.md section 17.5, 17.6):**
+- cubes and targets are kept within 0.76 m of the robot's base (the square's far corners on the
+  robot's right lie beyond a top-down grasp, where the video itself could not pick the cube);
 - the optional extra placements are never performed there (``additional_place`` is false at every
   level), so "before" is always the first placement and "after" the second; the same here;
 - the goal site is under the table in both, so it is not drawn here at all.
@@ -36,7 +38,7 @@ import re
 
 import numpy as np
 
-from ..base import CurrentView, PlanStep, SimpleARMTask
+from ..base import ROBOT_BASE, CurrentView, PlanStep, SimpleARMTask
 from ..events import SwapObjects, set_actor_pose
 from ..sampling import Footprint, sample_placements
 from ..scene import CUBE_HALF_SIZE, build_cube, build_target
@@ -47,6 +49,16 @@ MAX_TARGETS = 4
 TARGET_RADIUS = 0.04
 SWAP_LENGTH, SWAP_HOLD = 50, 60
 HOME_STEPS = 30
+REACH = 0.76  # metres from the robot's base within which a top-down grasp on the table is feasible
+
+
+def within_reach(rng: np.random.Generator, half: float) -> np.ndarray:
+    """A point uniform in [-half, half]^2 that the gripper can reach down to the table (the far
+    corners on the robot's right are beyond the arm pointing down)."""
+    while True:
+        xy = rng.uniform(-half, half, 2)
+        if np.linalg.norm(xy - np.asarray(ROBOT_BASE[:2])) <= REACH:
+            return xy
 
 
 class PlacementVideoTask(SimpleARMTask):
@@ -96,12 +108,12 @@ class PlacementVideoTask(SimpleARMTask):
 
     @staticmethod
     def _cube_proposal(rng):
-        return Footprint(rng.uniform(-0.18, 0.18, 2), half=(CUBE_HALF_SIZE, CUBE_HALF_SIZE),
+        return Footprint(within_reach(rng, 0.18), half=(CUBE_HALF_SIZE, CUBE_HALF_SIZE),
                          yaw=float(rng.uniform(0, np.pi / 2)))
 
     @staticmethod
     def _target_proposal(rng):
-        return Footprint(rng.uniform(-0.16, 0.16, 2), radius=TARGET_RADIUS)
+        return Footprint(within_reach(rng, 0.16), radius=TARGET_RADIUS)
 
     # ---------------------------------------------------------------- demonstration
     def video_placements(self) -> list[str]:

@@ -25,7 +25,8 @@ an ordinal reference: the ordered sequence of targets the cube visited in the vi
 targets followed through the swap.
 
 **RoboMME differences (TASKS.md section 17.6):**
-the goal site always sits at (-0.1, 0) and under the table, as there; it is not drawn here.
+- the goal site always sits at (-0.1, 0) and under the table, as there; it is not drawn here;
+- cubes and targets are kept within 0.76 m of the robot's base, as in VideoPlaceButton.
 """
 from __future__ import annotations
 
