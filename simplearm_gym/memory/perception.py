@@ -148,8 +148,39 @@ def components(mask: np.ndarray, min_area: int = 6):
     return labels, out
 
 
-def _blobs(kind, color, mask, camera, depth, hsv, min_area, max_area=100000):
+def split_components(mask: np.ndarray, min_area: int = 6, kernel: int = 7, min_core: int = 6):
+    """Like :func:`components`, but a component holding two or more cores (what survives an
+    erosion) is cut into the parts nearest to each core: two discs that touch in the image, side by
+    side on the table, come apart at their neck."""
     labels, comps = components(mask, min_area)
+    core = cv2.erode(mask.astype(np.uint8), np.ones((kernel, kernel), np.uint8))
+    n_core, core_labels, core_stats, _ = cv2.connectedComponentsWithStats(core, connectivity=8)
+    out, next_label, parts = np.zeros_like(labels), 1, []
+    for i, st, c in comps:
+        own = labels == i
+        cores = [k for k in np.unique(core_labels[own]) if k and core_stats[k, cv2.CC_STAT_AREA] >= min_core]
+        if len(cores) < 2:
+            out[own] = next_label
+        else:
+            dist = np.stack([cv2.distanceTransform((core_labels != k).astype(np.uint8), cv2.DIST_L2, 3)
+                             for k in cores])
+            nearest_core = np.argmin(dist, axis=0)
+            for j in range(len(cores)):
+                out[own & (nearest_core == j)] = next_label + j
+            next_label += len(cores) - 1
+        next_label += 1
+    for lab in range(1, next_label):
+        ys, xs = np.nonzero(out == lab)
+        if len(ys) < min_area:
+            continue
+        y0, x0 = int(ys.min()), int(xs.min())
+        stats = np.array([x0, y0, int(xs.max()) - x0 + 1, int(ys.max()) - y0 + 1, len(ys)])
+        parts.append((lab, stats, np.array([xs.mean(), ys.mean()])))
+    return out, parts
+
+
+def _blobs(kind, color, mask, camera, depth, hsv, min_area, max_area=100000, split=False):
+    labels, comps = (split_components if split else components)(mask, min_area)
     blobs = []
     d = depth[..., 0] if depth.ndim == 3 else depth
     rays = camera.rays(d.shape)
@@ -251,7 +282,7 @@ def detect(rgb: np.ndarray, depth: np.ndarray, camera: Camera, kinds=("cube", "c
         if purple.any():  # purple and white rings into one disc
             m |= cv2.morphologyEx(purple.astype(np.uint8), cv2.MORPH_CLOSE, np.ones((5, 5), np.uint8)) > 0
         m = cv2.morphologyEx(m.astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8)) > 0
-        out += _blobs("target", None, m, camera, depth, hsv, 2 * min_area)
+        out += _blobs("target", None, m, camera, depth, hsv, 2 * min_area, split=True)
     return out
 
 
