@@ -280,7 +280,7 @@ def detect(rgb: np.ndarray, depth: np.ndarray, camera: Camera, kinds=("cube", "c
         m = grey & flat
         purple = hue_mask(hsv, TARGET_PURPLE) & flat
         if purple.any():  # purple and white rings into one disc
-            m |= cv2.morphologyEx(purple.astype(np.uint8), cv2.MORPH_CLOSE, np.ones((5, 5), np.uint8)) > 0
+            m |= cv2.morphologyEx(purple.astype(np.uint8), cv2.MORPH_CLOSE, np.ones((3, 3), np.uint8)) > 0
         m = cv2.morphologyEx(m.astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8)) > 0
         out += _blobs("target", None, m, camera, depth, hsv, 2 * min_area, split=True)
     return out

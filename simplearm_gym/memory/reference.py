@@ -38,11 +38,13 @@ class BlobTracker:
     start new tracks.
     """
 
-    COAST = 4
+    COAST = 6
     PARTIAL = 0.6  # a detection smaller than this share of the largest seen of the track is a part view
+    MERGED = 1.5  # one this much larger is the track and a neighbour run together
 
-    def __init__(self, gate: float = 0.05, spawn: float = 0.05, recover: float = 0.15):
+    def __init__(self, gate: float = 0.05, spawn: float = 0.05, recover: float = 0.15, camera=None):
         self.gate, self.spawn, self.recover = gate, spawn, recover
+        self.origin = None if camera is None else np.asarray(camera.origin, dtype=np.float64)
         self.xy: dict[int, np.ndarray] = {}
         self.vel: dict[int, np.ndarray] = {}
         self.px: dict[int, np.ndarray] = {}
@@ -52,6 +54,12 @@ class BlobTracker:
         self.missed: dict[int, int] = {}
         self.held: int | None = None
         self._next = 0
+
+    def size(self, blob) -> float:
+        """A detection's area as it would be at 1 m from the camera (far objects look smaller)."""
+        if self.origin is None:
+            return float(blob.area)
+        return float(blob.area) * float(np.sum((blob.position - self.origin) ** 2))
 
     def _shared(self, blob, ids, guess_px) -> bool:
         y0, x0, y1, x1 = blob.bbox
@@ -68,8 +76,11 @@ class BlobTracker:
             used_t.add(i)
             used_b.add(k)
             self.missed[i] = 0
-            self.area[i] = max(self.area[i], float(blobs[k].area))
-            if blobs[k].area < self.PARTIAL * self.area[i]:
+            size = self.size(blobs[k])
+            if size > self.MERGED * self.area[i]:
+                continue  # it and a neighbour run together in the image: the centroid is neither's
+            self.area[i] = max(self.area[i], size)
+            if size < self.PARTIAL * self.area[i]:
                 continue  # a part of it shows (the arm or a cube covers the rest): its centre is not there
             new, new_px = blobs[k].position[:2].copy(), np.asarray(blobs[k].centroid, dtype=np.float64)
             self.vel[i] = 0.5 * self.vel[i] + 0.5 * (new - self.xy[i])
@@ -85,8 +96,12 @@ class BlobTracker:
         shared = {k for k, b in enumerate(blobs) if self._shared(b, ids, guess_px)}
         used_t, used_b = set(), set()
         self._claim(ids, blobs, guess, self.gate, used_t, used_b, shared)
+        # a track lost for a while has the first claim on what turns up unexplained, farther out the
+        # longer it was gone; then the tracks that found nothing in this frame alone
+        gone = [i for i in ids if i not in used_t and self.missed[i] > 0]
+        self._claim(gone, blobs, guess, 2 * self.recover, used_t, used_b, shared)
         lost = [i for i in ids if i not in used_t]
-        self._claim(lost, blobs, guess, self.recover, used_t, used_b, shared)  # a lost track reappearing
+        self._claim(lost, blobs, guess, self.recover, used_t, used_b, shared)
         for i in ids:
             if i in used_t:
                 continue
@@ -103,7 +118,7 @@ class BlobTracker:
             i = self._next
             self.xy[i], self.vel[i] = b.position[:2].copy(), np.zeros(2)
             self.px[i], self.pvel[i] = np.asarray(b.centroid, dtype=np.float64), np.zeros(2)
-            self.color[i], self.missed[i], self.area[i] = b.color, 0, float(b.area)
+            self.color[i], self.missed[i], self.area[i] = b.color, 0, self.size(b)
             self._next += 1
 
     def nearest(self, xy, max_dist: float = 0.04, color: str | None = None) -> int | None:
@@ -264,7 +279,7 @@ class HandledModule(Module):
         super().__init__(ctx)
         self.target = counter.target or 1
         self.put_down_first = counter.then == "put_down_then_press"
-        self.tracker = BlobTracker(gate=0.045, spawn=0.03, recover=0.06)
+        self.tracker = BlobTracker(gate=0.045, spawn=0.03, recover=0.06, camera=ctx.camera)
         self.buttons: list[np.ndarray] = []
         self.grip = GripWatch()
         self.handled: int | None = None  # the track the demonstration picked up
@@ -345,7 +360,7 @@ class PlacementModule(Module):
         self.ordinal = procedure.ordinal
         self.anchor_relative = procedure.relative if procedure.anchor == "button_press" else ""
         self.color = relation.colors[0] if relation.colors else None
-        self.tracker = BlobTracker(gate=0.05, spawn=0.05)
+        self.tracker = BlobTracker(gate=0.05, spawn=0.05, camera=ctx.camera)
         self.buttons: list[np.ndarray] = []
         self.grip = GripWatch()
         self.sequence: list[int] = []  # target tracks, in the order the cube was set on them
