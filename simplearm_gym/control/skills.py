@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from transforms3d.euler import quat2euler
-from transforms3d.quaternions import qmult
+from transforms3d.quaternions import quat2mat, qmult
 
 from .subgoal import Subgoal
 
@@ -29,6 +29,9 @@ ROUTE_SEGMENT_STEPS = 5
 ROUTE_DWELL = 5
 WAIT_STEPS = 10
 MAX_WAIT_STEPS = 400
+PEG_LIFT_Z = 0.20
+INSERT_OUT = 0.20  # the pre-insertion pose: the free end this far out along the hole's axis
+INSERT_DEPTH = 0.025  # the free end's centre stops this far from the box centre, well inside the tube
 BOARD_TOP = 0.05  # BinFill's board: a cube is released over its hole and falls through
 _FOR_STEPS = re.compile(r"\bfor (\d+) steps?\b")
 _AT_STEP = re.compile(r"\bat step (\d+)\b")
@@ -200,6 +203,8 @@ class SkillLibrary:
         if self.task.held_object() is not None:
             raise SkillError("pick: the gripper already holds an object; put it down first")
         obj, _ = self.resolve(sg.point, frame, ("cube", "container", "peg"))
+        if obj.kind == "peg":
+            return self._pick_peg_end(obj, sg.point, frame)
         p = self.task.position(obj.name)
         q = yaw_quat(self.grasp_yaw(obj))
         z = self.grasp_height(obj)
@@ -207,6 +212,77 @@ class SkillLibrary:
         return [Grip(False, 2), Move(pose([p[0], p[1], z + HOVER], q), 16),
                 Move(pose([p[0], p[1], z], q), 8, straight=True), Grip(True, 4, target=obj.name),
                 Move(pose([p[0], p[1], lift], q), 10, straight=True)]
+
+    # --------------------------------------------------------------- pegs
+    def peg_end_at(self, peg, point, frame: dict) -> str:
+        """Which end of the peg the pixel designates: the link the pixel lies on, else the link whose
+        centre is nearer to the camera ray through the pixel."""
+        seg = frame["_segmentation"]
+        y, x = min(max(int(point[0]), 0), seg.shape[0] - 1), min(max(int(point[1]), 0), seg.shape[1] - 1)
+        for end in ("head", "tail"):
+            if seg[y, x] in self.task._seg_index.get(f"{peg.name}_{end}", ()):
+                return end
+        K, E = frame["front_intrinsic"].astype(np.float64), frame["front_extrinsic"].astype(np.float64)
+        origin = -E[:3, :3].T @ E[:3, 3]
+        ray = E[:3, :3].T @ (np.linalg.inv(K) @ np.array([point[1] + 0.5, point[0] + 0.5, 1.0]))
+        ray /= np.linalg.norm(ray)
+
+        def off_ray(end):
+            v = self.task.end_centre(peg.name, end) - origin
+            return float(np.linalg.norm(v - (v @ ray) * ray))
+        return min(("head", "tail"), key=off_ray)
+
+    def _pick_peg_end(self, peg, point, frame):
+        """Grasp one link of a peg at its centre, the fingers closing across the peg's long axis
+        (the TCP's x axis along the peg), and lift it."""
+        end = self.peg_end_at(peg, point, frame)
+        c = self.task.end_centre(peg.name, end)
+        peg_yaw = float(quat2euler(peg.entity.pose.q[0].cpu().numpy().astype(np.float64), "sxyz")[2])
+        current = tcp_yaw(self.task.tcp_pose()[3:])
+        yaw = min((peg_yaw + k * np.pi for k in range(-2, 3)), key=lambda a: abs(np.angle(np.exp(1j * (a - current)))))
+        q = yaw_quat(yaw)
+        z = c[2] + 0.002
+        return [Grip(False, 2), Move(pose([c[0], c[1], z + HOVER], q), 16),
+                Move(pose([c[0], c[1], z], q), 8, straight=True), Grip(True, 4, target=peg.name),
+                Move(pose([c[0], c[1], PEG_LIFT_Z], q), 12, straight=True)]
+
+    def _insert_left(self, sg, frame):
+        return self._insert("left", sg, frame)
+
+    def _insert_right(self, sg, frame):
+        return self._insert("right", sg, frame)
+
+    def _insert(self, side: str, sg, frame):
+        """Line the held peg's free end up with the box's hole on ``side`` (left = +y), come down
+        INSERT_OUT out along the hole's axis, then slide it in along the axis."""
+        held = self._held("insert")
+        if held.kind != "peg":
+            raise SkillError(f"insert: the gripper holds a {held.kind}, not a peg")
+        boxes = [o for o in self.task.of_kind("box") if not self.task.is_parked(o.entity)]
+        if sg.point is not None:
+            box, _ = self.resolve(sg.point, frame, ("box",), radius=0.1)
+        elif len(boxes) == 1:
+            box = boxes[0]
+        else:
+            raise SkillError("insert: no box is designated")
+        tcp = self.task.tcp_pose()
+        ends = {e: self.task.end_centre(held.name, e) for e in ("head", "tail")}
+        free = max(ends, key=lambda e: np.linalg.norm(ends[e] - tcp[:3]))
+        # the free end's centre in a TCP frame that points down with zero yaw
+        w = quat2mat(DOWN) @ (quat2mat(tcp[3:]).T @ (ends[free] - tcp[:3]))
+        axis = quat2mat(box.entity.pose.q[0].cpu().numpy().astype(np.float64))[:, 0]
+        out = axis if (axis[1] > 0) == (side == "left") else -axis  # from the box centre toward that side
+        out = np.array([out[0], out[1], 0.0]) / np.linalg.norm(out[:2])
+        yaw = float(np.arctan2(-out[1], -out[0]) - np.arctan2(w[1], w[0]))  # the free end points into the hole
+        yaw = float(np.angle(np.exp(1j * yaw)))
+        q = yaw_quat(yaw)
+        reach = quat2mat(q) @ (quat2mat(tcp[3:]).T @ (ends[free] - tcp[:3]))  # TCP -> free end, once turned
+        centre = self.task.position(box.name)
+        pre = centre + INSERT_OUT * out - reach
+        inside = centre + INSERT_DEPTH * out - reach
+        return [Move(pose([pre[0], pre[1], max(PEG_LIFT_Z, tcp[2])], q), 18),
+                Move(pose(pre, q), 10, straight=True),
+                Move(pose(inside, q), 16, straight=True), Idle(4)]
 
     def _held(self, verb):
         held = self.task.held_object()

@@ -318,8 +318,10 @@ class SimpleARMTask(BaseEnv):
         obj = self.objects[name]
         if self.kinematic_mode or self.kinematic_grasp is not None:
             return self.kinematic_grasp is obj
-        if not self.has_gripper or not obj.graspable or obj.kind == "peg":
+        if not self.has_gripper or not obj.graspable:
             return False
+        if obj.kind == "peg":  # an articulation: the fingers hold one of its links
+            return any(bool(self.agent.is_grasping(link)[0]) for link in obj.entity.links)
         return bool(self.agent.is_grasping(obj.entity)[0])
 
     def entity_grasped(self, entity) -> bool:

@@ -19,6 +19,7 @@ TASK_MODULES = {
     "VideoRepick": ("simplearm_gym.envs.reference.video_repick", "VideoRepickEnv"),
     "VideoPlaceButton": ("simplearm_gym.envs.reference.video_place_button", "VideoPlaceButtonEnv"),
     "VideoPlaceOrder": ("simplearm_gym.envs.reference.video_place_order", "VideoPlaceOrderEnv"),
+    "InsertPeg": ("simplearm_gym.envs.imitation.insert_peg", "InsertPegEnv"),
     "PatternLock": ("simplearm_gym.envs.imitation.pattern_lock", "PatternLockEnv"),
     "RouteStick": ("simplearm_gym.envs.imitation.route_stick", "RouteStickEnv"),
 }
