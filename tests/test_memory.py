@@ -62,7 +62,8 @@ def run(env, **reset):
                                           ("VideoUnmask", 3), ("VideoUnmaskSwap", 3), ("ButtonUnmask", 7),
                                           ("PickXtimes", 3), ("BinFill", 7), ("StopCube", 3),
                                           ("PickHighlight", 3), ("VideoRepick", 1), ("VideoPlaceButton", 7),
-                                          ("VideoPlaceOrder", 7), ("RouteStick", 3)])
+                                          ("VideoPlaceOrder", 7), ("RouteStick", 3),
+                                          ("InsertPeg", 3)])
 def test_memory_solves_a_hard_episode_without_the_oracle(env_factory, task, episode):
     base = env_factory(task, composer="current_view", split="val")
     hidden = HideOracle(base)
@@ -100,6 +101,10 @@ def test_memory_solves_a_hard_episode_without_the_oracle(env_factory, task, epis
         assert state["placements"] == params["sequence_length"] and state["press_after"] == [params["press_after"]]
     elif task == "RouteStick":  # every leg: the neighbour and the way round the slab
         assert state["route"] == params["legs"] and state["route_index"] == len(params["legs"])
+    elif task == "InsertPeg":  # the end of the peg the video grasped (by its place) and the side it went in from
+        remembered = np.asarray(state["grasped_end_xy"])
+        nearest = min(oracle["end_positions"], key=lambda n: np.linalg.norm(remembered - oracle["end_positions"][n]))
+        assert nearest == oracle["grasp_link"] and state["insertion_side"] == params["side"]
     else:
         assert state["route"] == params["moves"]
 

@@ -154,6 +154,21 @@ def _video_place(record: dict, state: dict, oracle: dict):
     return dist < 0.04 and oracle["target_positions"][name] == oracle["correct_target_xy"]
 
 
+@comparator("InsertPeg")
+def _insert_peg(record: dict, state: dict, oracle: dict):
+    """At a pick or an insertion proposal: the end remembered lies where the demonstrated end of the
+    demonstrated peg lay (nearer to it than to any of the other five ends), and the side is the
+    demonstrated one."""
+    proposal = record.get("proposal", record["subgoal"]).lower()
+    if "grasped_end_xy" not in state or not proposal.startswith(("pick up the peg", "insert")):
+        return None
+    xy = state["grasped_end_xy"]
+    if xy is None or state.get("insertion_side") != oracle["side"]:
+        return False
+    name, dist = _nearest(xy, oracle["end_positions"])
+    return name == oracle["grasp_link"] and dist < 0.04
+
+
 def score_read(task: str, memory_info: dict, oracle: dict) -> bool | None:
     """Score one step's ``info["memory"]`` against that step's ``info["oracle"]``."""
     fn = COMPARATORS.get(task)

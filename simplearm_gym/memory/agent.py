@@ -14,6 +14,7 @@ import numpy as np
 from ..subgoal import Subgoal
 from .modules import BindingModule, DepositModule, Module, PickPlaceModule, PressModule, RouteModule, \
     StickRouteModule, SwingModule, VisitModule
+from .imitation import InsertionModule
 from .perception import Camera, denoise, detect
 from .reference import HandledModule, MarkModule, PlacementModule
 from .spec import StateSpec, compile_instruction
@@ -104,6 +105,8 @@ class SimpleARMMemory:
                 mods.append(PlacementModule(self.ctx, p, by_relation["placed_on"]))
             elif p.kind == "stick_route" and "route" not in self.disabled:
                 mods.append(StickRouteModule(self.ctx))
+            elif p.kind == "insertion" and "handled_in_demo" in by_relation:
+                mods.append(InsertionModule(self.ctx))
         return mods
 
     def _frame(self, frame: dict) -> None:

@@ -21,6 +21,12 @@ TARGET_PURPLE = (141, 8, 100, 80)  # the rings of a purple target render at H 14
 FLASH_MIN_AREA = 16
 GREY_MAX_SAT = 30  # containers, targets, robot and buttons are unsaturated; the table is S ~ 160
 TABLE_HUE = (6, 16)
+#: Peg ends: strongly saturated colours clear of the table's orange and of a light-orange box
+#: (H 19, S 60); rendered peg colours measure S 230-255
+PEG_HUES = (26, 175)
+PEG_MIN_SAT = 180
+PEG_HEIGHT = (0.004, 0.04)  # a link lying on the table is 2 cm high
+PEG_HUE_SPLIT = 30  # the two ends of a peg differ by about 90 in hue; pixels this close share a colour
 
 #: Heights (metres above the table) that separate the kinds of objects.
 FLAT_MAX = 0.012  # targets, flashes and highlight discs lie flat
@@ -193,7 +199,10 @@ def detect(rgb: np.ndarray, depth: np.ndarray, camera: Camera, kinds=("cube", "c
     * ``container``: unsaturated pixels 4-9 cm above the table;
     * ``target``: flat discs on the table, grey or purple (with their white rings);
     * ``button``: unsaturated caps 1.2-4 cm high, apart from any container;
-    * ``block``: anything 1.2-5 cm high, of any colour (a button, a cube of an unknown colour).
+    * ``block``: anything 1.2-5 cm high, of any colour (a button, a cube of an unknown colour);
+    * ``peg``: the ends of pegs lying on the table, strongly saturated and clear of the table's hue,
+      one blob per end: pixels are split by hue around the commonest one, so that the two
+      differently coloured links of a peg come apart (``anchor`` holds the end's mean HSV).
 
     ``exclude`` is a world xyz (the gripper, from proprioception): no grey object within 6 cm of it
     horizontally and above 2 cm is proposed, so that the robot's own fingers are not taken for objects
@@ -244,6 +253,8 @@ def detect(rgb: np.ndarray, depth: np.ndarray, camera: Camera, kinds=("cube", "c
         m = (height > BLOCK_HEIGHT[0]) & (height < BLOCK_HEIGHT[1])
         m = cv2.morphologyEx(m.astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8)) > 0
         out += _blobs("block", None, m, camera, depth, hsv, 2 * min_area)
+    if "peg" in kinds:
+        out += _peg_ends(hsv, raw_height, camera, depth, min_area)
     if "target" in kinds:
         flat = (height <= FLAT_MAX) & (height > -0.01)
         m = grey & flat
@@ -252,6 +263,26 @@ def detect(rgb: np.ndarray, depth: np.ndarray, camera: Camera, kinds=("cube", "c
             m |= cv2.morphologyEx(purple.astype(np.uint8), cv2.MORPH_CLOSE, np.ones((5, 5), np.uint8)) > 0
         m = cv2.morphologyEx(m.astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8)) > 0
         out += _blobs("target", None, m, camera, depth, hsv, 2 * min_area)
+    return out
+
+
+def hue_distance(a: float, b: float) -> float:
+    """Distance on OpenCV's hue circle (0-179)."""
+    d = abs(float(a) - float(b)) % 180.0
+    return min(d, 180.0 - d)
+
+
+def _peg_ends(hsv, height, camera, depth, min_area) -> list[Blob]:
+    h, s = hsv[..., 0], hsv[..., 1]
+    m = (h >= PEG_HUES[0]) & (h <= PEG_HUES[1]) & (s >= PEG_MIN_SAT) & (height > PEG_HEIGHT[0]) & (height < PEG_HEIGHT[1])
+    if not m.any():
+        return []
+    commonest = int(np.argmax(np.bincount(h[m].astype(np.int64), minlength=180)))
+    dist = np.abs(h.astype(np.int16) - commonest) % 180
+    same = np.minimum(dist, 180 - dist) <= PEG_HUE_SPLIT
+    out = []
+    for part in (m & same, m & ~same):
+        out += _blobs("peg", None, part, camera, depth, hsv, min_area)
     return out
 
 

@@ -15,8 +15,9 @@ the same side.
   apart)
 - one head colour per seed, shared by the pegs: a fully saturated hue in [60, 170] or [240, 350]
   degrees; the tail is its complement (1 - rgb), whose hue is the head's + 180 degrees, so it lies in
-  the same bands.  Both stay at least 28 degrees of hue away from the table's orange (OpenCV H 6-16)
-  and the box's light orange, so perception can tell a peg end from the table and the box
+  the other band.  Rendered, both measure OpenCV H 33-87 or 120-167 at S 230-255: far from the
+  table's orange (H 6-16, S ~160) and the box's light orange (H 19, S 60), so perception tells a
+  peg end from the table and the box, and the two ends from each other
 - the active peg (one of the three), the grasped end (head or tail; the other end is inserted), the
   side (left = +y, right = -y); one of two instruction templates
 
@@ -268,11 +269,13 @@ class InsertPegEnv(SimpleARMTask):
                          failure=insert_failure, ground=("box",))]
 
     def oracle_state(self):
-        p, q = self.initial_poses[self.target]
-        axis = self._axis(q)
-        start_xy = (p + (1 if self.grasp_end == "head" else -1) * PEG_LINK_LENGTH / 2 * axis)[:2]
-        return {"target_peg": self.target, "grasp_end": self.grasp_end, "side": self.side,
-                "grasp_end_xy": start_xy.round(4).tolist(), "inserted_at": self.inserted_at}
+        ends = {}
+        for name, (p, q) in self.initial_poses.items():  # where each end lay before the video (and after it)
+            for end in ENDS:
+                xy = (p + (1 if end == "head" else -1) * PEG_LINK_LENGTH / 2 * self._axis(q))[:2]
+                ends[f"{name}_{end}"] = xy.round(4).tolist()
+        return {"target_peg": self.target, "grasp_end": self.grasp_end, "grasp_link": f"{self.target}_{self.grasp_end}",
+                "side": self.side, "end_positions": ends, "inserted_at": self.inserted_at}
 
     # ---------------------------------------------------------------- memoryless composer
     @staticmethod
