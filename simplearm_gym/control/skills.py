@@ -30,7 +30,7 @@ ROUTE_DWELL = 5
 WAIT_STEPS = 10
 MAX_WAIT_STEPS = 400
 PEG_LIFT_Z = 0.20
-INSERT_OUT = 0.20  # the pre-insertion pose: the free end this far out along the hole's axis
+INSERT_OUT = 0.20  # the pre-insertion pose: the grasp point this far out along the hole's axis
 INSERT_DEPTH = 0.025  # the free end's centre stops this far from the box centre, well inside the tube
 BOARD_TOP = 0.05  # BinFill's board: a cube is released over its hole and falls through
 _FOR_STEPS = re.compile(r"\bfor (\d+) steps?\b")
@@ -278,7 +278,7 @@ class SkillLibrary:
         q = yaw_quat(yaw)
         reach = quat2mat(q) @ (quat2mat(tcp[3:]).T @ (ends[free] - tcp[:3]))  # TCP -> free end, once turned
         centre = self.task.position(box.name)
-        pre = centre + INSERT_OUT * out - reach
+        pre = centre + (INSERT_OUT - np.linalg.norm(reach[:2])) * out - reach
         inside = centre + INSERT_DEPTH * out - reach
         return [Move(pose([pre[0], pre[1], max(PEG_LIFT_Z, tcp[2])], q), 18),
                 Move(pose(pre, q), 10, straight=True),

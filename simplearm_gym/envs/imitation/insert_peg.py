@@ -41,6 +41,9 @@ it was inserted.
   difficulty by design;
 - the head colour is drawn from hue bands clear of the table and the box (see above), rather than
   from any RGB, so that the grasped end's colour can be seen;
+- placements the arm cannot reach are redrawn: a peg with an end more than 0.76 m (horizontally)
+  from the robot base (the corners of x in [-0.2, 0.2], y in [-0.3, 0.3] lie up to 0.84 m away),
+  and a box with a pre-insertion pose (20 cm out along the axis) beyond that;
 - the box-coloured marker that turns red after an insertion is not built (it stands inside the
   tube, where the front camera barely sees it).
 """
@@ -49,11 +52,13 @@ from __future__ import annotations
 import colorsys
 
 import numpy as np
+import torch
 
-from ..base import CurrentView, PlanStep, SimpleARMTask, VisibleObject
+from ..base import ROBOT_BASE, CurrentView, PlanStep, SimpleARMTask, VisibleObject
 from ..events import actor_pq, set_actor_pose
 from ..sampling import Footprint, sample_placements
 from ..scene import build_box_with_hole, build_peg
+from ...control.skills import INSERT_OUT
 from ...control.subgoal import Subgoal
 
 N_PEGS = 3
@@ -68,6 +73,14 @@ LIFT_Z = 0.1
 INSERT_RADIUS = 0.05
 SUCCESS_DELAY = 3
 HOME_HOLD = 100
+#: The gripper pointing down reaches about 0.79 m from the base horizontally at any yaw (measured
+#: with the IK, z 0.01-0.2); RoboMME's peg area has corners beyond that
+REACH = 0.76
+
+
+def reachable(xy) -> bool:
+    """Can the gripper, pointing down at any yaw, reach this table point?"""
+    return float(np.linalg.norm(np.asarray(xy) - np.asarray(ROBOT_BASE[:2]))) <= REACH
 
 
 def head_color(rng: np.random.Generator) -> tuple[float, float, float]:
@@ -124,8 +137,12 @@ class InsertPegEnv(SimpleARMTask):
         return np.array([1 - 2 * (y * y + z * z), 2 * (x * y + w * z), 2 * (x * z - w * y)])
 
     def initialize_task(self, rng, difficulty):
-        box_yaw = np.pi / 2 + rng.uniform(-np.deg2rad(20), np.deg2rad(20))
-        box_xy = rng.uniform(-0.1, 0.1, 2)
+        while True:  # both pre-insertion poses must be within the arm's reach
+            box_yaw = np.pi / 2 + rng.uniform(-np.deg2rad(20), np.deg2rad(20))
+            box_xy = rng.uniform(-0.1, 0.1, 2)
+            axis = np.array([np.cos(box_yaw), np.sin(box_yaw)])
+            if all(reachable(box_xy + sign * INSERT_OUT * axis) for sign in (1, -1)):
+                break
         # the box's footprint grown by 2 cm: with 4 cm between footprints the pegs keep 6 cm from the box
         grown = Footprint(box_xy, half=(BOX_HALF[0] + 0.02, BOX_HALF[1] + 0.02), yaw=float(box_yaw))
         while True:  # 4 cm between pegs leaves room for the open fingers; centres more than 7.5 cm apart
@@ -138,7 +155,7 @@ class InsertPegEnv(SimpleARMTask):
         head = head_color(rng)
         tail = tuple(1.0 - c for c in head)
         for name, fp in zip(self.pegs, feet):
-            self.place_on_table(name, fp.xy, fp.yaw)
+            self._set_peg_pose(name, [fp.xy[0], fp.xy[1], PEG_SECTION / 2], [np.cos(fp.yaw / 2), 0, 0, np.sin(fp.yaw / 2)])
             self._paint(self.link(name, "head"), head)
             self._paint(self.link(name, "tail"), tail)
         self.initial_poses = {n: actor_pq(self.objects[n].entity) for n in self.pegs}
@@ -158,10 +175,21 @@ class InsertPegEnv(SimpleARMTask):
         self.params = dict(target=self.target, grasp_end=self.grasp_end, end_word=self.end_word, side=self.side,
                            head_rgb=np.round(head, 3).tolist(), box_yaw_deg=round(float(np.rad2deg(box_yaw)), 2))
 
+    def _set_peg_pose(self, name: str, p, q) -> None:
+        """Teleport a peg and stop it: an articulation keeps its root velocity through a new pose."""
+        art = self.objects[name].entity
+        set_actor_pose(art, p, q)
+        art.set_root_linear_velocity(torch.zeros((1, 3)))
+        art.set_root_angular_velocity(torch.zeros((1, 3)))
+
     @staticmethod
     def _peg_proposal(rng):
-        xy = rng.uniform([-0.2, -0.3], [0.2, 0.3])
-        return Footprint(xy, half=(PEG_LINK_LENGTH, PEG_SECTION / 2), yaw=float(rng.uniform(-np.pi / 4, np.pi / 4)))
+        while True:  # both ends within the arm's reach
+            xy = rng.uniform([-0.2, -0.3], [0.2, 0.3])
+            yaw = float(rng.uniform(-np.pi / 4, np.pi / 4))
+            half = PEG_LINK_LENGTH / 2 * np.array([np.cos(yaw), np.sin(yaw)])
+            if reachable(xy + half) and reachable(xy - half):
+                return Footprint(xy, half=(PEG_LINK_LENGTH, PEG_SECTION / 2), yaw=yaw)
 
     @staticmethod
     def _paint(link, rgb) -> None:
@@ -211,7 +239,7 @@ class InsertPegEnv(SimpleARMTask):
         self.kinematic_grasp = None
         self.reset_robot()
         for name, (p, q) in self.initial_poses.items():
-            set_actor_pose(self.objects[name].entity, p, q)
+            self._set_peg_pose(name, p, q)
         for _ in range(HOME_HOLD):
             self.tick(physics=False)
         self.stage, self.judging, self.inserted_at = 0, True, None
