@@ -203,7 +203,7 @@ class SkillLibrary:
         if self.task.held_object() is not None:
             raise SkillError("pick: the gripper already holds an object; put it down first")
         obj, _ = self.resolve(sg.point, frame, ("cube", "container", "peg"))
-        if obj.kind == "peg":
+        if obj.kind == "peg" and hasattr(self.task, "end_centre"):  # a task whose pegs have ends that matter
             return self._pick_peg_end(obj, sg.point, frame)
         p = self.task.position(obj.name)
         q = yaw_quat(self.grasp_yaw(obj))
@@ -253,8 +253,9 @@ class SkillLibrary:
         return self._insert("right", sg, frame)
 
     def _insert(self, side: str, sg, frame):
-        """Line the held peg's free end up with the box's hole on ``side`` (left = +y), come down
-        INSERT_OUT out along the hole's axis, then slide it in along the axis."""
+        """Turn the held peg so that its free end points along the box's hole axis, come down on
+        ``side`` (left = +y) with the grasp point INSERT_OUT out along the axis, then slide the free
+        end in until its centre is INSERT_DEPTH from the box centre."""
         held = self._held("insert")
         if held.kind != "peg":
             raise SkillError(f"insert: the gripper holds a {held.kind}, not a peg")
