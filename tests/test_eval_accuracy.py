@@ -72,6 +72,20 @@ def test_count_and_route_comparators():
     assert score_read("RouteStick", {**stick, "proposal": "remain static"}, rs) is None
 
 
+def test_insertion_comparator_scores_the_end_and_the_side():
+    ends = {"peg_0_head": [0.0, 0.0], "peg_0_tail": [-0.05, 0.0], "peg_1_head": [0.1, 0.2], "peg_1_tail": [0.05, 0.2]}
+    oracle = {"grasp_link": "peg_0_tail", "side": "left", "end_positions": ends}
+    read = {"read": True, "proposal": "Pick up the peg by grasping the far end at <80, 58>",
+            "subgoal": "Pick up the peg by grasping the near end at <119, 71>",
+            "state": {"grasped_end_xy": [-0.04, 0.01], "insertion_side": "left"}}
+    assert score_read("InsertPeg", read, oracle) is True
+    assert score_read("InsertPeg", read, {**oracle, "grasp_link": "peg_0_head"}) is False  # the other end
+    assert score_read("InsertPeg", read, {**oracle, "side": "right"}) is False
+    insert = {**read, "proposal": "Insert the peg from the right side at <119, 150>"}
+    assert score_read("InsertPeg", insert, oracle) is True
+    assert score_read("InsertPeg", {**read, "proposal": "remain static"}, oracle) is None
+
+
 def test_meter_summarises_an_episode():
     meter = AccuracyMeter("PatternLock")
     route = {"read": True, "subgoal": "move left", "state": {"route": ["left"], "route_index": 0}}

@@ -321,7 +321,9 @@ class SimpleARMTask(BaseEnv):
         if not self.has_gripper or not obj.graspable:
             return False
         if obj.kind == "peg":  # an articulation: the fingers hold one of its links
-            return any(bool(self.agent.is_grasping(link)[0]) for link in obj.entity.links)
+            # contacts are those of the last physics step: a peg teleported away since is not held
+            near = np.linalg.norm(self.position(name) - self.tcp_pose()[:3]) < 0.06
+            return bool(near) and any(bool(self.agent.is_grasping(link)[0]) for link in obj.entity.links)
         return bool(self.agent.is_grasping(obj.entity)[0])
 
     def entity_grasped(self, entity) -> bool:
