@@ -281,7 +281,11 @@ class SkillLibrary:
         centre = self.task.position(box.name)
         pre = centre + (INSERT_OUT - np.linalg.norm(reach[:2])) * out - reach
         inside = centre + INSERT_DEPTH * out - reach
-        return [Move(pose([pre[0], pre[1], max(PEG_LIFT_Z, tcp[2])], q), 18),
+        carry_z = max(PEG_LIFT_Z, tcp[2])
+        # turn where it is first, then carry: a turn of up to half a circle on the way can leave the
+        # planner's screw path, and a joint-space detour may sweep the peg low across the box
+        return [Move(pose([tcp[0], tcp[1], carry_z], q), 10),
+                Move(pose([pre[0], pre[1], carry_z], q), 14, straight=True),
                 Move(pose(pre, q), 10, straight=True),
                 Move(pose(inside, q), 16, straight=True), Idle(4)]
 
