@@ -32,6 +32,27 @@ def test_detections_match_the_scene(env_factory):
         assert d < 0.03, (name, d)
 
 
+def test_peg_ends_are_found_one_by_one_with_their_colours(env_factory):
+    from simplearm_gym.memory.perception import hue_distance
+
+    env = env_factory("InsertPeg", composer="oracle")
+    obs, _ = env.reset(seed=31)
+    cam = Camera(obs["front_intrinsic"], obs["front_extrinsic"])
+    ends = detect(obs["front_rgb"], obs["front_depth"], cam, kinds=("peg",))
+    task = env.unwrapped.task
+    truth = {(p, e): task.end_centre(p, e)[:2] for p in task.pegs for e in ("head", "tail")}
+    assert len(ends) == len(truth) == 6
+    found = {}
+    for blob in ends:  # each detection lies on one end (the visible faces pull it ~2 cm toward the camera)
+        key = min(truth, key=lambda k: np.linalg.norm(truth[k] - blob.position[:2]))
+        assert np.linalg.norm(truth[key] - blob.position[:2]) < 0.035
+        found[key] = blob.anchor[0]
+    assert len(found) == 6
+    heads = [found[(p, "head")] for p in task.pegs]
+    assert all(hue_distance(h, found[(p, "tail")]) > 60 for p, h in zip(task.pegs, heads))  # the ends differ
+    assert max(hue_distance(a, b) for a in heads for b in heads) < 5  # the pegs look alike
+
+
 def test_flow_tracker_follows_a_moving_patch():
     rng = np.random.default_rng(0)
     base = rng.integers(0, 255, (64, 64, 3), dtype=np.uint8)

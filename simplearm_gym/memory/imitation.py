@@ -35,9 +35,10 @@ class InsertionModule(Module):
       hand, in the last frames before they closed (the fingers hide it afterwards), is the grasped
       end; its place and its colour are kept.  The objects are put back where they were after the
       video, and the place is what tells look-alikes apart; the colour tells the ends apart;
-    * the side: while the demonstration carries the object low after lifting it, the hand comes
-      down away from the receptacle and then slides in; the side it came from is the sign of the y
-      of the start of that slide relative to its end (+y = left);
+    * the side: the last stretch the demonstration's hand spends low while carrying the object
+      (after lifting it) is the approach: it comes down away from the receptacle and slides in;
+      the side it came from is the sign of the y of the start of that stretch relative to its end
+      (+y = left);
     * reads: a pick proposal is pointed at the remembered end, found again in the current view (its
       colour, near its place); an insertion proposal gets the remembered side.
     """
@@ -69,8 +70,10 @@ class InsertionModule(Module):
         elif self.grip.was_holding and self.end_xy is not None:
             if hand[2] > LIFTED_Z:
                 self.lifted = True
-            elif self.lifted and hand[2] < LOW_Z:
+            if self.lifted and hand[2] < LOW_Z:
                 self.low_path.append(hand[:2].copy())
+            elif hand[2] >= LOW_Z:  # up again: the approach is the last stretch spent low
+                self.low_path = []
         if not self.grip.was_holding:
             self.recent = (self.recent + [ends])[-RECENT_FRAMES:]
 

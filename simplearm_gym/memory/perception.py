@@ -274,7 +274,8 @@ def hue_distance(a: float, b: float) -> float:
 
 def _peg_ends(hsv, height, camera, depth, min_area) -> list[Blob]:
     h, s = hsv[..., 0], hsv[..., 1]
-    m = (h >= PEG_HUES[0]) & (h <= PEG_HUES[1]) & (s >= PEG_MIN_SAT) & (height > PEG_HEIGHT[0]) & (height < PEG_HEIGHT[1])
+    m = (h >= PEG_HUES[0]) & (h <= PEG_HUES[1]) & (s >= PEG_MIN_SAT)
+    m &= (height > PEG_HEIGHT[0]) & (height < PEG_HEIGHT[1])
     if not m.any():
         return []
     commonest = int(np.argmax(np.bincount(h[m].astype(np.int64), minlength=180)))

@@ -88,11 +88,6 @@ def head_color(rng: np.random.Generator) -> tuple[float, float, float]:
     return colorsys.hsv_to_rgb(rng.uniform(*band) / 360.0, 1.0, 1.0)
 
 
-def yaw_of(q: np.ndarray) -> float:
-    w, x, y, z = q
-    return float(np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z)))
-
-
 class InsertPegEnv(SimpleARMTask):
     task_name = "InsertPeg"
     suite = "Imitation"
@@ -127,8 +122,7 @@ class InsertPegEnv(SimpleARMTask):
     def end_centre(self, peg: str, end: str) -> np.ndarray:
         """World centre of a peg's head (+x half) or tail (-x half) link."""
         p, q = actor_pq(self.objects[peg].entity)
-        yaw_axis = self._axis(q)
-        return p + (1 if end == "head" else -1) * PEG_LINK_LENGTH / 2 * yaw_axis
+        return p + (1 if end == "head" else -1) * PEG_LINK_LENGTH / 2 * self._axis(q)
 
     @staticmethod
     def _axis(q: np.ndarray) -> np.ndarray:
@@ -155,7 +149,8 @@ class InsertPegEnv(SimpleARMTask):
         head = head_color(rng)
         tail = tuple(1.0 - c for c in head)
         for name, fp in zip(self.pegs, feet):
-            self._set_peg_pose(name, [fp.xy[0], fp.xy[1], PEG_SECTION / 2], [np.cos(fp.yaw / 2), 0, 0, np.sin(fp.yaw / 2)])
+            yaw_q = [np.cos(fp.yaw / 2), 0, 0, np.sin(fp.yaw / 2)]
+            self._set_peg_pose(name, [fp.xy[0], fp.xy[1], PEG_SECTION / 2], yaw_q)
             self._paint(self.link(name, "head"), head)
             self._paint(self.link(name, "tail"), tail)
         self.initial_poses = {n: actor_pq(self.objects[n].entity) for n in self.pegs}
@@ -288,12 +283,15 @@ class InsertPegEnv(SimpleARMTask):
                 return False
             return self._in_box(self.grasp_end) or (self._in_box(self.insert_end) and self._tcp_side() != self.side)
 
+        def settled_in():
+            return self.inserted_at is not None and self.clock >= self.inserted_at + SUCCESS_DELAY
+
         return [PlanStep(pick_word, pick_word + " at <>", "pick",
                          success=lambda: self._lifted(self.target, self.grasp_end),
                          failure=lambda: self._lifted(self.target, self.insert_end) or self._other_peg_picked(),
                          ground=(f"{self.target}_{self.grasp_end}",)),
                 PlanStep(insert_name, insert_name + " at <>", f"insert_{self.side}",
-                         success=lambda: self.inserted_at is not None and self.clock >= self.inserted_at + SUCCESS_DELAY,
+                         success=settled_in,
                          failure=insert_failure, ground=("box",))]
 
     def oracle_state(self):
