@@ -20,6 +20,7 @@ TASK_MODULES = {
     "VideoPlaceButton": ("simplearm_gym.envs.reference.video_place_button", "VideoPlaceButtonEnv"),
     "VideoPlaceOrder": ("simplearm_gym.envs.reference.video_place_order", "VideoPlaceOrderEnv"),
     "MoveCube": ("simplearm_gym.envs.imitation.move_cube", "MoveCubeEnv"),
+    "InsertPeg": ("simplearm_gym.envs.imitation.insert_peg", "InsertPegEnv"),
     "PatternLock": ("simplearm_gym.envs.imitation.pattern_lock", "PatternLockEnv"),
     "RouteStick": ("simplearm_gym.envs.imitation.route_stick", "RouteStickEnv"),
 }
