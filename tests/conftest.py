@@ -7,6 +7,16 @@ import simplearm_gym  # noqa: F401
 
 os.environ.setdefault("MPLBACKEND", "Agg")
 TASKS = tuple(simplearm_gym.IMPLEMENTED_TASKS)
+#: tasks whose per-task contract tests (check_env, same-seed frames, composer purity, the oracle's
+#: first episodes) run in the default tier; the others, whose demonstrations make each reset slow
+#: on two cores, with ``-m slow`` (their memory test stays in the default tier)
+DEFAULT_TIER_TASKS = ("BinFill", "PickXtimes", "SwingXtimes", "StopCube", "VideoUnmask", "VideoUnmaskSwap",
+                      "ButtonUnmask", "ButtonUnmaskSwap", "PatternLock", "PickHighlight", "MoveCube")
+
+
+def tiered(tasks=TASKS):
+    """Pytest params of the tasks: those outside DEFAULT_TIER_TASKS marked slow."""
+    return [t if t in DEFAULT_TIER_TASKS else pytest.param(t, marks=pytest.mark.slow) for t in tasks]
 _CACHE = {}
 
 

@@ -9,10 +9,10 @@ import pytest
 from simplearm_gym.control.composers import CurrentViewComposer
 from simplearm_gym.envs.registration import task_class
 
-from .conftest import TASKS, run_episode
+from .conftest import TASKS, run_episode, tiered
 
 
-@pytest.mark.parametrize("task", TASKS)
+@pytest.mark.parametrize("task", tiered())
 def test_fresh_current_view_composer_mid_episode_proposes_the_same(env_factory, task):
     env = env_factory(task, composer="current_view", composer_seed=5)
     base = env.unwrapped
@@ -28,7 +28,7 @@ def test_fresh_current_view_composer_mid_episode_proposes_the_same(env_factory, 
     assert checked >= 1
 
 
-@pytest.mark.parametrize("task", TASKS)
+@pytest.mark.parametrize("task", tiered())
 def test_current_view_proposal_is_a_function_of_instruction_view_and_draw(env_factory, task):
     """``propose_from_view`` is a static function: it receives no environment, and the same
     (instruction, view, seed) always gives the same subgoal."""
@@ -54,7 +54,7 @@ def test_current_view_hides_identity(env_factory):
     assert [o.pixel for o in view.of_kind("container")] == sorted(o.pixel for o in view.of_kind("container"))
 
 
-@pytest.mark.parametrize("task", TASKS)
+@pytest.mark.parametrize("task", tiered())
 def test_oracle_solves_the_first_val_episodes(env_factory, task):
     env = env_factory(task, composer="oracle", split="val", frame_interval=0)  # it reads no frames between decisions
     for k in (0, 3):  # an easy and a hard episode

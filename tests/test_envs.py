@@ -5,20 +5,20 @@ from gymnasium.utils.env_checker import check_env
 
 from simplearm_gym.envs.splits import episodes
 
-from .conftest import TASKS, run_episode
+from .conftest import TASKS, run_episode, tiered
 
 OBS_KEYS = {"front_rgb", "front_depth", "wrist_rgb", "wrist_depth", "front_intrinsic", "front_extrinsic",
             "wrist_intrinsic", "wrist_extrinsic", "ee_pose", "joint_pos", "gripper", "instruction", "subgoal",
             "subgoal_verb", "subgoal_point", "subgoal_has_point"}
 
 
-@pytest.mark.parametrize("task", TASKS)
+@pytest.mark.parametrize("task", tiered())
 def test_check_env_passes_in_subgoal_mode(env_factory, task):
     env = env_factory(task, composer="current_view", frame_interval=0)  # spaces and API, not frames
     check_env(env.unwrapped, skip_render_check=True)
 
 
-@pytest.mark.parametrize("task", TASKS)
+@pytest.mark.parametrize("task", tiered())
 def test_same_seed_same_frames_and_oracle_subgoals(env_factory, task):
     env = env_factory(task, composer="oracle")
 
@@ -41,7 +41,7 @@ def test_same_seed_same_frames_and_oracle_subgoals(env_factory, task):
     assert a[3] == b[3]
 
 
-@pytest.mark.parametrize("task", TASKS)
+@pytest.mark.parametrize("task", tiered())
 def test_observation_has_no_masks_ids_or_oracle_values(env_factory, task):
     env = env_factory(task, composer="current_view")
     obs, info = env.reset(seed=7)

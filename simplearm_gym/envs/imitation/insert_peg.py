@@ -98,22 +98,17 @@ class InsertPegEnv(SimpleARMTask):
         self.pegs = [f"peg_{i}" for i in range(N_PEGS)]
         for name in self.pegs:
             art = build_peg(self.scene, name, PEG_LINK_LENGTH, PEG_SECTION)
-            self.add_object(name, "peg", art, half_size=PEG_SECTION / 2)
+            self.add_object(name, "peg", art, half_size=PEG_SECTION / 2, link_length=PEG_LINK_LENGTH)
         self.add_object("box", "box", build_box_with_hole(self.scene, "box"), rest_z=BOX_Z)
 
     def _build_segmentation_index(self):
-        """Each peg's pixels are those of both its links; each end is also found on its own
-        (``peg_0_head``), since which end is meant is what the task is about."""
+        """A peg's pixels are those of both its links (the base does that); each end is also found
+        on its own (``peg_0_head``), since which end is meant is what the task is about."""
         index = super()._build_segmentation_index()
-        by_link = {}
         for name in self.pegs:
             for end in ENDS:
-                by_link[self.link(name, end).name] = (name, f"{name}_{end}")
-        for seg_id, ent in self.segmentation_id_map.items():
-            hit = by_link.get(getattr(ent, "name", None))
-            if hit is not None:
-                for key in hit:
-                    index.setdefault(key, []).append(int(seg_id))
+                link = self.link(name, end).name
+                index[f"{name}_{end}"] = list(self._link_seg.get(link, []))
         return index
 
     def link(self, peg: str, end: str):
@@ -121,8 +116,7 @@ class InsertPegEnv(SimpleARMTask):
 
     def end_centre(self, peg: str, end: str) -> np.ndarray:
         """World centre of a peg's head (+x half) or tail (-x half) link."""
-        p, q = actor_pq(self.objects[peg].entity)
-        return p + (1 if end == "head" else -1) * PEG_LINK_LENGTH / 2 * self._axis(q)
+        return self.peg_end_centre(peg, end)
 
     @staticmethod
     def _axis(q: np.ndarray) -> np.ndarray:
