@@ -46,7 +46,9 @@ def test_setup_script_is_idempotent():
 def test_cli_lists_tasks_and_documents_demo():
     out = subprocess.run([sys.executable, "-m", "simplearm_gym.cli", "tasks"], capture_output=True, text=True,
                          timeout=120)
-    assert "ButtonUnmaskSwap" in out.stdout and "(planned)" in out.stdout
+    names = [t for suite in simplearm_gym.TASKS.values() for t in suite]
+    assert len(names) == 16 and all(t in out.stdout for t in names)
+    assert "(planned)" not in out.stdout  # all sixteen are implemented
     out = subprocess.run([sys.executable, "-m", "simplearm_gym.cli", "demo", "--help"], capture_output=True,
                          text=True, timeout=120)
     assert "--executor" in out.stdout and "--agents" in out.stdout
