@@ -174,6 +174,7 @@ class SimpleARMTask(BaseEnv):
         self.fail_reason = ""
         self.kinematic_grasp = None
         self.params = {}
+        self.judging = True  # off while a demonstration plays: its own actions are not the agent's
         for obj in self.objects.values():
             if obj.kind != "button":
                 self.park(obj.entity)
@@ -386,7 +387,7 @@ class SimpleARMTask(BaseEnv):
 
     def judge(self) -> None:
         """RoboMME's sequential check: failure of the current subgoal, then its success."""
-        if self.succeeded or self.failed:
+        if self.succeeded or self.failed or not self.judging:
             return
         reason = self.extra_failure()
         if not reason and self.stage < len(self.plan):

@@ -185,6 +185,7 @@ class SimpleARMEnv(gym.Env):
         if not script:
             return
         self._recording_demo = True
+        self.task.judging = False  # the video's own actions are not the agent's
         for item, recorded in script:
             self._record = recorded
             if callable(item):  # an unrecorded set-up of the scene
@@ -194,6 +195,7 @@ class SimpleARMEnv(gym.Env):
         self._record = True
         self._recording_demo = False
         self.task.after_demonstration()
+        self.task.stage, self.task.judging = 0, True
 
     def _settle(self):
         """Wait out blocking scene events so that decisions are made on a scene at rest."""

@@ -155,7 +155,6 @@ class InsertPegEnv(SimpleARMTask):
         other = self.end_centre(self.target, self.insert_end)
         self.end_word = "near" if self.end_centre(self.target, self.grasp_end)[0] < other[0] else "far"
         self.inserted_at: int | None = None
-        self.judging = False
         templates = ["watch the video carefully, then grasp the same end of the same peg you've picked before and "
                      "insert it into the same side of the box",
                      "watch the video carefully, then grasp the same peg at the same end and insert it into the "
@@ -231,11 +230,8 @@ class InsertPegEnv(SimpleARMTask):
             self._set_peg_pose(name, p, q)
         for _ in range(HOME_HOLD):
             self.tick(physics=False)
-        self.stage, self.judging, self.inserted_at = 0, True, None
+        self.inserted_at = None
 
-    def judge(self):
-        if self.judging:  # the video's own grasp and insertion are not the agent's
-            super().judge()
 
     # ---------------------------------------------------------------- judging
     def grasped_end(self, peg: str) -> str | None:

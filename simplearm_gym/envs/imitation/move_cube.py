@@ -65,7 +65,6 @@ class MoveCubeEnv(SimpleARMTask):
         self.manner = MANNERS[int(rng.integers(3))]
         self.layouts = [self._draw_layout(rng), self._draw_layout(rng)]
         self._lay_out(self.layouts[0])
-        self.judging = False
         templates = ["watch the video carefully, then move the cube to the target in the same manner as before",
                      "watch the video carefully, then move the cube to the target in the same manner shown in the video"]
         self.instruction = templates[int(rng.integers(2))]
@@ -125,11 +124,7 @@ class MoveCubeEnv(SimpleARMTask):
         self._lay_out(self.layouts[1])
         for _ in range(HOME_STEPS):
             self.tick(physics=False)
-        self.stage, self.judging = 0, True
 
-    def judge(self):
-        if self.judging:  # the video's own moves are not the agent's
-            super().judge()
 
     # ---------------------------------------------------------------- judging
     def cube_at_goal(self) -> bool:

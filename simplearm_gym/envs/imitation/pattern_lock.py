@@ -104,7 +104,6 @@ class PatternLockEnv(SimpleARMTask):
         self.moves = [MOVE_NAMES[(b[0] - a[0], b[1] - a[1])] for a, b in zip(self.pattern, self.pattern[1:])]
         self.touches: list[str] = []
         self._touching: set[str] = set()
-        self.judging = False
         self.swing_qpos = None
         templates = ["watch the video carefully, then use the stick attached to the robot to retrace the same pattern",
                      "watch the video carefully, then use the stick attached to the robot to retrace the same "
@@ -134,7 +133,7 @@ class PatternLockEnv(SimpleARMTask):
         self.reset_robot(self.swing_qpos)
         for _ in range(30):
             self.tick(physics=False)
-        self.touches, self.judging = [], True
+        self.touches = []
         self._touching = set()
         self._update_touches()
         self.stage = 0
@@ -160,9 +159,6 @@ class PatternLockEnv(SimpleARMTask):
             fl.update(self, t, n in now)
         self.trail.update(self, t, self.tcp_pose()[:3])
 
-    def judge(self):
-        if self.judging:
-            super().judge()
 
     def _move_step(self, i: int) -> PlanStep:
         expected = self.node_of[self.pattern[i + 1]]

@@ -159,7 +159,6 @@ class RouteStickEnv(SimpleARMTask):
         self.trace: list[np.ndarray] = []
         self._trace_stage = 0
         self.turns: list[float] = []
-        self.judging = False
         self.swing_qpos = None
         templates = ["watch the video carefully, then use the stick attached to the robot to navigate around the "
                      "sticks on the table, following the same path",
@@ -198,7 +197,7 @@ class RouteStickEnv(SimpleARMTask):
         self.reset_robot(self.swing_qpos)
         for _ in range(30):
             self.tick(physics=False)
-        self.touches, self.judging = [], True
+        self.touches = []
         self._touching = set()
         self._update_touches()
         self.stage = 0
@@ -228,9 +227,6 @@ class RouteStickEnv(SimpleARMTask):
                 self.trace, self._trace_stage = [], self.stage
             self.trace.append(tip[:2].copy())
 
-    def judge(self):
-        if self.judging:
-            super().judge()
 
     def _leg_step(self, i: int) -> PlanStep:
         start, end = self.targets[self.route[i]], self.targets[self.route[i + 1]]

@@ -104,7 +104,6 @@ class PlacementVideoTask(SimpleARMTask):
         self.cube = self.cubes[int(rng.integers(n_cubes))]
         self.color = self.objects[self.cube].color
         self.swap = difficulty == "hard"
-        self.judging = False
 
     @staticmethod
     def _cube_proposal(rng):
@@ -168,11 +167,7 @@ class PlacementVideoTask(SimpleARMTask):
         self.reset_robot()  # unrecorded: back to the home pose
         for _ in range(HOME_STEPS):
             self.tick(physics=False)
-        self.stage, self.judging = 0, True
 
-    def judge(self):
-        if self.judging:  # the video's own placements are not the agent's
-            super().judge()
 
     # ---------------------------------------------------------------- judging
     def correct_target(self) -> str:

@@ -98,7 +98,6 @@ class VideoRepickEnv(SimpleARMTask):
             self.place_on_table(name, fp.xy, fp.yaw)
         self.target = self.cubes[int(rng.integers(len(self.cubes)))]
         self._swap_starts: list[str] = []
-        self.judging = False
         n = self.n_repeats
         if n > 1:
             word = number_word(n)
@@ -167,11 +166,7 @@ class VideoRepickEnv(SimpleARMTask):
         self.reset_robot()  # unrecorded: back to the home pose
         for _ in range(HOME_STEPS):
             self.tick(physics=False)
-        self.stage, self.judging = 0, True
 
-    def judge(self):
-        if self.judging:  # the video's own pick is not the agent's
-            super().judge()
 
     # ---------------------------------------------------------------- judging
     def build_plan(self):
