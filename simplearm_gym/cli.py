@@ -2,13 +2,18 @@
 
     simplearm demo [--task ButtonUnmaskSwap] [--episode 3] [--executor fast] [--agents nomem memory oracle]
     simplearm tasks
+    simplearm eval --tasks all --agents main ablations --out results/eval/results.jsonl
+    simplearm report results/eval/results.jsonl --out results/eval
+    simplearm record --task ButtonUnmaskSwap --episode 3 --agent memory --out results/videos
 
 ``demo`` runs the same episode once per agent: ``nomem`` (the memoryless current-view composer
 alone), ``memory`` (that composer under MemoryWrapper) and ``oracle`` (the privileged composer),
 prints each decision, the memory's reads and the outcomes, and writes one mp4 per agent (plus the
 memory's trace as JSON lines).
 
-Evaluation (``eval``, ``report``, ``record``) and RL (``rl``) arrive with their issues.
+``eval`` runs the evaluation protocol (tasks x agents x policy seeds x episodes, resumable),
+``report`` turns results files into the paper's tables and figures, ``record`` saves an episode as
+an mp4 with the memory's view drawn on it.  RL (``rl``) arrives with its issue.
 """
 from __future__ import annotations
 
@@ -105,6 +110,22 @@ def main(argv=None) -> int:
     d.set_defaults(fn=demo)
     t = sub.add_parser("tasks", help="list the tasks by suite")
     t.set_defaults(fn=tasks)
+    from .eval import cli as eval_cli
+
+    e = sub.add_parser("eval", help="run the evaluation protocol into a resumable results file",
+                       description=eval_cli.__doc__, epilog=eval_cli.EPILOG,
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
+    eval_cli.add_eval_arguments(e)
+    e.set_defaults(fn=eval_cli.run_eval)
+    r = sub.add_parser("report", help="tables and figures from results files", add_help=False)
+    r.set_defaults(fn=None, module="report")
+    v = sub.add_parser("record", help="an episode as mp4 with the memory's view drawn on it", add_help=False)
+    v.set_defaults(fn=None, module="record")
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv and argv[0] in ("report", "record"):  # their own parsers, so that --help shows their options
+        import importlib
+
+        return importlib.import_module(f"simplearm_gym.eval.{argv[0]}").main(argv[1:])
     args = ap.parse_args(argv)
     return args.fn(args)
 

@@ -61,15 +61,27 @@ class SimpleARMMemory:
         check_keys(obs)
         self.trace = Trace()
         self.spec = self.compiler(str(obs["instruction"]))
-        self.ctx = Context(Camera(obs["front_intrinsic"], obs["front_extrinsic"]), self.trace,
-                           EntityStore(self.trace), ProgressStore(self.trace), TrajectoryStore(self.trace),
-                           self.disabled)
+        self._camera = Camera(obs["front_intrinsic"], obs["front_extrinsic"])
         self.trace.log("specify", spec=self.spec.to_dict(), empty=self.spec.empty)
-        self.modules = self._build_modules(self.spec)
+        self._fresh_state(self.trace)
         self.kinds = tuple(sorted({k for m in self.modules for k in m.kinds}))
         self._said_empty = False
         for f in frames:
             self._frame(f)
+
+    def _fresh_state(self, trace: Trace) -> None:
+        """Empty stores and new modules for the compiled specification, writing to ``trace``."""
+        self.ctx = Context(self._camera, trace, EntityStore(trace), ProgressStore(trace), TrajectoryStore(trace),
+                           self.disabled)
+        self.modules = self._build_modules(self.spec)
+
+    def predicted_mechanisms(self) -> tuple[str, ...]:
+        """The ablation switches this episode's specification depends on: those that remove a module
+        it builds, or that a built module consults."""
+        used = set()
+        for m in self.modules:
+            used |= set(m.mechanisms)
+        return tuple(x for x in MECHANISMS if x in used)
 
     def _build_modules(self, spec: StateSpec) -> list[Module]:
         mods: list[Module] = []
@@ -116,10 +128,17 @@ class SimpleARMMemory:
         if not self.modules:
             self.ctx.current = frame
             return
+        self._feed(*self._perceive(frame))
+
+    def _perceive(self, frame: dict) -> tuple[dict, list]:
+        """The frame with its image denoised, and what the perception tools detect in it."""
         frame = {**frame, "front_rgb": denoise(frame["front_rgb"])}
-        self.ctx.current = frame
-        blobs = detect(frame["front_rgb"], frame["front_depth"], self.ctx.camera, kinds=self.kinds,
+        blobs = detect(frame["front_rgb"], frame["front_depth"], self._camera, kinds=self.kinds,
                        exclude=np.asarray(frame["ee_pose"], dtype=np.float64)[:3])
+        return frame, blobs
+
+    def _feed(self, frame: dict, blobs: list) -> None:
+        self.ctx.current = frame
         for m in self.modules:
             m.frame(frame, blobs)
 

@@ -44,6 +44,7 @@ class InsertionModule(Module):
     """
 
     name = "insertion"
+    mechanisms = ("binding", "gates", "grounding")
     kinds = ("peg",)
 
     def __init__(self, ctx):

@@ -31,6 +31,7 @@ LIFT = 0.03  # a closing is a grasp once the hand has risen this much with the f
 
 class MannerModule(Module):
     name = "manner"
+    mechanisms = ("route",)
     kinds = ("cube", "target", "block")
 
     def __init__(self, ctx):

@@ -33,6 +33,7 @@ def ee(frame) -> np.ndarray:
 
 class Module:
     name = ""
+    mechanisms: tuple[str, ...] = ()  # the ablation switches (MECHANISMS) it is built by or consults
     kinds: tuple[str, ...] = ()  # what it needs detected in each frame
 
     def __init__(self, ctx):
@@ -61,6 +62,7 @@ class BindingModule(Module):
     (Lucas-Kanade flow predicts, detections correct)."""
 
     name = "binding"
+    mechanisms = ("binding", "flow", "gates", "grounding")
     kinds = ("cube", "container")
 
     def __init__(self, ctx, relation, counters):
@@ -219,6 +221,7 @@ class PressModule(Module):
     closed gripper down to a button's height at a place not pressed before."""
 
     name = "count"
+    mechanisms = ("count", "gates")
     kinds = ("button",)
 
     def __init__(self, ctx, counter, next_stage=None):
@@ -284,6 +287,7 @@ class SwingModule(Module):
     enters a target's zone and (gate) the target flashes there."""
 
     name = "count"
+    mechanisms = ("count", "gates")
     kinds = ("target", "flash", "button")
 
     def __init__(self, ctx, counter, color):
@@ -413,6 +417,7 @@ class PickPlaceModule(Module):
     target (proprioception) and (gate) the cube, where it can be seen, lies on the target."""
 
     name = "count"
+    mechanisms = ("count", "gates")
     kinds = ("cube", "target", "button")
 
     def __init__(self, ctx, counter, color):
@@ -492,6 +497,7 @@ class DepositModule(Module):
     into the bin leaves the table)."""
 
     name = "count"
+    mechanisms = ("count", "gates")
     kinds = ("cube", "button")
 
     def __init__(self, ctx, counter):
@@ -592,6 +598,7 @@ class VisitModule(Module):
     seen, their spacing gives the period directly."""
 
     name = "count"
+    mechanisms = ("count",)
     kinds = ("block", "target")
     HORIZON = 40  # time the press once the visit is at most this many steps away
     SETTLE = 8  # steps after the first frame by which the mover has left its place
@@ -735,6 +742,7 @@ class RouteModule(Module):
     the progress along it, advanced when the tip arrives at the next node."""
 
     name = "route"
+    mechanisms = ("route", "gates")
     kinds = ("flash",)
 
     def __init__(self, ctx):
@@ -818,6 +826,7 @@ class StickRouteModule(Module):
     give the places and the trace gives the order."""
 
     name = "route"
+    mechanisms = ("route", "gates")
     kinds = ("flash",)
     ARRIVAL = 0.02  # the tip this near a flashed target (horizontally) has reached it
     SAME_TARGET = 0.03  # flashes this near one another are the same target

@@ -162,6 +162,7 @@ class MarkModule(Module):
     once the hand lifts it, and where it is put back becomes the mark's place."""
 
     name = "marks"
+    mechanisms = ("binding", "count", "gates", "grounding")
     kinds = ("cube", "target", "button")
     ON_DISC = 0.035  # a cube this close (horizontally) to a disc's centre stands on it
     GONE_AFTER = 3  # frames without any disc after which the highlights are over
@@ -273,6 +274,7 @@ class HandledModule(Module):
     after, and how many times the agent has picked it up and put it down again since."""
 
     name = "handled"
+    mechanisms = ("binding", "count", "flow", "grounding")
     kinds = ("cube", "button")
 
     def __init__(self, ctx, counter, relation):
@@ -352,6 +354,7 @@ class PlacementModule(Module):
     places later), so the answer is a track, grounded in the current view when it is asked for."""
 
     name = "placements"
+    mechanisms = ("binding", "flow", "grounding")
     kinds = ("cube", "target", "button")
     PRESS_Z = 0.045
 

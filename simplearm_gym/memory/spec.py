@@ -94,6 +94,13 @@ class StateSpec:
     def to_dict(self) -> dict:
         return asdict(self)
 
+    def summary(self) -> str:
+        """The state to keep, in a few words: ``relation hidden_under + counter button_press``."""
+        parts = [f"relation {r.relation}" for r in self.relations]
+        parts += [f"counter {c.event}" for c in self.counters]
+        parts += [f"procedure {p.kind}" for p in self.procedures]
+        return " + ".join(parts) or "none"
+
 
 EMPTY_SPEC = StateSpec()
 

@@ -1,0 +1,80 @@
+"""``simplearm eval`` (also ``python -m simplearm_gym.eval``): run the protocol, write the results file."""
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+
+from .agents import ABLATIONS, MAIN_AGENTS
+from .protocol import DEFAULT_SEEDS
+
+EPILOG = f"""agents: {' '.join(MAIN_AGENTS)}; ablations: {' '.join(ABLATIONS)}; also recent<K>, keyframes<B>.
+'main' stands for the main agents, 'ablations' for all ablations.
+
+example (the paper's protocol on one suite, resumable):
+  simplearm eval --tasks Counting --agents main --workers 2 --out results/eval/counting.jsonl
+  simplearm report results/eval/counting.jsonl --out results/eval/report
+"""
+
+
+def add_eval_arguments(ap: argparse.ArgumentParser) -> None:
+    ap.add_argument("--tasks", nargs="+", default=["all"],
+                    help="task names, suite names (Counting, Permanence, Reference, Imitation) or 'all'")
+    ap.add_argument("--agents", nargs="+", default=["main"], help="agent names (see below), 'main', 'ablations'")
+    ap.add_argument("--split", default="test", choices=["train", "val", "test"])
+    ap.add_argument("--seeds", nargs="+", type=int, default=list(DEFAULT_SEEDS), help="policy seeds")
+    ap.add_argument("--episodes", type=int, default=50, help="episodes per task, from --first-episode on")
+    ap.add_argument("--first-episode", type=int, default=0)
+    ap.add_argument("--executor", default="fast", choices=["fast", "motion_planning"])
+    ap.add_argument("--noise", nargs="+", default=["clean"], help="image perturbations: clean, gauss<sigma>, bright<+-%%>")
+    ap.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="local worker processes (or Ray CPUs)")
+    ap.add_argument("--ray-address", default=None,
+                    help="run the episodes as Ray tasks: 'auto' (a running cluster), HOST:PORT, or 'local' "
+                         "(start one here with --workers CPUs)")
+    ap.add_argument("--traces", default=None, help="write each memory agent's trace under this folder")
+    ap.add_argument("--out", required=True, help="results file (JSON lines); an existing one is resumed")
+    ap.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def expand_agents(names) -> list[str]:
+    out: list[str] = []
+    for n in names:
+        group = MAIN_AGENTS if n == "main" else ABLATIONS if n == "ablations" else (n,)
+        out += [a for a in group if a not in out]
+    return out
+
+
+def run_eval(args) -> int:
+    from .protocol import Protocol
+    from .runner import execute
+
+    try:
+        protocol = Protocol(tasks=tuple(args.tasks), agents=tuple(expand_agents(args.agents)),
+                            seeds=tuple(args.seeds), episodes=args.episodes, split=args.split,
+                            executor=args.executor, first_episode=args.first_episode, noise=tuple(args.noise))
+    except ValueError as e:
+        raise SystemExit(f"simplearm eval: {e}")
+    n = len(protocol.jobs())
+    print(f"{len(protocol.tasks)} tasks x {len(protocol.agents)} agents x {len(protocol.seeds)} seeds x "
+          f"{protocol.episodes} episodes ({protocol.split} split, {protocol.executor} executor) = {n} episodes "
+          f"-> {args.out}")
+    t0 = time.time()
+    rows = execute(protocol, args.out, workers=args.workers, ray_address=args.ray_address,
+                   trace_dir=args.traces, progress=not args.quiet)
+    print(f"{len(rows)}/{n} episodes recorded in {args.out} ({time.time() - t0:.0f} s this run)")
+    from .report import success_table
+
+    print(success_table(rows))
+    return 0 if len(rows) == n else 1
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="simplearm eval", description=__doc__, epilog=EPILOG,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    add_eval_arguments(ap)
+    return run_eval(ap.parse_args(argv))
+
+
+if __name__ == "__main__":
+    sys.exit(main())

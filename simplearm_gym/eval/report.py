@@ -1,0 +1,368 @@
+"""``simplearm report RESULTS.jsonl [...] --out DIR``: the paper's tables and figures from results files.
+
+Writes ``DIR/report.md`` with
+
+- the main table (suite, task, required state, one column per agent: success % with its Wilson 95%
+  interval over every episode and seed; suite and overall averages of the task rates),
+- the per-seed table (each agent's average success per policy seed, their mean and sample std),
+- the episode-matched comparison (per suite: episodes only ``memory`` solved, only the baseline
+  solved, and the paired difference with a paired-bootstrap 95% interval),
+- the ablation-by-task matrix, with the cells whose mechanism the task's specification uses marked,
+
+and the figures ``success_by_suite.png``, ``ablation_matrix.png`` and ``paired_differences.png``.
+Several results files may be given; for an episode that appears twice the later file's row wins.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+
+from .agents import ABLATIONS, MAIN_AGENTS
+from .protocol import ResultsFile, row_key
+from .stats import mean_std, paired_bootstrap, wilson
+
+SUITE_ORDER = ("Counting", "Permanence", "Reference", "Imitation")
+OURS = "memory"
+PREDICTED = "\u25cf"  # marks an ablation cell whose mechanism the task's specification uses
+
+
+def load(paths) -> list[dict]:
+    rows: dict[tuple, dict] = {}
+    for p in paths:
+        for r in ResultsFile(p).rows():
+            rows[row_key(r)] = r
+    return list(rows.values())
+
+
+def agent_order(rows) -> list[str]:
+    present = {r["agent"] for r in rows}
+    known = [a for a in MAIN_AGENTS + ABLATIONS if a in present]
+    return known + sorted(present - set(known))
+
+
+def task_order(rows) -> list[str]:
+    from ..envs.registration import SUITES
+
+    present = {r["task"] for r in rows}
+    ordered = [t for s in SUITE_ORDER for t in SUITES.get(s, ()) if t in present]
+    return ordered + sorted(present - set(ordered))
+
+
+def _by(rows, *keys):
+    out = defaultdict(list)
+    for r in rows:
+        out[tuple(r[k] for k in keys)].append(r)
+    return out
+
+
+def _rate(rs) -> float:
+    return sum(r["success"] for r in rs) / len(rs) if rs else float("nan")
+
+
+def _pct(x) -> str:
+    return "–" if x != x else f"{100 * x:.1f}"
+
+
+def _cell(rs) -> str:
+    if not rs:
+        return "–"
+    k, n = sum(r["success"] for r in rs), len(rs)
+    lo, hi = wilson(k, n)
+    return f"{100 * k / n:.1f} [{100 * lo:.0f}, {100 * hi:.0f}]"
+
+
+def success_table(rows) -> str:
+    """A compact task x agent table of successes (k/n and %)."""
+    agents, tasks, cells = agent_order(rows), task_order(rows), _by(rows, "task", "agent")
+    lines = ["| task | " + " | ".join(agents) + " |", "|---|" + "---|" * len(agents)]
+    for t in tasks:
+        parts = []
+        for a in agents:
+            rs = cells.get((t, a), [])
+            parts.append(f"{sum(r['success'] for r in rs)}/{len(rs)}" if rs else "–")
+        lines.append(f"| {t} | " + " | ".join(parts) + " |")
+    return "\n".join(lines)
+
+
+def main_table(rows, agents) -> str:
+    tasks, cells = task_order(rows), _by(rows, "task", "agent")
+    suite_of = {r["task"]: r.get("suite", "") for r in rows}
+    required = {}
+    for r in rows:
+        required.setdefault(r["task"], r.get("required_state", ""))
+    head = "| suite | task | required state | " + " | ".join(agents) + " |"
+    lines = [head, "|---|---|---|" + "---|" * len(agents)]
+    suite_rates = defaultdict(lambda: defaultdict(list))
+    for t in tasks:
+        s = suite_of[t]
+        lines.append(f"| {s} | {t} | {required[t]} | " + " | ".join(_cell(cells.get((t, a), [])) for a in agents) + " |")
+        for a in agents:
+            if cells.get((t, a)):
+                suite_rates[s][a].append(_rate(cells[(t, a)]))
+    for s in [x for x in SUITE_ORDER if x in suite_rates] + sorted(set(suite_rates) - set(SUITE_ORDER)):
+        lines.append(f"| **{s}** | *average* | | " + " | ".join(
+            _pct(np.mean(suite_rates[s][a])) if suite_rates[s][a] else "–" for a in agents) + " |")
+    overall = []
+    for a in agents:
+        rates = [_rate(cells[(t, a)]) for t in tasks if cells.get((t, a))]
+        overall.append(f"**{_pct(np.mean(rates))}**" if rates else "–")
+    lines.append("| **all** | *average* | | " + " | ".join(overall) + " |")
+    return "\n".join(lines)
+
+
+def seed_table(rows, agents) -> str:
+    seeds = sorted({r["seed"] for r in rows})
+    cells = _by(rows, "agent", "seed", "task")
+    lines = ["| agent | " + " | ".join(f"seed {s}" for s in seeds) + " | mean ± sd |",
+             "|---|" + "---|" * (len(seeds) + 1)]
+    for a in agents:
+        per_seed = []
+        for s in seeds:
+            rates = [_rate(rs) for (aa, ss, _), rs in cells.items() if aa == a and ss == s]
+            per_seed.append(float(np.mean(rates)) if rates else float("nan"))
+        have = [x for x in per_seed if x == x]
+        m, sd = mean_std(have) if have else (float("nan"), float("nan"))
+        lines.append(f"| {a} | " + " | ".join(_pct(x) for x in per_seed) + f" | {_pct(m)} ± {_pct(sd)} |")
+    return "\n".join(lines)
+
+
+def matched(rows, baseline: str, ours: str = OURS) -> dict:
+    """Per suite (and ``all``): the episodes both agents ran, how many only ours or only the baseline
+    solved, and the paired difference in success with its bootstrap interval."""
+    by_key = {}
+    for r in rows:
+        by_key[(r["agent"], r["task"], r["seed"], r["split"], r["executor"], r["episode"], r.get("noise", "clean"))] = r
+    pairs = defaultdict(list)
+    for (agent, *rest), r in by_key.items():
+        if agent != ours:
+            continue
+        other = by_key.get((baseline, *rest))
+        if other is not None:
+            pairs[r.get("suite", "")].append((r["success"], other["success"]))
+            pairs["all"].append((r["success"], other["success"]))
+    out = {}
+    for suite, ps in pairs.items():
+        a = np.array([p[0] for p in ps], dtype=float)
+        b = np.array([p[1] for p in ps], dtype=float)
+        diff, lo, hi = paired_bootstrap(a, b)
+        out[suite] = dict(n=len(ps), ours_only=int(((a == 1) & (b == 0)).sum()),
+                          baseline_only=int(((a == 0) & (b == 1)).sum()), both=int(((a == 1) & (b == 1)).sum()),
+                          diff=diff, lo=lo, hi=hi)
+    return out
+
+
+def matched_table(rows, agents, ours: str = OURS) -> str:
+    lines = [f"| baseline | suite | paired episodes | only {ours} solved | only baseline solved | both | "
+             f"{ours} − baseline (pp) [95% paired bootstrap] |", "|---|---|---|---|---|---|---|"]
+    for b in agents:
+        if b == ours:
+            continue
+        m = matched(rows, b, ours)
+        for s in [x for x in SUITE_ORDER if x in m] + (["all"] if "all" in m else []):
+            v = m[s]
+            lines.append(f"| {b} | {s} | {v['n']} | {v['ours_only']} | {v['baseline_only']} | {v['both']} | "
+                         f"{100 * v['diff']:+.1f} [{100 * v['lo']:+.1f}, {100 * v['hi']:+.1f}] |")
+    return "\n".join(lines)
+
+
+def _predicted(rows) -> dict[str, set]:
+    """Per task, the mechanisms the memory's specification uses (recorded with each memory row)."""
+    out = defaultdict(set)
+    for r in rows:
+        if r["agent"] == OURS and r.get("mechanisms") is not None:
+            out[r["task"]] |= set(r["mechanisms"])
+    return out
+
+
+def ablation_columns(rows) -> list[str]:
+    present = {r["agent"] for r in rows}
+    return [a for a in ABLATIONS if a in present]
+
+
+def _is_predicted(ablation: str, mechanisms: set) -> bool:
+    if ablation == "memory-always":
+        return bool(mechanisms)  # reading memory for every proposal touches every task with state
+    return ablation[len("memory-no-"):] in mechanisms
+
+
+def ablation_table(rows) -> str:
+    cols = ablation_columns(rows)
+    if not cols:
+        return "_no ablation results_"
+    cells, pred = _by(rows, "task", "agent"), _predicted(rows)
+    lines = [f"| task | {OURS} | " + " | ".join(cols) + " |", "|---|---|" + "---|" * len(cols)]
+    for t in task_order(rows):
+        base = cells.get((t, OURS), [])
+        parts = []
+        for a in cols:
+            rs = cells.get((t, a), [])
+            mark = f" {PREDICTED}" if _is_predicted(a, pred.get(t, set())) else ""
+            parts.append((f"{_pct(_rate(rs))}" if rs else "–") + mark)
+        lines.append(f"| {t} | {_pct(_rate(base)) if base else '–'} | " + " | ".join(parts) + " |")
+    return "\n".join(lines)
+
+
+# ---------------------------------------------------------------------------------------- figures
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def figure_success_by_suite(rows, agents, path: Path) -> Path:
+    plt = _plt()
+    suites = [s for s in SUITE_ORDER if any(r.get("suite") == s for r in rows)] + ["all"]
+    fig, ax = plt.subplots(figsize=(max(7, 1.3 * len(suites) * len(agents) / 3), 4))
+    width = 0.8 / max(1, len(agents))
+    for i, a in enumerate(agents):
+        ys, los, his = [], [], []
+        for s in suites:
+            rs = [r for r in rows if r["agent"] == a and (s == "all" or r.get("suite") == s)]
+            k, n = sum(r["success"] for r in rs), len(rs)
+            lo, hi = wilson(k, n)
+            y = k / n if n else 0.0
+            ys.append(100 * y)
+            los.append(100 * (y - lo))
+            his.append(100 * (hi - y))
+        x = np.arange(len(suites)) + (i - (len(agents) - 1) / 2) * width
+        ax.bar(x, ys, width, yerr=[los, his], capsize=2, label=a)
+    ax.set_xticks(np.arange(len(suites)), suites)
+    ax.set_ylabel("success (%), Wilson 95% interval")
+    ax.set_ylim(0, 105)
+    ax.legend(ncol=min(len(agents), 4), fontsize=8, loc="upper left")
+    ax.set_title("Success by agent and suite (episodes pooled over tasks and seeds)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+    return path
+
+
+def figure_ablation_matrix(rows, path: Path) -> Path | None:
+    cols = ablation_columns(rows)
+    if not cols:
+        return None
+    plt = _plt()
+    tasks, cells, pred = task_order(rows), _by(rows, "task", "agent"), _predicted(rows)
+    drop = np.full((len(tasks), len(cols)), np.nan)
+    for i, t in enumerate(tasks):
+        base = cells.get((t, OURS))
+        for j, a in enumerate(cols):
+            if base and cells.get((t, a)):
+                drop[i, j] = 100 * (_rate(cells[(t, a)]) - _rate(base))
+    fig, ax = plt.subplots(figsize=(1.1 * len(cols) + 3, 0.38 * len(tasks) + 1.8))
+    im = ax.imshow(drop, cmap="RdBu", vmin=-100, vmax=100, aspect="auto")
+    for i, t in enumerate(tasks):
+        for j, a in enumerate(cols):
+            if drop[i, j] == drop[i, j]:
+                mark = PREDICTED if _is_predicted(a, pred.get(t, set())) else ""
+                ax.text(j, i, f"{drop[i, j]:+.0f}{mark}", ha="center", va="center", fontsize=7)
+    ax.set_xticks(range(len(cols)), [c.replace("memory-", "") for c in cols], rotation=30, ha="right")
+    ax.set_yticks(range(len(tasks)), tasks)
+    fig.colorbar(im, ax=ax, label=f"success change vs {OURS} (pp)")
+    ax.set_title(f"Ablations ({PREDICTED}: mechanism used by the task's specification)", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+    return path
+
+
+def figure_paired_differences(rows, agents, path: Path) -> Path | None:
+    baselines = [a for a in agents if a != OURS]
+    data = {b: matched(rows, b) for b in baselines}
+    data = {b: m for b, m in data.items() if m}
+    if not data:
+        return None
+    plt = _plt()
+    suites = [s for s in SUITE_ORDER if any(s in m for m in data.values())] + ["all"]
+    fig, ax = plt.subplots(figsize=(7, 0.35 * len(suites) * len(data) + 1.5))
+    y, labels = 0, []
+    for b, m in data.items():
+        for s in suites:
+            if s not in m:
+                continue
+            v = m[s]
+            ax.errorbar(100 * v["diff"], y, xerr=[[100 * (v["diff"] - v["lo"])], [100 * (v["hi"] - v["diff"])]],
+                        fmt="o" if s != "all" else "D", color=f"C{list(data).index(b)}", capsize=3)
+            labels.append(f"{b} · {s}")
+            y += 1
+        y += 0.5
+        labels.append("")
+    ticks = [i for i, lab in enumerate(labels) if lab]
+    ax.set_yticks([t - 0.5 * sum(1 for lab in labels[:t] if not lab) for t in ticks], [labels[t] for t in ticks], fontsize=7)
+    ax.axvline(0, color="k", lw=0.8)
+    ax.invert_yaxis()
+    ax.set_xlabel(f"{OURS} − baseline success on the same episodes (pp), paired bootstrap 95%")
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+    return path
+
+
+# ---------------------------------------------------------------------------------------- report
+def write_report(paths, out_dir, *, command: str = "") -> Path:
+    rows = load(paths)
+    if not rows:
+        raise ValueError(f"no results in {', '.join(map(str, paths))}")
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    agents = [a for a in agent_order(rows) if a not in ABLATIONS]
+    seeds = sorted({r["seed"] for r in rows})
+    n_eps = len({(r["task"], r["episode"]) for r in rows})
+    figs = [figure_success_by_suite(rows, agents, out / "success_by_suite.png"),
+            figure_ablation_matrix(rows, out / "ablation_matrix.png"),
+            figure_paired_differences(rows, agents, out / "paired_differences.png")]
+    splits = sorted({r["split"] for r in rows})
+    execs = sorted({r["executor"] for r in rows})
+    text = [
+        "# SimpleARM evaluation report", "",
+        f"{len(rows)} episodes: {len(task_order(rows))} tasks, {len(agent_order(rows))} agents, policy seeds "
+        f"{', '.join(map(str, seeds))}, {n_eps} task-episodes of the {'/'.join(splits)} split, "
+        f"{'/'.join(execs)} executor.", "",
+    ]
+    if command:
+        text += ["Made with:", "", "```", command, "```", ""]
+    text += ["## Main table", "",
+             "Success (%) with the Wilson 95% interval over all episodes and seeds of a cell; averages are "
+             "means of the task rates.", "", main_table(rows, agents), "",
+             "## Per seed", "", "Each agent's average task success for each policy seed; mean and sample "
+             "standard deviation over seeds.", "", seed_table(rows, agent_order(rows)), "",
+             "## Episode-matched comparison", "",
+             f"Episodes run by both `{OURS}` and the baseline (same task, seed and episode).", "",
+             matched_table(rows, agent_order(rows)), "",
+             "## Ablations", "",
+             f"Success (%) by task; {PREDICTED} marks a mechanism that the task's compiled specification uses "
+             "(predicted to matter).", "", ablation_table(rows), "", "## Figures", ""]
+    text += [f"![{f.stem}]({f.name})" for f in figs if f is not None]
+    text += ["", "## Episodes per cell", "", success_table(rows), ""]
+    path = out / "report.md"
+    path.write_text("\n".join(text))
+    return path
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="simplearm report", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("results", nargs="+", help="results files (JSON lines) from simplearm eval")
+    ap.add_argument("--out", required=True, help="folder for report.md and the figures")
+    ap.add_argument("--command", default="", help="the command that made the results, quoted in the report")
+    a = ap.parse_args(argv)
+    missing = [p for p in a.results if not Path(p).exists()]
+    if missing:
+        raise SystemExit(f"simplearm report: no such results file: {', '.join(missing)}")
+    try:
+        path = write_report(a.results, a.out, command=a.command)
+    except ValueError as e:
+        raise SystemExit(f"simplearm report: {e}")
+    print(f"wrote {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,170 @@
+"""Running a protocol's episodes: in this process, in local worker processes, or as Ray tasks.
+
+Each episode is independent and fully determined by its job (task, agent, policy seed, episode of
+the split, executor), so every backend gives the same per-episode outcome; only the order in which
+results arrive differs.  Results are appended to the results file as they arrive.
+"""
+from __future__ import annotations
+
+import multiprocessing as mp
+import os
+import time
+from pathlib import Path
+from typing import Callable, Iterable, Iterator
+
+from .agents import parse_agent
+from .protocol import Job, Protocol, ResultsFile, pending, suite_of
+
+#: Environments a worker keeps open: jobs come task-major, so this covers one task's agents.
+_ENVS: dict = {}
+_MAX_OPEN_ENVS = 16
+_TRACE_DIR: str | None = None
+
+
+def _env_for(job: Job):
+    key = (job.task, job.agent, job.seed, job.split, job.executor, job.noise)
+    env = _ENVS.pop(key, None)
+    if env is None:
+        from .agents import make_agent_env
+
+        for old in [k for k in _ENVS if k[0] != job.task]:  # another task's: not needed again soon
+            _ENVS.pop(old).close()
+        while len(_ENVS) >= _MAX_OPEN_ENVS:
+            _ENVS.pop(next(iter(_ENVS))).close()
+        env = make_agent_env(job.task, job.agent, executor=job.executor, split=job.split, seed=job.seed,
+                             noise=job.noise)
+    _ENVS[key] = env  # most recently used last
+    return env
+
+
+def run_episode(job: Job, trace_dir: str | None = None) -> dict:
+    """Run one episode and return its result row (this is evaluation code: it reads the oracle's
+    entry of the info for the failure reason and the memory's accuracy; the agents do not)."""
+    from ..memory.spec import compile_instruction
+    from .accuracy import AccuracyMeter
+
+    spec = parse_agent(job.agent)
+    env = _env_for(job)
+    t0 = time.time()
+    obs, info = env.reset(options={"episode": job.episode})
+    meter = AccuracyMeter(job.task)
+    meter.update(info)
+    done = False
+    errors = 0
+    while not done:
+        obs, _, terminated, truncated, info = env.step(obs["subgoal"])
+        meter.update(info)
+        errors += bool(info.get("execution_error"))
+        done = terminated or truncated
+    trace = None
+    trace_dir = trace_dir or _TRACE_DIR
+    if spec.uses_memory and trace_dir:
+        path = Path(trace_dir) / job.task / f"{job.agent}_s{job.seed}_{job.split}{job.episode}.jsonl"
+        trace = str(env.export_trace(path))
+    required = compile_instruction(str(obs["instruction"]))
+    row = dict(task=job.task, suite=suite_of(job.task), agent=job.agent, seed=job.seed, split=job.split,
+               executor=job.executor, episode=job.episode, noise=job.noise, episode_seed=info["episode_seed"],
+               difficulty=info["difficulty"], status=info["status"], success=info["status"] == "success",
+               decisions=info["decisions"], steps=info["elapsed_steps"], seconds=round(time.time() - t0, 3),
+               execution_errors=errors, fail_reason=info["oracle"]["fail_reason"],
+               required_state=required.summary(), trace=trace)
+    if spec.uses_memory:
+        row.update(meter.summary())
+        row["mechanisms"] = list(env.memory.predicted_mechanisms())
+    else:
+        row.update(decisive_reads=None, correct_reads=None, memory_accurate=None)
+    return row
+
+
+def _worker_init(trace_dir):
+    global _TRACE_DIR
+    _TRACE_DIR = trace_dir
+    try:  # one simulation per core: torch's own threads only contend with the other workers
+        import torch
+
+        torch.set_num_threads(1)
+    except ImportError:
+        pass
+
+
+def _local(jobs: list[Job], workers: int, trace_dir) -> Iterator[dict]:
+    if workers <= 1:
+        _worker_init(trace_dir)
+        for job in jobs:
+            yield run_episode(job)
+        return
+    with mp.get_context("spawn").Pool(workers, initializer=_worker_init, initargs=(trace_dir,)) as pool:
+        yield from pool.imap_unordered(run_episode, jobs)
+
+
+def _ray(jobs: list[Job], address: str, workers: int, trace_dir) -> Iterator[dict]:
+    try:
+        import ray
+    except ImportError as e:
+        raise RuntimeError("the Ray backend needs ray: pip install 'simplearm-gym[ray]'") from e
+    started = not ray.is_initialized()
+    if started:
+        kwargs = {"address": None if address == "local" else address, "log_to_driver": False}
+        if address == "local":
+            kwargs["num_cpus"] = workers
+        ray.init(**kwargs)
+    remote = ray.remote(num_cpus=1)(_ray_episode)
+    in_flight, queue = [], list(jobs)
+    limit = max(1, int(ray.cluster_resources().get("CPU", workers))) * 2
+    try:
+        while queue or in_flight:
+            while queue and len(in_flight) < limit:
+                in_flight.append(remote.remote(queue.pop(0), trace_dir))
+            ready, in_flight = ray.wait(in_flight, num_returns=1)
+            for ref in ready:
+                yield ray.get(ref)
+    finally:
+        if started:
+            ray.shutdown()
+
+
+def _ray_episode(job: Job, trace_dir):
+    _worker_init(trace_dir)
+    return run_episode(job)
+
+
+def execute(protocol: Protocol, out: str | os.PathLike, *, workers: int = 1, ray_address: str | None = None,
+            trace_dir: str | None = None, progress: bool = True,
+            on_result: Callable[[dict], None] | None = None) -> list[dict]:
+    """Run the protocol's missing episodes, appending each result to ``out`` as it finishes; returns
+    the rows of the protocol's episodes (those already in ``out`` included)."""
+    results = ResultsFile(out)
+    all_jobs = protocol.jobs()
+    todo = pending(all_jobs, results)
+    wanted = {j.key for j in all_jobs}
+    from .protocol import row_key
+
+    rows = [r for r in results.rows() if row_key(r) in wanted]
+    if progress and rows:
+        print(f"resuming {out}: {len(rows)} of {len(all_jobs)} episodes already done, {len(todo)} to run")
+    stream: Iterable[dict]
+    if not todo:
+        stream = []
+    elif ray_address:
+        stream = _ray(todo, ray_address, workers, trace_dir)
+    else:
+        stream = _local(todo, workers, trace_dir)
+    bar = None
+    if progress and todo:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=len(todo), unit="episode", dynamic_ncols=True)
+    ok = 0
+    with results.open() as sink:
+        for row in stream:
+            sink.append(row)
+            rows.append(row)
+            ok += row["success"]
+            if on_result:
+                on_result(row)
+            if bar is not None:
+                bar.update(1)
+                bar.set_postfix_str(f"successes {ok}/{bar.n}")
+    if bar is not None:
+        bar.close()
+    return rows
