@@ -67,16 +67,21 @@ def parse_agent(name: str) -> AgentSpec:
 
 
 def make_agent_env(task: str, agent: str | AgentSpec, *, executor: str = "fast", split: str = "test",
-                   seed: int | None = None, noise: str = "clean"):
+                   seed: int | None = None, noise: str = "clean", record_frames: bool = False):
     """The environment that runs ``agent`` on ``task``: the task's env with the agent's composer
-    (seeded with the policy seed ``seed``), wrapped as the agent needs."""
+    (seeded with the policy seed ``seed``), wrapped as the agent needs.  Agents that read no history
+    get only their decision frames rendered unless ``record_frames`` (for videos)."""
+    from .protocol import expand_tasks
+
+    if expand_tasks([task]) != [task]:
+        raise ValueError(f"task {task!r}: give one task, not a suite")
     import gymnasium as gym
 
     import simplearm_gym  # noqa: F401
 
     spec = agent if isinstance(agent, AgentSpec) else parse_agent(agent)
     env = gym.make(f"SimpleARM/{task}-v0", composer=spec.composer, executor=executor, split=split,
-                   composer_seed=seed, frame_interval=None if spec.reads_frames else 0)
+                   composer_seed=seed, frame_interval=None if spec.reads_frames or record_frames else 0)
     if noise != "clean":
         from ..wrappers.noise import ImageNoise, parse_noise
 

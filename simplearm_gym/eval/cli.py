@@ -61,7 +61,7 @@ def run_eval(args) -> int:
           f"-> {args.out}")
     t0 = time.time()
     rows = execute(protocol, args.out, workers=args.workers, ray_address=args.ray_address,
-                   trace_dir=args.traces, progress=not args.quiet)
+                   trace_dir=args.traces, progress=not args.quiet, log=print)
     print(f"{len(rows)}/{n} episodes recorded in {args.out} ({time.time() - t0:.0f} s this run)")
     from .report import success_table
 

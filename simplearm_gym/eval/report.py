@@ -229,8 +229,8 @@ def figure_success_by_suite(rows, agents, path: Path) -> Path:
             lo, hi = wilson(k, n)
             y = k / n if n else 0.0
             ys.append(100 * y)
-            los.append(100 * (y - lo))
-            his.append(100 * (hi - y))
+            los.append(100 * max(0.0, y - lo))  # rounding can put a bound a hair past the rate
+            his.append(100 * max(0.0, hi - y))
         x = np.arange(len(suites)) + (i - (len(agents) - 1) / 2) * width
         ax.bar(x, ys, width, yerr=[los, his], capsize=2, label=a)
     ax.set_xticks(np.arange(len(suites)), suites)
@@ -288,7 +288,7 @@ def figure_paired_differences(rows, agents, path: Path) -> Path | None:
             if s not in m:
                 continue
             v = m[s]
-            ax.errorbar(100 * v["diff"], y, xerr=[[100 * (v["diff"] - v["lo"])], [100 * (v["hi"] - v["diff"])]],
+            ax.errorbar(100 * v["diff"], y, xerr=[[100 * max(0.0, v["diff"] - v["lo"])], [100 * max(0.0, v["hi"] - v["diff"])]],
                         fmt="o" if s != "all" else "D", color=f"C{list(data).index(b)}", capsize=3)
             labels.append(f"{b} · {s}")
             y += 1

@@ -130,7 +130,7 @@ def _ray_episode(job: Job, trace_dir):
 
 def execute(protocol: Protocol, out: str | os.PathLike, *, workers: int = 1, ray_address: str | None = None,
             trace_dir: str | None = None, progress: bool = True,
-            on_result: Callable[[dict], None] | None = None) -> list[dict]:
+            on_result: Callable[[dict], None] | None = None, log: Callable[[str], None] | None = None) -> list[dict]:
     """Run the protocol's missing episodes, appending each result to ``out`` as it finishes; returns
     the rows of the protocol's episodes (those already in ``out`` included)."""
     results = ResultsFile(out)
@@ -140,8 +140,8 @@ def execute(protocol: Protocol, out: str | os.PathLike, *, workers: int = 1, ray
     from .protocol import row_key
 
     rows = [r for r in results.rows() if row_key(r) in wanted]
-    if progress and rows:
-        print(f"resuming {out}: {len(rows)} of {len(all_jobs)} episodes already done, {len(todo)} to run")
+    if log and rows:
+        log(f"resuming {out}: {len(rows)} of {len(all_jobs)} episodes already done, {len(todo)} to run")
     stream: Iterable[dict]
     if not todo:
         stream = []
