@@ -8,27 +8,20 @@ for memory agents the share of episodes whose state matched the oracle at every 
 writes one JSON line per episode to --out; a run given the same --out resumes where it stopped.
 The oracle and the memoryless composer run with ``frame_interval=0`` (only decision frames are
 rendered): their outcome does not depend on the frames in between (tested), and rendering is most
-of an episode's cost.  ``--noise gauss5 gauss10 bright+20 bright-20`` repeats the sweep with perturbed images (the memory
+of an episode's cost.  (``simplearm eval`` is the full protocol with seeds, baselines and a report;
+this script keeps the composer names of the earlier results files.)  ``--noise gauss5 gauss10 bright+20 bright-20`` repeats the sweep with perturbed images (the memory
 sees them; the built-in composers and the simulator do not).
 """
 from __future__ import annotations
 
 import argparse
 import json
-import math
 import multiprocessing as mp
 import os
 import time
 
 
-def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
-    if n == 0:
-        return 0.0, 0.0
-    p = k / n
-    d = 1 + z * z / n
-    c = (p + z * z / (2 * n)) / d
-    h = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / d
-    return max(0.0, c - h), min(1.0, c + h)
+from simplearm_gym.eval.stats import wilson  # noqa: E402
 
 
 def make_agent_env(task, agent, executor, split, noise="clean"):
@@ -87,22 +80,12 @@ FRAMELESS = ("oracle", "current_view")  # agents that read no frame but the one 
 
 
 def expand_tasks(names):
-    """Task names, with suite names and 'all' expanded to the implemented tasks they hold."""
-    from simplearm_gym.envs.registration import SUITES, TASK_MODULES
+    from simplearm_gym.eval.protocol import expand_tasks as expand
 
-    out = []
-    for name in names:
-        if name == "all":
-            group = list(TASK_MODULES)
-        elif name in SUITES:
-            group = [t for t in SUITES[name] if t in TASK_MODULES]
-        elif name in TASK_MODULES:
-            group = [name]
-        else:
-            raise SystemExit(f"--tasks: {name!r} is not an implemented task or a suite; accepted: 'all', "
-                             f"{', '.join(SUITES)}, {', '.join(TASK_MODULES)}")
-        out += [t for t in group if t not in out]
-    return out
+    try:
+        return expand(names)
+    except ValueError as e:
+        raise SystemExit(f"--tasks: {e}")
 
 
 def main():

@@ -81,8 +81,9 @@ def state_lines(state: dict) -> list[str]:
     if "tally" in state:
         lines.append("bin: " + ", ".join(f"{c} {n}/{state.get('quota', {}).get(c, '?')}" for c, n in state["tally"].items()))
     if state.get("route"):
-        lines.append(f"route step {state.get('route_index', 0)} / {len(state['route'])}")
-        lines += ["  " + " ".join(str(m) for m in state["route"][i:i + 3]) for i in range(0, len(state["route"]), 3)]
+        at = state.get("route_index", 0)
+        lines.append(f"route: {at} of {len(state['route'])} steps done")
+        lines += [f"{'>' if i == at else ' '} {i + 1}. {str(m).replace('route_', '')}" for i, m in enumerate(state["route"])]
     if state.get("binding"):
         lines.append("bound: " + ", ".join(f"{c}->{'?' if t is None else '#' + str(t)}" for c, t in state["binding"].items()))
         lines.append(f"containers lifted: {state.get('picks_done', 0)}")
@@ -156,7 +157,7 @@ class Overlay:
         wrist = np.ascontiguousarray(frame["wrist_rgb"])
         panel = np.full((H - wrist.shape[0], PANEL_W, 3), 24, np.uint8)
         _text(panel, f"agent: {agent}", (8, 20), CYAN)
-        for i, line in enumerate(state_lines(state)[:12]):
+        for i, line in enumerate(state_lines(state)[:13]):
             _text(panel, line[:38], (8, 42 + 18 * i))
         side = np.concatenate([cv2.resize(wrist, (PANEL_W, wrist.shape[0] * PANEL_W // wrist.shape[1])), panel], 0)[:H]
         if side.shape[0] < H:
@@ -164,7 +165,7 @@ class Overlay:
         top = np.concatenate([front, side], 1)
         lane = np.full((LANE, top.shape[1], 3), 12, np.uint8)
         for i, line in enumerate(caption[:3]):
-            _text(lane, line[:120], (8, 18 + 20 * i), WHITE if i else CYAN)
+            _text(lane, line[:110], (8, 18 + 20 * i), WHITE if i else CYAN)
         return np.concatenate([top, lane], 0)
 
 
@@ -211,7 +212,7 @@ def record_episode(task: str, *, agent: str = "memory", episode: int = 3, split:
         header = f"{task} ({split} {episode}, seed {seed}): {overlay.instruction}"
         for f in frames[:-1]:
             put(overlay.draw(f, state=state, events=_events_from_trace(trace), agent=agent,
-                             caption=_wrap(header, 118)[:2] + ["demonstration" if f.get("demonstration") else "start"]))
+                             caption=_wrap(header, 100)[:2] + ["demonstration" if f.get("demonstration") else "start"]))
         done, k = False, 0
         while not done:
             rec, proposal, final = decision_record(obs, info)
