@@ -11,7 +11,9 @@ DEMO_BORDER = np.array([255, 200, 0], dtype=np.uint8)
 
 def compose_frame(frame: dict, border: int = 4) -> np.ndarray:
     """One video frame from an ``info["frames"]`` entry (or an observation)."""
-    img = np.concatenate([frame["front_rgb"], frame["wrist_rgb"]], axis=1).copy()
+    front = frame["front_rgb"]
+    wrist = frame.get("wrist_rgb")  # absent from frames recorded with frame_views="front"
+    img = np.concatenate([front, np.zeros_like(front) if wrist is None else wrist], axis=1).copy()
     if frame.get("demonstration"):
         img[:border], img[-border:], img[:, :border], img[:, -border:] = (DEMO_BORDER,) * 4
     return img

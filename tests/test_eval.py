@@ -277,3 +277,30 @@ def test_record_writes_an_annotated_video(tmp_path):
     frames = [f for f in imageio.get_reader(path)]
     assert len(frames) > outcome["decisions"] * HOLD
     assert frames[0].shape[1] == 768  # the front view at twice its size beside the wrist view and panel
+
+
+def test_front_only_frames_change_nothing_the_memory_sees():
+    """The harness renders the frames between decisions with the front camera alone (the memory
+    reads no other view): the memory's trace and the outcome are the same as with both views."""
+    import json as _json
+
+    from simplearm_gym.wrappers.memory import MemoryWrapper
+
+    traces = {}
+    for views in ("front+wrist", "front"):
+        env = MemoryWrapper(gym.make("SimpleARM/SwingXtimes-v0", split="test", composer_seed=7, frame_views=views))
+        obs, info = env.reset(options={"episode": 0})
+        frames = list(info["frames"])
+        done = False
+        while not done:
+            obs, _, term, trunc, info = env.step(obs["subgoal"])
+            frames += info["frames"]
+            assert "wrist_rgb" in info["frames"][-1] and obs["wrist_rgb"].shape == (256, 256, 3)
+            done = term or trunc
+        traces[views] = (info["status"], _json.dumps(env.memory.trace.events))
+        partial = sum("wrist_rgb" not in f for f in frames)
+        assert (partial > len(frames) // 2) if views == "front" else partial == 0
+        env.close()
+    assert traces["front"] == traces["front+wrist"]
+    with pytest.raises(ValueError, match="accepted: front\\+wrist, front"):
+        gym.make("SimpleARM/SwingXtimes-v0", frame_views="wrist")

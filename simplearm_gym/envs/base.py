@@ -406,22 +406,33 @@ class SimpleARMTask(BaseEnv):
         return self.succeeded or self.failed
 
     # ------------------------------------------------------------------ rendering and perception
-    def capture(self) -> dict[str, np.ndarray]:
-        """Render both cameras; returns images, depth in metres, camera matrices and segmentation."""
-        data = self._get_obs_sensor_data()
+    def capture(self, wrist: bool = True) -> dict[str, np.ndarray]:
+        """Render the cameras; returns images, depth in metres, camera matrices and segmentation.
+        ``wrist=False`` renders the front camera alone (about half the cost on the CPU) and leaves
+        the wrist's images out."""
+        if wrist:
+            data = self._get_obs_sensor_data()
+        else:
+            for obj in self._hidden_objects:
+                obj.hide_visual()
+            self.scene.update_render(update_sensors=True, update_human_render_cameras=False)
+            cam = self.scene.sensors["base_camera"]
+            cam.capture()
+            data = {"base_camera": cam.get_obs(rgb=True, depth=True, position=False, segmentation=True)}
         params = self.get_sensor_params()
-        front, wrist = data["base_camera"], data["hand_camera"]
+        front = data["base_camera"]
         out = {
             "front_rgb": front["rgb"][0].cpu().numpy().astype(np.uint8),
             "front_depth": (front["depth"][0].cpu().numpy().astype(np.float32) / 1000.0),
-            "wrist_rgb": wrist["rgb"][0].cpu().numpy().astype(np.uint8),
-            "wrist_depth": (wrist["depth"][0].cpu().numpy().astype(np.float32) / 1000.0),
             "front_intrinsic": params["base_camera"]["intrinsic_cv"][0].cpu().numpy().astype(np.float32),
             "front_extrinsic": params["base_camera"]["extrinsic_cv"][0].cpu().numpy().astype(np.float32),
             "wrist_intrinsic": params["hand_camera"]["intrinsic_cv"][0].cpu().numpy().astype(np.float32),
             "wrist_extrinsic": params["hand_camera"]["extrinsic_cv"][0].cpu().numpy().astype(np.float32),
             "_segmentation": front["segmentation"][0, ..., 0].cpu().numpy().astype(np.int32),
         }
+        if wrist:
+            out["wrist_rgb"] = data["hand_camera"]["rgb"][0].cpu().numpy().astype(np.uint8)
+            out["wrist_depth"] = data["hand_camera"]["depth"][0].cpu().numpy().astype(np.float32) / 1000.0
         out.update(self.proprioception())
         return out
 

@@ -26,6 +26,7 @@ TEXT_MAX = 512
 STATUSES = ("ongoing", "success", "fail", "timeout", "error")
 LOW_LEVEL_MODES = ("pd_joint_pos", "pd_joint_delta_pos", "pd_ee_delta_pos", "pd_ee_delta_pose")
 DEFAULT_FRAME_INTERVAL = {"fast": 4, "motion_planning": 2}
+FRAME_VIEWS = ("front+wrist", "front")
 FRAME_KEYS = ("front_rgb", "front_depth", "wrist_rgb", "wrist_depth", "wrist_extrinsic", "ee_pose",
               "joint_pos", "gripper")
 
@@ -47,6 +48,9 @@ class SimpleARMEnv(gym.Env):
             faster, since rendering is most of an episode's cost; the simulation is the same).
         max_decisions / max_steps: the budget in subgoals and in control steps.
         composer_seed: the memoryless composer's seed (default: the episode seed).
+        frame_views: ``"front+wrist"`` (default) or ``"front"``: the recorded frames between
+            decisions carry the front camera's images only (rendering them costs about half; the
+            memory reads only the front view).  Observations always have both views.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 20}
@@ -55,7 +59,7 @@ class SimpleARMEnv(gym.Env):
                  executor: str = "fast", control: str = "subgoal", difficulty: str | None = None,
                  split: str = "train", frame_interval: int | None = None, max_decisions: int | None = None,
                  max_steps: int | None = None, composer_seed: int | None = None,
-                 render_mode: str | None = "rgb_array"):
+                 frame_views: str = "front+wrist", render_mode: str | None = "rgb_array"):
         if executor not in EXECUTORS:
             raise ValueError(f"executor={executor!r} is not known; accepted: {', '.join(EXECUTORS)}")
         if control != "subgoal" and control not in LOW_LEVEL_MODES:
@@ -71,6 +75,9 @@ class SimpleARMEnv(gym.Env):
             raise ValueError(f"frame_interval={frame_interval!r} not accepted; accepted: None, 0 (decision frames "
                              "only) or a positive int")
         self.frame_interval = DEFAULT_FRAME_INTERVAL[executor] if frame_interval is None else int(frame_interval)
+        if frame_views not in FRAME_VIEWS:
+            raise ValueError(f"frame_views={frame_views!r} not known; accepted: {', '.join(FRAME_VIEWS)}")
+        self.frame_views = frame_views
         self.max_decisions = int(max_decisions or task_cls.max_decisions)
         self.max_steps = int(max_steps or task_cls.max_steps)
         self.composer_seed = composer_seed
@@ -122,10 +129,10 @@ class SimpleARMEnv(gym.Env):
     def _after_tick(self):
         every = self.frame_interval
         if self._record and ((every and self.task.clock % every == 0) or self.task.done):
-            self._capture()
+            self._capture(wrist=self.frame_views == "front+wrist")
 
-    def _capture(self) -> dict:
-        frame = self.task.capture()
+    def _capture(self, wrist: bool = True) -> dict:
+        frame = self.task.capture(wrist=wrist)
         frame["elapsed_steps"] = self.task.clock
         frame["demonstration"] = self._recording_demo
         self._last_frame = frame
@@ -135,7 +142,7 @@ class SimpleARMEnv(gym.Env):
 
     @staticmethod
     def _public_frame(frame: dict) -> dict:
-        out = {k: frame[k] for k in FRAME_KEYS}
+        out = {k: frame[k] for k in FRAME_KEYS if k in frame}
         out["elapsed_steps"] = frame["elapsed_steps"]
         out["demonstration"] = frame["demonstration"]
         return out
@@ -202,6 +209,9 @@ class SimpleARMEnv(gym.Env):
         while self.task.blocking_event_active() and not self.task.done and self.task.clock < self.max_steps:
             self._executor.idle(1)
         if not self._frames or self._frames[-1]["elapsed_steps"] != self.task.clock:
+            self._capture()
+        elif "wrist_rgb" not in self._frames[-1]:  # the frame decided on has both views
+            self._frames.pop()
             self._capture()
 
     def step(self, action: Any):

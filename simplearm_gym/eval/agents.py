@@ -81,7 +81,9 @@ def make_agent_env(task: str, agent: str | AgentSpec, *, executor: str = "fast",
 
     spec = agent if isinstance(agent, AgentSpec) else parse_agent(agent)
     env = gym.make(f"SimpleARM/{task}-v0", composer=spec.composer, executor=executor, split=split,
-                   composer_seed=seed, frame_interval=None if spec.reads_frames or record_frames else 0)
+                   composer_seed=seed, frame_interval=None if spec.reads_frames or record_frames else 0,
+                   # the memory and the baselines read only the front view between decisions
+                   frame_views="front" if spec.reads_frames and not record_frames else "front+wrist")
     if noise != "clean":
         from ..wrappers.noise import ImageNoise, parse_noise
 

@@ -154,7 +154,7 @@ class Overlay:
             cv2.rectangle(front, (0, 0), (W - 1, H - 1), AMBER, 8)
             _text(front, "DEMONSTRATION", (14, 28), AMBER, 0.7, 2)
         _text(front, f"t={frame.get('elapsed_steps', '')}", (W - 80, H - 12))
-        wrist = np.ascontiguousarray(frame["wrist_rgb"])
+        wrist = np.ascontiguousarray(frame.get("wrist_rgb", np.zeros_like(frame["front_rgb"])))
         panel = np.full((H - wrist.shape[0], PANEL_W, 3), 24, np.uint8)
         _text(panel, f"agent: {agent}", (8, 20), CYAN)
         for i, line in enumerate(state_lines(state)[:13]):
