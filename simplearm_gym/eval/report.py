@@ -227,10 +227,10 @@ def figure_success_by_suite(rows, agents, path: Path) -> Path:
             rs = [r for r in rows if r["agent"] == a and (s == "all" or r.get("suite") == s)]
             k, n = sum(r["success"] for r in rs), len(rs)
             lo, hi = wilson(k, n)
-            y = k / n if n else 0.0
+            y = k / n if n else float("nan")  # no bar where the agent has no episodes
             ys.append(100 * y)
-            los.append(100 * max(0.0, y - lo))  # rounding can put a bound a hair past the rate
-            his.append(100 * max(0.0, hi - y))
+            los.append(100 * max(0.0, y - lo) if n else 0.0)  # rounding can put a bound a hair past the rate
+            his.append(100 * max(0.0, hi - y) if n else 0.0)
         x = np.arange(len(suites)) + (i - (len(agents) - 1) / 2) * width
         ax.bar(x, ys, width, yerr=[los, his], capsize=2, label=a)
     ax.set_xticks(np.arange(len(suites)), suites)
