@@ -88,12 +88,21 @@ def success_table(rows) -> str:
     return "\n".join(lines)
 
 
+def _task_memory(tasks) -> dict[str, str]:
+    """Each task's own statement of the state it needs (its class's ``memory``), where importable."""
+    try:
+        from ..envs.registration import task_class
+
+        return {t: task_class(t).memory for t in tasks}
+    except Exception:  # noqa: BLE001 - the report also works without the simulator installed
+        return {}
+
+
 def main_table(rows, agents) -> str:
     tasks, cells = task_order(rows), _by(rows, "task", "agent")
     suite_of = {r["task"]: r.get("suite", "") for r in rows}
-    required = {}
-    for r in rows:
-        required.setdefault(r["task"], r.get("required_state", ""))
+    required = {r["task"]: r.get("required_state", "") for r in rows}
+    required.update({t: d for t, d in _task_memory(tasks).items() if d})
     head = "| suite | task | required state | " + " | ".join(agents) + " |"
     lines = [head, "|---|---|---|" + "---|" * len(agents)]
     suite_rates = defaultdict(lambda: defaultdict(list))

@@ -61,13 +61,13 @@ def run_episode(job: Job, trace_dir: str | None = None) -> dict:
     if spec.uses_memory and trace_dir:
         path = Path(trace_dir) / job.task / f"{job.agent}_s{job.seed}_{job.split}{job.episode}.jsonl"
         trace = str(env.export_trace(path))
-    required = compile_instruction(str(obs["instruction"]))
+    spec_summary = compile_instruction(str(obs["instruction"])).summary()
     row = dict(task=job.task, suite=suite_of(job.task), agent=job.agent, seed=job.seed, split=job.split,
                executor=job.executor, episode=job.episode, noise=job.noise, episode_seed=info["episode_seed"],
                difficulty=info["difficulty"], status=info["status"], success=info["status"] == "success",
                decisions=info["decisions"], steps=info["elapsed_steps"], seconds=round(time.time() - t0, 3),
                execution_errors=errors, fail_reason=info["oracle"]["fail_reason"],
-               required_state=required.summary(), trace=trace)
+               required_state=env.unwrapped.task_cls.memory, spec=spec_summary, trace=trace)
     if spec.uses_memory:
         row.update(meter.summary())
         row["mechanisms"] = list(env.memory.predicted_mechanisms())
