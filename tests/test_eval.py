@@ -304,3 +304,21 @@ def test_front_only_frames_change_nothing_the_memory_sees():
     assert traces["front"] == traces["front+wrist"]
     with pytest.raises(ValueError, match="accepted: front\\+wrist, front"):
         gym.make("SimpleARM/SwingXtimes-v0", frame_views="wrist")
+
+
+def test_an_episode_that_raises_is_recorded_as_an_error_and_the_run_goes_on(tmp_path, monkeypatch):
+    from simplearm_gym.eval import runner
+
+    real = runner._run_episode
+
+    def flaky(job, trace_dir):
+        if job.episode == 0:
+            raise RuntimeError("planner exploded")
+        return real(job, trace_dir)
+
+    monkeypatch.setattr(runner, "_run_episode", flaky)
+    protocol = Protocol(tasks=("SwingXtimes",), agents=("oracle",), seeds=(7,), episodes=2)
+    rows = runner.execute(protocol, tmp_path / "r.jsonl", workers=1, progress=False)
+    by_episode = {r["episode"]: r for r in rows}
+    assert by_episode[0]["status"] == "error" and "planner exploded" in by_episode[0]["error"]
+    assert not by_episode[0]["success"] and by_episode[1]["status"] == "success"

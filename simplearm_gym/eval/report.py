@@ -83,7 +83,9 @@ def success_table(rows) -> str:
         parts = []
         for a in agents:
             rs = cells.get((t, a), [])
-            parts.append(f"{sum(r['success'] for r in rs)}/{len(rs)}" if rs else "–")
+            errors = sum(r["status"] == "error" for r in rs)
+            parts.append((f"{sum(r['success'] for r in rs)}/{len(rs)}" + (f" ({errors} errors)" if errors else ""))
+                         if rs else "–")
         lines.append(f"| {t} | " + " | ".join(parts) + " |")
     return "\n".join(lines)
 

@@ -39,7 +39,28 @@ def _env_for(job: Job):
 
 def run_episode(job: Job, trace_dir: str | None = None) -> dict:
     """Run one episode and return its result row (this is evaluation code: it reads the oracle's
-    entry of the info for the failure reason and the memory's accuracy; the agents do not)."""
+    entry of the info for the failure reason and the memory's accuracy; the agents do not).
+
+    An exception inside the episode does not stop the run: the row records status ``error`` and
+    the exception (it counts as a failure), and the environment is rebuilt for the next job."""
+    t0 = time.time()
+    try:
+        return _run_episode(job, trace_dir)
+    except Exception as e:  # noqa: BLE001 - one broken episode must not lose the others
+        import traceback
+
+        for key in [k for k in _ENVS if k[:2] == (job.task, job.agent)]:
+            try:
+                _ENVS.pop(key).close()
+            except Exception:  # noqa: BLE001
+                pass
+        return dict(task=job.task, suite=suite_of(job.task), agent=job.agent, seed=job.seed, split=job.split,
+                    executor=job.executor, episode=job.episode, noise=job.noise, status="error", success=False,
+                    error=f"{type(e).__name__}: {e}", traceback=traceback.format_exc(limit=6),
+                    seconds=round(time.time() - t0, 3), decisions=None, steps=None)
+
+
+def _run_episode(job: Job, trace_dir: str | None) -> dict:
     from ..memory.spec import compile_instruction
     from .accuracy import AccuracyMeter
 
