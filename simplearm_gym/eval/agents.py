@@ -71,6 +71,21 @@ def make_agent_env(task: str, agent: str | AgentSpec, *, executor: str = "fast",
     """The environment that runs ``agent`` on ``task``: the task's env with the agent's composer
     (seeded with the policy seed ``seed``), wrapped as the agent needs.  Agents that read no history
     get only their decision frames rendered unless ``record_frames`` (for videos)."""
+    spec = agent if isinstance(agent, AgentSpec) else parse_agent(agent)
+    base = make_base_env(task, spec, executor=executor, split=split, record_frames=record_frames)
+    base.unwrapped.composer_seed = seed
+    return wrap_agent(base, spec, noise=noise)
+
+
+def base_env_key(task: str, spec: AgentSpec, *, executor: str, split: str, record_frames: bool = False) -> tuple:
+    """Agents whose keys are equal can share one task environment (only the wrappers differ)."""
+    return (task, spec.composer, spec.reads_frames or record_frames, not (spec.reads_frames and not record_frames),
+            executor, split)
+
+
+def make_base_env(task: str, spec: AgentSpec, *, executor: str = "fast", split: str = "test",
+                  record_frames: bool = False):
+    """The task's environment with the agent's built-in composer and the frames it needs."""
     from .protocol import expand_tasks
 
     if expand_tasks([task]) != [task]:
@@ -79,11 +94,17 @@ def make_agent_env(task: str, agent: str | AgentSpec, *, executor: str = "fast",
 
     import simplearm_gym  # noqa: F401
 
-    spec = agent if isinstance(agent, AgentSpec) else parse_agent(agent)
-    env = gym.make(f"SimpleARM/{task}-v0", composer=spec.composer, executor=executor, split=split,
-                   composer_seed=seed, frame_interval=None if spec.reads_frames or record_frames else 0,
-                   # the memory and the baselines read only the front view between decisions
-                   frame_views="front" if spec.reads_frames and not record_frames else "front+wrist")
+    _, _, frames, both_views, _, _ = base_env_key(task, spec, executor=executor, split=split,
+                                                  record_frames=record_frames)
+    return gym.make(f"SimpleARM/{task}-v0", composer=spec.composer, executor=executor, split=split,
+                    frame_interval=None if frames else 0,
+                    # the memory and the baselines read only the front view between decisions
+                    frame_views="front+wrist" if both_views else "front")
+
+
+def wrap_agent(env, spec: AgentSpec, *, noise: str = "clean"):
+    """``env`` with the image noise and the memory or history baseline that ``spec`` names (fresh
+    wrappers: they hold the agent's state, the environment under them none)."""
     if noise != "clean":
         from ..wrappers.noise import ImageNoise, parse_noise
 

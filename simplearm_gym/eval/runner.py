@@ -15,26 +15,25 @@ from typing import Callable, Iterable, Iterator
 from .agents import parse_agent
 from .protocol import Job, Protocol, ResultsFile, pending, suite_of
 
-#: Environments a worker keeps open: jobs come task-major, so this covers one task's agents.
+#: Task environments a worker keeps open, shared by the agents that need the same one (the
+#: wrappers that hold an agent's state are made fresh for every episode).  Jobs come task-major,
+#: so another task's environments are closed when a job of a new task arrives.
 _ENVS: dict = {}
-_MAX_OPEN_ENVS = 16
 _TRACE_DIR: str | None = None
 
 
 def _env_for(job: Job):
-    key = (job.task, job.agent, job.seed, job.split, job.executor, job.noise)
-    env = _ENVS.pop(key, None)
-    if env is None:
-        from .agents import make_agent_env
+    from .agents import base_env_key, make_base_env, wrap_agent
 
-        for old in [k for k in _ENVS if k[0] != job.task]:  # another task's: not needed again soon
+    spec = parse_agent(job.agent)
+    key = base_env_key(job.task, spec, executor=job.executor, split=job.split)
+    base = _ENVS.get(key)
+    if base is None:
+        for old in [k for k in _ENVS if k[0] != job.task]:
             _ENVS.pop(old).close()
-        while len(_ENVS) >= _MAX_OPEN_ENVS:
-            _ENVS.pop(next(iter(_ENVS))).close()
-        env = make_agent_env(job.task, job.agent, executor=job.executor, split=job.split, seed=job.seed,
-                             noise=job.noise)
-    _ENVS[key] = env  # most recently used last
-    return env
+        base = _ENVS[key] = make_base_env(job.task, spec, executor=job.executor, split=job.split)
+    base.unwrapped.composer_seed = job.seed
+    return wrap_agent(base, spec, noise=job.noise)
 
 
 def run_episode(job: Job, trace_dir: str | None = None) -> dict:
@@ -49,7 +48,7 @@ def run_episode(job: Job, trace_dir: str | None = None) -> dict:
     except Exception as e:  # noqa: BLE001 - one broken episode must not lose the others
         import traceback
 
-        for key in [k for k in _ENVS if k[:2] == (job.task, job.agent)]:
+        for key in [k for k in _ENVS if k[0] == job.task]:  # its state is unknown now: rebuild
             try:
                 _ENVS.pop(key).close()
             except Exception:  # noqa: BLE001
