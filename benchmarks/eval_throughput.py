@@ -30,8 +30,8 @@ def main():
     protocol = Protocol(tasks=tuple(a.tasks), agents=tuple(a.agents), seeds=(a.seed,), episodes=a.episodes)
     n = len(protocol.jobs())
     print(f"protocol: {', '.join(protocol.tasks)} x {', '.join(protocol.agents)} x {a.episodes} episodes = {n}")
-    print("| backend | workers | episodes | wall (s) | episodes/min | speed-up | successes |")
-    print("|---|---|---|---|---|---|---|")
+    print("| backend | workers | episodes | wall (s) | episodes/min | speed-up | successes | errors |")
+    print("|---|---|---|---|---|---|---|---|")
     outcomes = {}
     for backend in a.backends:
         first = None
@@ -44,8 +44,11 @@ def main():
             rate = 60 * len(rows) / wall
             first = first or rate
             outcomes[(backend, w)] = {(r["task"], r["agent"], r["episode"]): r["status"] for r in rows}
+            errors = [r for r in rows if r["status"] == "error"]
             print(f"| {backend} | {w} | {len(rows)} | {wall:.0f} | {rate:.1f} | {rate / first:.2f}x | "
-                  f"{sum(r['success'] for r in rows)} |")
+                  f"{sum(r['success'] for r in rows)} | {len(errors)} |")
+            if errors:  # a rate of episodes that did not run means nothing: say why
+                print(f"  first error: {errors[0]['error']}\n{errors[0].get('traceback', '')}")
     ref = next(iter(outcomes.values()))
     same = all(o == ref for o in outcomes.values())
     print(f"per-episode outcomes identical across all runs: {same}")
