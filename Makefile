@@ -4,7 +4,7 @@ PY := $(VENV)/bin/python
 TASK ?= ButtonUnmaskSwap
 EPISODE ?= 3
 
-.PHONY: setup demo test test-slow bench sweep clean
+.PHONY: setup demo test test-slow bench sweep eval clean
 
 setup:
 	bash scripts/setup.sh
@@ -24,6 +24,13 @@ bench: setup
 sweep: setup
 	$(PY) benchmarks/composer_success.py --executor fast --episodes 30 --out outputs/fast.jsonl
 	$(PY) benchmarks/composer_success.py --executor motion_planning --episodes 30 --out outputs/mp.jsonl
+
+# the evaluation protocol on some tasks (resumable), then its report: make eval EVAL_TASKS=Counting EVAL_EPISODES=10
+EVAL_TASKS ?= Counting
+EVAL_EPISODES ?= 10
+eval: setup
+	$(VENV)/bin/simplearm eval --tasks $(EVAL_TASKS) --agents main --episodes $(EVAL_EPISODES) --out outputs/eval.jsonl
+	$(VENV)/bin/simplearm report outputs/eval.jsonl --out outputs/eval_report
 
 clean:
 	rm -rf videos outputs .pytest_cache

@@ -339,9 +339,18 @@ def write_report(paths, out_dir, *, command: str = "") -> Path:
     ]
     if command:
         text += ["Made with:", "", "```", command, "```", ""]
+    counts = {k: len(v) for k, v in _by(rows, "task", "agent").items()}
+    tasks_of = {a: {t for (t, aa) in counts if aa == a} for a in agents}
+    coverage = []
+    if len(set(counts.values())) > 1:
+        coverage.append(f"Cells hold {min(counts.values())} to {max(counts.values())} episodes (see the last table): "
+                        "the protocol is not complete, and a narrow cell's interval is wide.")
+    if len({frozenset(v) for v in tasks_of.values()}) > 1:
+        coverage.append("Not every agent has every task: an average covers the tasks that agent has.")
     text += ["## Main table", "",
              "Success (%) with the Wilson 95% interval over all episodes and seeds of a cell; averages are "
-             "means of the task rates.", "", main_table(rows, agents), "",
+             "means of the task rates.", "", *([" ".join(coverage), ""] if coverage else []),
+             main_table(rows, agents), "",
              "## Per seed", "", "Each agent's average task success for each policy seed; mean and sample "
              "standard deviation over seeds.", "", seed_table(rows, agent_order(rows)), "",
              "## Episode-matched comparison", "",
