@@ -82,13 +82,15 @@ def test_recent_frames_keep_only_the_window():
 
 
 def test_keyframes_are_chosen_by_change_within_the_budget():
-    sel = Keyframes(budget=3, threshold=2.0)
-    for i, level in enumerate([10, 11, 40, 41, 42, 90, 200]):  # 11, 41, 42 change too little
+    sel = Keyframes(budget=3, threshold=0.5)
+    for i, level in enumerate([10, 10, 40, 41, 90, 91, 200]):  # frame 1 shows no change at all
         sel.add(_seen(i, level))
     kept = sel.selected()
-    assert len(kept) == 3 and kept[0].index == 0  # the first frame is never dropped
-    assert [s.index for s in kept] == [0, 5, 6]  # over budget the least-changed (frame 2: +30) went
-    assert all(s.index not in (1, 3, 4) for s in kept)
+    assert kept[0].index == 0  # the first frame is never dropped
+    # changes: 2: +30, 3: +1, 4: +49 (over budget: 3 goes, 4 is rescored against 2: +50), 5: +1
+    # (goes at once), 6: +110 (over budget: 2 goes, 4 is rescored against 0: +80)
+    assert [s.index for s in kept] == [0, 4, 6]
+    assert kept[1].change == pytest.approx(80.0) and kept[2].change == pytest.approx(110.0)
 
 
 def test_history_baselines_rebuild_state_from_their_frames_only():

@@ -87,13 +87,23 @@ def _run_episode(job: Job, trace_dir: str | None) -> dict:
                difficulty=info["difficulty"], status=info["status"], success=info["status"] == "success",
                decisions=info["decisions"], steps=info["elapsed_steps"], seconds=round(time.time() - t0, 3),
                execution_errors=errors, fail_reason=info["oracle"]["fail_reason"],
-               required_state=env.unwrapped.task_cls.memory, spec=spec_summary, trace=trace)
+               required_state=env.unwrapped.task_cls.memory, spec=spec_summary, trace=trace,
+               render_device=_render_device(env))
     if spec.uses_memory:
         row.update(meter.summary())
         row["mechanisms"] = list(env.memory.predicted_mechanisms())
     else:
         row.update(decisive_reads=None, correct_reads=None, memory_accurate=None)
     return row
+
+
+def _render_device(env) -> str:
+    """Where the frames were rendered ("cpu" or "cuda"): the memoryless composer's draw is seeded
+    by the image's bytes, so guesses, and so outcomes, may differ between the two renderers."""
+    try:
+        return str(env.unwrapped.task.backend.render_device.name)
+    except AttributeError:
+        return "unknown"
 
 
 def _worker_init(trace_dir):

@@ -7,9 +7,8 @@ empty stores and replays only the frames its selector kept (and the executed sub
 them) before it resolves the proposal.  Whatever happened outside the selection is gone.
 
 - :class:`RecentFrames` keeps the last ``window`` frames (a recent-frame window).
-- :class:`Keyframes` keeps at most ``budget`` frames chosen by visual change: a frame becomes a
-  keyframe when it differs enough from the last keyframe, and when the budget is full the keyframe
-  that changed least is dropped.
+- :class:`Keyframes` keeps at most ``budget`` frames chosen by visual change: the frames where the
+  view changed most since the keyframe before them.
 """
 from __future__ import annotations
 
@@ -74,11 +73,15 @@ def thumbnail(rgb: np.ndarray, size: int = 32) -> np.ndarray:
 
 
 class Keyframes(FrameSelector):
-    """At most ``budget`` keyframes; a frame whose thumbnail differs from the last keyframe's by more
-    than ``threshold`` grey levels on average becomes one, and over budget the least-changed
-    keyframe (never the first) is dropped."""
+    """At most ``budget`` keyframes, those at the largest visual changes.
 
-    def __init__(self, budget: int, threshold: float = 2.0):
+    Every frame that differs from the last keyframe by more than ``threshold`` grey levels (mean
+    absolute difference of 32x32 grey thumbnails; the default only drops frames where nothing
+    moved) becomes a keyframe, scored by that difference.  Over budget, the keyframe with the
+    smallest score (never the first) is dropped, and the one after it is rescored against its new
+    predecessor: what is kept are the frames where the view changed most, spread over the episode."""
+
+    def __init__(self, budget: int, threshold: float = 0.5):
         if not isinstance(budget, (int, np.integer)) or budget < 2:
             raise ValueError(f"budget={budget!r} not accepted; accepted: an int >= 2 keyframes")
         self.budget, self.threshold = int(budget), float(threshold)
@@ -86,19 +89,21 @@ class Keyframes(FrameSelector):
 
     def reset(self) -> None:
         self.frames: list[SeenFrame] = []
-        self._last_thumb: np.ndarray | None = None
+        self._thumbs: list[np.ndarray] = []
 
     def add(self, seen: SeenFrame) -> None:
         thumb = thumbnail(seen.frame["front_rgb"])
-        if self._last_thumb is not None:
-            seen.change = float(np.abs(thumb - self._last_thumb).mean())
+        if self._thumbs:
+            seen.change = float(np.abs(thumb - self._thumbs[-1]).mean())
             if seen.change <= self.threshold:
                 return
         self.frames.append(seen)
-        self._last_thumb = thumb
+        self._thumbs.append(thumb)
         if len(self.frames) > self.budget:
             drop = min(range(1, len(self.frames)), key=lambda i: self.frames[i].change)
-            del self.frames[drop]
+            del self.frames[drop], self._thumbs[drop]
+            if drop < len(self.frames):
+                self.frames[drop].change = float(np.abs(self._thumbs[drop] - self._thumbs[drop - 1]).mean())
 
     def selected(self) -> list[SeenFrame]:
         return list(self.frames)

@@ -41,9 +41,10 @@ class KeyframeWrapper(MemoryWrapper):
     """Resolve history-dependent subgoal fields from at most ``budget`` keyframes.
 
     A keyframe baseline: like :class:`RecentFramesWrapper`, but the frames kept are chosen by visual
-    change (a frame whose 32x32 grey thumbnail differs from the last keyframe's by more than
-    ``threshold`` grey levels on average becomes a keyframe; over budget, the keyframe that changed
-    least is dropped, the first never).
+    change: each frame that differs from the last keyframe (mean absolute difference of 32x32 grey
+    thumbnails above ``threshold`` grey levels) becomes one, and over budget the keyframe that
+    changed least since its predecessor is dropped (the first never), so the ``budget`` frames of
+    largest change are kept.
 
     Example:
         >>> import gymnasium as gym
@@ -55,7 +56,7 @@ class KeyframeWrapper(MemoryWrapper):
         True
     """
 
-    def __init__(self, env: gym.Env, *, budget: int = 16, threshold: float = 2.0, **kwargs):
+    def __init__(self, env: gym.Env, *, budget: int = 16, threshold: float = 0.5, **kwargs):
         super().__init__(env, **kwargs)
         gym.utils.RecordConstructorArgs.__init__(self, budget=budget, threshold=threshold, **kwargs)
         self.memory = FrameSelectionMemory(Keyframes(budget, threshold), disable=self.memory.disabled,
