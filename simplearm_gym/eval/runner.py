@@ -8,12 +8,13 @@ from __future__ import annotations
 
 import multiprocessing as mp
 import os
+from collections import deque
 import time
 from pathlib import Path
 from typing import Callable, Iterable, Iterator
 
 from .agents import parse_agent
-from .protocol import Job, Protocol, ResultsFile, pending, suite_of
+from .protocol import Job, Protocol, ResultsFile, pending, row_key, suite_of
 
 #: Task environments a worker keeps open, shared by the agents that need the same one (the
 #: wrappers that hold an agent's state are made fresh for every episode).  Jobs come task-major,
@@ -139,12 +140,12 @@ def _ray(jobs: list[Job], address: str, workers: int, trace_dir) -> Iterator[dic
             kwargs["num_cpus"] = workers
         ray.init(**kwargs)
     remote = ray.remote(num_cpus=1)(_ray_episode)
-    in_flight, queue = [], list(jobs)
+    in_flight, queue = [], deque(jobs)
     limit = max(1, int(ray.cluster_resources().get("CPU", workers))) * 2
     try:
         while queue or in_flight:
             while queue and len(in_flight) < limit:
-                in_flight.append(remote.remote(queue.pop(0), trace_dir))
+                in_flight.append(remote.remote(queue.popleft(), trace_dir))
             ready, in_flight = ray.wait(in_flight, num_returns=1)
             for ref in ready:
                 yield ray.get(ref)
@@ -167,8 +168,6 @@ def execute(protocol: Protocol, out: str | os.PathLike, *, workers: int = 1, ray
     all_jobs = protocol.jobs()
     todo = pending(all_jobs, results)
     wanted = {j.key for j in all_jobs}
-    from .protocol import row_key
-
     rows = [r for r in results.rows() if row_key(r) in wanted]
     if log and rows:
         log(f"resuming {out}: {len(rows)} of {len(all_jobs)} episodes already done, {len(todo)} to run")
