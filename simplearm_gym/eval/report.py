@@ -194,6 +194,15 @@ def ablation_columns(rows) -> list[str]:
     return [a for a in ABLATIONS if a in present]
 
 
+def _matched_memory(cells, task: str, ablation_rows) -> list:
+    """The memory's rows on the episodes the ablation ran (same seed and episode), so that a change
+    is measured on the same episodes; all of the memory's rows where none match."""
+    base = cells.get((task, OURS), [])
+    keys = {(r["seed"], r["episode"], r.get("noise", "clean")) for r in ablation_rows}
+    same = [r for r in base if (r["seed"], r["episode"], r.get("noise", "clean")) in keys]
+    return same or base
+
+
 def _is_predicted(ablation: str, mechanisms: set) -> bool:
     if ablation == "memory-always":
         return bool(mechanisms)  # reading memory for every proposal touches every task with state
@@ -205,15 +214,18 @@ def ablation_table(rows) -> str:
     if not cols:
         return "_no ablation results_"
     cells, pred = _by(rows, "task", "agent"), _predicted(rows)
-    lines = [f"| task | {OURS} | " + " | ".join(cols) + " |", "|---|---|" + "---|" * len(cols)]
+    lines = [f"| task | {OURS} (same episodes) | " + " | ".join(cols) + " |", "|---|---|" + "---|" * len(cols)]
     for t in task_order(rows):
-        base = cells.get((t, OURS), [])
+        if not any(cells.get((t, a)) for a in cols):
+            continue
+        ran = [r for a in cols for r in cells.get((t, a), [])]
+        base = _matched_memory(cells, t, ran)
         parts = []
         for a in cols:
             rs = cells.get((t, a), [])
             mark = f" {PREDICTED}" if _is_predicted(a, pred.get(t, set())) else ""
-            parts.append((f"{_pct(_rate(rs))}" if rs else "–") + mark)
-        lines.append(f"| {t} | {_pct(_rate(base)) if base else '–'} | " + " | ".join(parts) + " |")
+            parts.append((f"{_pct(_rate(rs))} ({len(rs)})" if rs else "–") + mark)
+        lines.append(f"| {t} | {_pct(_rate(base)) + f' ({len(base)})' if base else '–'} | " + " | ".join(parts) + " |")
     return "\n".join(lines)
 
 
@@ -260,11 +272,12 @@ def figure_ablation_matrix(rows, path: Path) -> Path | None:
     if not cols:
         return None
     plt = _plt()
-    tasks, cells, pred = task_order(rows), _by(rows, "task", "agent"), _predicted(rows)
+    cells, pred = _by(rows, "task", "agent"), _predicted(rows)
+    tasks = [t for t in task_order(rows) if any(cells.get((t, a)) for a in cols)]
     drop = np.full((len(tasks), len(cols)), np.nan)
     for i, t in enumerate(tasks):
-        base = cells.get((t, OURS))
         for j, a in enumerate(cols):
+            base = _matched_memory(cells, t, cells.get((t, a), []))
             if base and cells.get((t, a)):
                 drop[i, j] = 100 * (_rate(cells[(t, a)]) - _rate(base))
     fig, ax = plt.subplots(figsize=(1.1 * len(cols) + 3, 0.38 * len(tasks) + 1.8))
