@@ -365,10 +365,10 @@ def write_report(paths, out_dir, *, command: str = "") -> Path:
              "means of the task rates.", "", *([" ".join(coverage), ""] if coverage else []),
              main_table(rows, agents), "",
              "## Per seed", "", "Each agent's average task success for each policy seed; mean and sample "
-             "standard deviation over seeds.", "", seed_table(rows, agent_order(rows)), "",
+             "standard deviation over seeds.", "", seed_table(rows, agents), "",
              "## Episode-matched comparison", "",
              f"Episodes run by both `{OURS}` and the baseline (same task, seed and episode).", "",
-             matched_table(rows, agent_order(rows)), "",
+             matched_table(rows, agents), "",
              "## Ablations", "",
              f"Success (%) by task; {PREDICTED} marks a mechanism that the task's compiled specification uses "
              "(predicted to matter).", "", ablation_table(rows), "", "## Figures", ""]
