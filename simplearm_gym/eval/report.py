@@ -259,7 +259,7 @@ def figure_success_by_suite(rows, agents, path: Path) -> Path:
     ax.set_xticks(np.arange(len(suites)), suites)
     ax.set_ylabel("success (%), Wilson 95% interval")
     ax.set_ylim(0, 105)
-    ax.legend(ncol=min(len(agents), 4), fontsize=8, loc="upper left")
+    ax.legend(ncol=min(len(agents), 8), fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.08), frameon=False)
     ax.set_title("Success by agent and suite (episodes pooled over tasks and seeds)")
     fig.tight_layout()
     fig.savefig(path, dpi=130)
@@ -286,7 +286,8 @@ def figure_ablation_matrix(rows, path: Path) -> Path | None:
         for j, a in enumerate(cols):
             if drop[i, j] == drop[i, j]:
                 mark = PREDICTED if _is_predicted(a, pred.get(t, set())) else ""
-                ax.text(j, i, f"{drop[i, j]:+.0f}{mark}", ha="center", va="center", fontsize=7)
+                ax.text(j, i, f"{drop[i, j]:+.0f}{mark}", ha="center", va="center", fontsize=7,
+                        color="white" if abs(drop[i, j]) > 60 else "black")
     ax.set_xticks(range(len(cols)), [c.replace("memory-", "") for c in cols], rotation=30, ha="right")
     ax.set_yticks(range(len(tasks)), tasks)
     fig.colorbar(im, ax=ax, label=f"success change vs {OURS} (pp)")
