@@ -34,13 +34,10 @@ class AgentSpec:
     access: str = "structured"
 
     @property
-    def reads_frames(self) -> bool:
-        """Whether the agent looks at the frames between decisions (else only decision frames are
-        rendered, which changes no outcome of a composer that reads nothing else)."""
-        return self.history != "none"
-
-    @property
     def uses_memory(self) -> bool:
+        """Whether a memory or history baseline wraps the composer.  Those read the frames between
+        decisions; the others get only their decision frames rendered, which changes no outcome of
+        a composer that reads nothing else."""
         return self.history != "none"
 
 
@@ -79,7 +76,7 @@ def make_agent_env(task: str, agent: str | AgentSpec, *, executor: str = "fast",
 
 def base_env_key(task: str, spec: AgentSpec, *, executor: str, split: str, record_frames: bool = False) -> tuple:
     """Agents whose keys are equal can share one task environment (only the wrappers differ)."""
-    return (task, spec.composer, spec.reads_frames or record_frames, not (spec.reads_frames and not record_frames),
+    return (task, spec.composer, spec.uses_memory or record_frames, not (spec.uses_memory and not record_frames),
             executor, split)
 
 

@@ -211,17 +211,18 @@ def record_episode(task: str, *, agent: str = "memory", episode: int = 3, split:
         frames = list(info["frames"])
         header = f"{task} ({split} {episode}, seed {seed}): {overlay.instruction}"
         for f in frames[:-1]:
-            put(overlay.draw(f, state=state, events=_events_from_trace(trace), agent=agent,
+            put(overlay.draw(f, state=state, events=[], agent=agent,
                              caption=_wrap(header, 100)[:2] + ["demonstration" if f.get("demonstration") else "start"]))
         done, k = False, 0
         while not done:
             rec, proposal, final = decision_record(obs, info)
             trace += rec.get("trace", [])
+            events = _events_from_trace(trace)  # once per decision, not per video frame
             state = rec.get("state") or state
             rewrites += bool(rec.get("rewritten"))
             caption = [f"decision {k + 1}: proposal: {proposal.text()}", f"memory: {_operation(rec) if spec.uses_memory else 'none (' + agent + ')'}",
                        f"executing: {final.text()}"]
-            still = overlay.draw(frames[-1] if frames else obs, state=state, events=_events_from_trace(trace),
+            still = overlay.draw(frames[-1] if frames else obs, state=state, events=events,
                                  caption=caption, decision={"proposal": proposal, "subgoal": final}, agent=agent)
             for _ in range(HOLD):
                 put(still)
@@ -230,10 +231,10 @@ def record_episode(task: str, *, agent: str = "memory", episode: int = 3, split:
             run_caption = [f"decision {k + 1}: executing: {final.text()}", f"memory: {_operation(rec) if spec.uses_memory else 'none'}",
                            f"status: {info['status']}"]
             for f in frames:
-                put(overlay.draw(f, state=state, events=_events_from_trace(trace), caption=run_caption, agent=agent))
+                put(overlay.draw(f, state=state, events=events, caption=run_caption, agent=agent))
             done = terminated or truncated
             k += 1
-        end = overlay.draw(frames[-1] if frames else obs, state=state, events=_events_from_trace(trace), agent=agent,
+        end = overlay.draw(frames[-1] if frames else obs, state=state, events=events, agent=agent,
                            caption=[f"episode over: {info['status'].upper()} after {info['decisions']} decisions",
                                     f"memory rewrote {rewrites} proposals" if spec.uses_memory else agent, ""])
         for _ in range(HOLD * 2):

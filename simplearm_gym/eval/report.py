@@ -307,7 +307,7 @@ def figure_paired_differences(rows, agents, path: Path) -> Path | None:
     plt = _plt()
     suites = [s for s in SUITE_ORDER if any(s in m for m in data.values())] + ["all"]
     fig, ax = plt.subplots(figsize=(7, 0.35 * len(suites) * len(data) + 1.5))
-    y, labels = 0, []
+    y, ticks, labels = 0.0, [], []
     for b, m in data.items():
         for s in suites:
             if s not in m:
@@ -315,12 +315,11 @@ def figure_paired_differences(rows, agents, path: Path) -> Path | None:
             v = m[s]
             ax.errorbar(100 * v["diff"], y, xerr=[[100 * max(0.0, v["diff"] - v["lo"])], [100 * max(0.0, v["hi"] - v["diff"])]],
                         fmt="o" if s != "all" else "D", color=f"C{list(data).index(b)}", capsize=3)
+            ticks.append(y)
             labels.append(f"{b} · {s}")
             y += 1
-        y += 0.5
-        labels.append("")
-    ticks = [i for i, lab in enumerate(labels) if lab]
-    ax.set_yticks([t - 0.5 * sum(1 for lab in labels[:t] if not lab) for t in ticks], [labels[t] for t in ticks], fontsize=7)
+        y += 0.5  # a gap between baselines
+    ax.set_yticks(ticks, labels, fontsize=7)
     ax.axvline(0, color="k", lw=0.8)
     ax.invert_yaxis()
     ax.set_xlabel(f"{OURS} − baseline success on the same episodes (pp), paired bootstrap 95%")
