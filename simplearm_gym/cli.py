@@ -5,6 +5,8 @@
     simplearm eval --tasks all --agents main ablations --out results/eval/results.jsonl
     simplearm report results/eval/results.jsonl --out results/eval
     simplearm record --task ButtonUnmaskSwap --episode 3 --agent memory --out results/videos
+    simplearm rl train --tasks ButtonUnmaskSwap --agents all --seeds 0 1 2 --out results/rl
+    simplearm rl report results/rl
 
 ``demo`` runs the same episode once per agent: ``nomem`` (the memoryless current-view composer
 alone), ``memory`` (that composer under MemoryWrapper) and ``oracle`` (the privileged composer),
@@ -13,7 +15,8 @@ memory's trace as JSON lines).
 
 ``eval`` runs the evaluation protocol (tasks x agents x policy seeds x episodes, resumable),
 ``report`` turns results files into the paper's tables and figures, ``record`` saves an episode as
-an mp4 with the memory's view drawn on it.  RL (``rl``) arrives with its issue.
+an mp4 with the memory's view drawn on it; ``rl train`` / ``rl report`` train and report the
+stable-baselines3 baselines at the subgoal level (``simplearm_gym.rl``).
 """
 from __future__ import annotations
 
@@ -121,7 +124,12 @@ def main(argv=None) -> int:
     r.set_defaults(fn=None, module="report")
     v = sub.add_parser("record", help="an episode as mp4 with the memory's view drawn on it", add_help=False)
     v.set_defaults(fn=None, module="record")
+    sub.add_parser("rl", help="train the RL baselines (stable-baselines3) and report them", add_help=False)
     argv = list(sys.argv[1:] if argv is None else argv)
+    if argv and argv[0] == "rl":
+        from .rl import cli as rl_cli
+
+        return rl_cli.main(argv[1:])
     if argv and argv[0] in ("report", "record"):  # their own parsers, so that --help shows their options
         import importlib
 

@@ -186,6 +186,12 @@ def test_a_run_killed_halfway_resumes_with_exactly_one_result_per_episode(tmp_pa
     keys = [row_key(r) for r in rows]
     assert len(keys) == len(set(keys)) == 8
     assert rows[:len(first)] == first  # finished episodes were neither redone nor lost
+    # another machine's file: its episodes count as done, and none is copied or run here
+    other = tmp_path / "other.jsonl"
+    merged = subprocess.run(_eval(other, "--skip-done", str(out)), cwd=ROOT, capture_output=True, text=True,
+                            timeout=400)
+    assert merged.returncode == 0 and "8 episodes are already in" in merged.stdout, merged.stdout + merged.stderr
+    assert "0/8 episodes recorded" in merged.stdout and ResultsFile(other).rows() == []
 
 
 def test_ray_backend_gives_the_local_backend_outcomes(tmp_path):
@@ -266,6 +272,8 @@ def test_cli_errors_name_what_is_accepted(tmp_path):
     missing = run("report", str(tmp_path / "none.jsonl"), "--out", str(tmp_path))
     assert missing.returncode != 0 and "no such results file" in missing.stderr
     assert "--agent" in run("record", "--help").stdout
+    absent = run("eval", "--agents", "nomem", "--skip-done", str(tmp_path / "gone.jsonl"), "--out", str(tmp_path / "x.jsonl"))
+    assert absent.returncode != 0 and "--skip-done: no such results file" in absent.stderr
 
 
 # ------------------------------------------------------------------------------------------ videos
@@ -324,3 +332,21 @@ def test_an_episode_that_raises_is_recorded_as_an_error_and_the_run_goes_on(tmp_
     by_episode = {r["episode"]: r for r in rows}
     assert by_episode[0]["status"] == "error" and "planner exploded" in by_episode[0]["error"]
     assert not by_episode[0]["success"] and by_episode[1]["status"] == "success"
+
+
+def test_an_ablation_of_an_unused_mechanism_is_the_memory_itself_and_is_not_run(tmp_path):
+    """SwingXtimes' specification uses counting and gates, not routes or bindings: switching those
+    off changes no write, read or decision, which is why the protocol skips such ablations."""
+    from simplearm_gym.eval.runner import run_episode, unused_ablation_keys
+
+    rows = {a: run_episode(Job("SwingXtimes", a, 7, 1), str(tmp_path / a)) for a in
+            ("memory", "memory-no-route", "memory-no-binding")}
+    assert rows["memory"]["mechanisms"] == ["count", "gates"]
+    traces = {a: (tmp_path / a).rglob("*.jsonl").__next__().read_text() for a in rows}
+    for a in ("memory-no-route", "memory-no-binding"):
+        assert traces[a] == traces["memory"]
+        assert {k: rows[a][k] for k in ("status", "decisions", "steps")} == \
+            {k: rows["memory"][k] for k in ("status", "decisions", "steps")}
+    jobs = [Job("SwingXtimes", a, 7, e) for a in ("memory-no-route", "memory-no-count", "memory-always")
+            for e in (1, 2)]
+    assert unused_ablation_keys(jobs, [rows["memory"]]) == {Job("SwingXtimes", "memory-no-route", 7, 1).key}

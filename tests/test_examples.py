@@ -43,3 +43,14 @@ def test_demo_runs_one_episode_three_ways(tmp_path, capsys):
     assert "outcomes: nomem=fail" in out and "memory=success" in out and "oracle=success" in out
     assert "memory rewrote" in out
     assert len(list(tmp_path.glob("*.mp4"))) == 3 and len(list(tmp_path.glob("*_trace.jsonl"))) == 1
+
+
+def test_rl_example_trains_ppo_with_and_without_memory(tmp_path, capsys):
+    import pytest
+
+    pytest.importorskip("stable_baselines3", reason="stable-baselines3 is not installed: pip install -e .[rl]")
+    rates = load("rl_ppo_with_and_without_memory").main(
+        ["--task", "PatternLock", "--steps", "64", "--envs", "1", "--eval-episodes", "1", "--out", str(tmp_path)])
+    assert set(rates) == {"ppo", "ppo-memory"} and all(r in (0.0, 1.0) for r in rates.values())
+    out = capsys.readouterr().out
+    assert "ppo-memory: " in out and "after 64 steps" in out

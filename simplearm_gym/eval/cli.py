@@ -34,6 +34,11 @@ def add_eval_arguments(ap: argparse.ArgumentParser) -> None:
                          "(start one here with --workers CPUs)")
     ap.add_argument("--traces", default=None, help="write each memory agent's trace under this folder")
     ap.add_argument("--out", required=True, help="results file (JSON lines); an existing one is resumed")
+    ap.add_argument("--skip-done", nargs="+", default=[], metavar="RESULTS.jsonl",
+                    help="other results files whose episodes count as done here (merging machines' runs)")
+    ap.add_argument("--run-unused-ablations", action="store_true",
+                    help="also run ablations of a mechanism the episode's specification does not use (by "
+                         "default skipped where the memory's row shows it unused: they repeat the memory's run)")
     ap.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
@@ -46,8 +51,8 @@ def expand_agents(names) -> list[str]:
 
 
 def run_eval(args) -> int:
-    from .protocol import Protocol
-    from .runner import execute
+    from .protocol import Protocol, ResultsFile, row_key
+    from .runner import execute, unused_ablation_keys
 
     try:
         protocol = Protocol(tasks=tuple(args.tasks), agents=tuple(expand_agents(args.agents)),
@@ -56,17 +61,29 @@ def run_eval(args) -> int:
     except ValueError as e:
         raise SystemExit(f"simplearm eval: {e}")
     n = len(protocol.jobs())
+    missing = [p for p in args.skip_done if not os.path.isfile(p)]
+    if missing:
+        raise SystemExit(f"simplearm eval: --skip-done: no such results file: {', '.join(missing)}")
     print(f"{len(protocol.tasks)} tasks x {len(protocol.agents)} agents x {len(protocol.seeds)} seeds x "
           f"{protocol.episodes} episodes ({protocol.split} split, {protocol.executor} executor) = {n} episodes "
           f"-> {args.out}")
     t0 = time.time()
     rows = execute(protocol, args.out, workers=args.workers, ray_address=args.ray_address,
-                   trace_dir=args.traces, progress=not args.quiet, log=print)
-    print(f"{len(rows)}/{n} episodes recorded in {args.out} ({time.time() - t0:.0f} s this run)")
+                   trace_dir=args.traces, progress=not args.quiet, log=print,
+                   done_elsewhere=args.skip_done, run_unused_ablations=args.run_unused_ablations)
+    jobs = protocol.jobs()
+    left = [j for j in jobs if j.key not in {row_key(r) for r in rows}]
+    other = [r for p in args.skip_done for r in ResultsFile(p).rows()]
+    elsewhere = {row_key(r) for r in other} & {j.key for j in left}
+    unused = set() if args.run_unused_ablations else unused_ablation_keys(
+        [j for j in left if j.key not in elsewhere], rows + other)
+    print(f"{len(rows)}/{n} episodes recorded in {args.out}" + (f", {len(elsewhere)} in --skip-done files" if elsewhere else "")
+          + (f", {len(unused)} unused-mechanism ablations not run" if unused else "")
+          + f" ({time.time() - t0:.0f} s this run)")
     from .report import success_table
 
     print(success_table(rows))
-    return 0 if len(rows) == n else 1
+    return 0 if len(rows) + len(elsewhere) + len(unused) == n else 1
 
 
 def main(argv=None) -> int:

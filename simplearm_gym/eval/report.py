@@ -371,7 +371,10 @@ def write_report(paths, out_dir, *, command: str = "") -> Path:
              matched_table(rows, agents), "",
              "## Ablations", "",
              f"Success (%) by task; {PREDICTED} marks a mechanism that the task's compiled specification uses "
-             "(predicted to matter).", "", ablation_table(rows), "", "## Figures", ""]
+             "(predicted to matter); the episodes in brackets.  A cell without it switches off a mechanism the "
+             "specification does not use: that agent is the memory, computation for computation (tested), so "
+             "`simplearm eval` runs it only where asked (`--run-unused-ablations`, here a few check episodes).",
+             "", ablation_table(rows), "", "## Figures", ""]
     text += [f"![{f.stem}]({f.name})" for f in figs if f is not None]
     text += ["", "## Episodes per cell", "", success_table(rows), ""]
     path = out / "report.md"

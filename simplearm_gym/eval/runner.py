@@ -159,14 +159,51 @@ def _ray_episode(job: Job, trace_dir):
     return run_episode(job)
 
 
+def unused_ablation_keys(jobs: list[Job], rows: list[dict]) -> set:
+    """Keys of the ablation jobs (``memory-no-<m>``) whose episode the memory has run without
+    using mechanism ``m`` (its row's ``mechanisms``): running them would repeat the memory's run."""
+    memory = {row_key(r)[:1] + row_key(r)[2:]: r for r in rows if r.get("agent") == "memory"
+              and r.get("status") != "error" and r.get("mechanisms") is not None}
+    out = set()
+    for j in jobs:
+        if not j.agent.startswith("memory-no-"):
+            continue
+        r = memory.get(j.key[:1] + j.key[2:])
+        if r is not None and j.agent[len("memory-no-"):] not in r["mechanisms"]:
+            out.add(j.key)
+    return out
+
+
 def execute(protocol: Protocol, out: str | os.PathLike, *, workers: int = 1, ray_address: str | None = None,
             trace_dir: str | None = None, progress: bool = True,
-            on_result: Callable[[dict], None] | None = None, log: Callable[[str], None] | None = None) -> list[dict]:
+            on_result: Callable[[dict], None] | None = None, log: Callable[[str], None] | None = None,
+            done_elsewhere: Iterable[str | os.PathLike] = (), run_unused_ablations: bool = False) -> list[dict]:
     """Run the protocol's missing episodes, appending each result to ``out`` as it finishes; returns
-    the rows of the protocol's episodes (those already in ``out`` included)."""
+    the rows of the protocol's episodes (those already in ``out`` included).
+
+    ``done_elsewhere``: other results files (another machine's, say) whose episodes count as done
+    and are not run again; their rows are not copied into ``out``.
+
+    An ablation that switches off a mechanism the episode's specification does not use is the
+    memory itself, computation for computation (tested), so it is not run where the memory's row
+    for that episode says so, unless ``run_unused_ablations``."""
     results = ResultsFile(out)
     all_jobs = protocol.jobs()
     todo = pending(all_jobs, results)
+    elsewhere = set().union(*(ResultsFile(p).done_keys() for p in done_elsewhere)) if done_elsewhere else set()
+    if elsewhere:
+        before = len(todo)
+        todo = [j for j in todo if j.key not in elsewhere]
+        if log:
+            log(f"{before - len(todo)} episodes are already in {', '.join(map(str, done_elsewhere))}")
+    if not run_unused_ablations:
+        known = results.rows() + [r for p in done_elsewhere for r in ResultsFile(p).rows()]
+        unused = unused_ablation_keys(todo, known)
+        if unused:
+            todo = [j for j in todo if j.key not in unused]
+            if log:
+                log(f"{len(unused)} ablation episodes not run: the mechanism they switch off is unused there "
+                    "(the memory's own rows; --run-unused-ablations runs them)")
     wanted = {j.key for j in all_jobs}
     rows = [r for r in results.rows() if row_key(r) in wanted]
     if log and rows:

@@ -31,7 +31,10 @@ class SubgoalChoiceWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
     - ``progress``: decisions and control steps used, as fractions of the budget;
     - ``memory``: MemoryWrapper's state vector, when it is wrapped with ``memory_vector=True``.
 
-    The reward is 1 when the episode ends in success and 0 otherwise.
+    The reward is 1 when the episode ends in success and 0 otherwise; ``info["is_success"]`` says
+    the same at the episode's end (what SB3's ``Monitor`` and success-rate logging read).  The info
+    leaves out the rendered frames and the task's oracle record unless ``full_info=True``: they are
+    large to send between processes, and a learner has no use for them.
 
     Example:
         >>> import gymnasium as gym
@@ -43,8 +46,10 @@ class SubgoalChoiceWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
         (8, True)
     """
 
-    def __init__(self, env: gym.Env, *, max_options: int = 8, max_objects: int = 12):
-        gym.utils.RecordConstructorArgs.__init__(self, max_options=max_options, max_objects=max_objects)
+    def __init__(self, env: gym.Env, *, max_options: int = 8, max_objects: int = 12, full_info: bool = False):
+        gym.utils.RecordConstructorArgs.__init__(self, max_options=max_options, max_objects=max_objects,
+                                                 full_info=full_info)
+        self.full_info = bool(full_info)
         super().__init__(env)
         if max_options < 2:
             raise ValueError(f"max_options={max_options!r} not accepted; accepted: an int >= 2")
@@ -102,11 +107,14 @@ class SubgoalChoiceWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
             out["memory"] = np.asarray(obs["memory"], np.float32)
         return out
 
+    def _lean(self, info: dict) -> dict:
+        return info if self.full_info else {k: v for k, v in info.items() if k not in ("frames", "oracle")}
+
     # ------------------------------------------------------------------ gym API
     def reset(self, *, seed=None, options=None):
         obs, info = self.env.reset(seed=seed, options=options)
         self.options = self._offer(obs)
-        info = dict(info, options=[o.text() for o in self.options])
+        info = dict(self._lean(info), options=[o.text() for o in self.options])
         return self._vector(obs), info
 
     def step(self, action):
@@ -117,7 +125,9 @@ class SubgoalChoiceWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
         chosen = self.options[int(action)] if int(action) < len(self.options) else self.options[0]
         obs, _, terminated, truncated, info = self.env.step(chosen)
         reward = float(terminated and info["status"] == "success")
-        info = dict(info, chosen=chosen.text())
+        info = dict(self._lean(info), chosen=chosen.text())
+        if terminated or truncated:
+            info["is_success"] = info["status"] == "success"
         if not (terminated or truncated):
             self.options = self._offer(obs)
             info["options"] = [o.text() for o in self.options]
