@@ -12,31 +12,35 @@ from simplearm_gym.rl.report import binned_curve, final_table, load_runs, write_
 from simplearm_gym.rl.train import read_curve, run_dir, train_run  # noqa: E402
 
 
-def test_ppo_trains_over_subprocess_envs_checkpoints_and_resumes(tmp_path):
+def test_ppo_trains_over_subprocess_envs_checkpoints_and_resumes(tmp_path, monkeypatch):
+    from simplearm_gym.rl import train
+
     logs = []
-    # 200 steps: rounded up to whole rollouts of 64 steps x 2 envs
-    s = train_run("SwingXtimes", "ppo", 0, steps=200, out=tmp_path, envs=2, eval_episodes=2, log=logs.append)
     folder = run_dir(tmp_path, "SwingXtimes", "ppo", 0)
+    # a run stopped after its first rollout of 64 steps x 2 envs: its checkpoint is left behind
+    with monkeypatch.context() as m:
+        m.setattr(train.shutil, "rmtree", lambda *a, **k: None)
+        first = train_run("SwingXtimes", "ppo", 0, steps=100, out=tmp_path, envs=2, eval_episodes=1)
+    assert first["trained_steps"] == 128  # 100 rounded up to a whole rollout
+    assert [p.name for p in (folder / "checkpoints").iterdir()] == ["rl_model_128_steps.zip"]
+    curve = read_curve(folder / "curve.csv")
+    for name in ("summary.json", "model.zip"):
+        (folder / name).unlink()
+    with (folder / "curve.csv").open("a", newline="") as f:
+        csv.writer(f).writerow([999, 1])  # an episode logged after the checkpoint, lost with the stop
+    # the full run resumes at 128 steps and trains the second rollout only
+    s = train_run("SwingXtimes", "ppo", 0, steps=256, out=tmp_path, envs=2, eval_episodes=2, log=logs.append)
+    assert any("resuming from rl_model_128_steps.zip" in line for line in logs)
     assert s["steps"] == s["trained_steps"] == 256 and s["algorithm"] == "PPO" and s["steps_per_second"] > 0
     assert s["eval_episodes"] == 2 and s["eval_successes"] == sum(s["eval_outcomes"]) and len(s["eval_outcomes"]) == 2
-    curve = read_curve(folder / "curve.csv")
-    steps = [t for t, _ in curve]
-    assert curve and steps == sorted(steps) and 0 < steps[-1] <= 256 and {x for _, x in curve} <= {0, 1}
-    assert sorted(p.name for p in (folder / "checkpoints").iterdir()) == [
-        "rl_model_128_steps.zip", "rl_model_256_steps.zip"]  # between the two rollouts, and at the end
+    resumed = read_curve(folder / "curve.csv")
+    steps = [t for t, _ in resumed]
+    assert steps == sorted(steps) and 128 < steps[-1] <= 256 and {x for _, x in resumed} <= {0, 1}
+    assert [r for r in resumed if r[0] <= 128] == [r for r in curve if r[0] <= 128]
+    assert not (folder / "checkpoints").exists() and (folder / "model.zip").exists()  # finished: the policy stays
     assert len(list((folder / "monitor").glob("*.monitor.csv"))) == 2 and any((folder / "tb").rglob("events.*"))
     # finished: a rerun returns the summary and trains nothing
     assert train_run("SwingXtimes", "ppo", 0, steps=256, out=tmp_path, envs=2, eval_episodes=2) == s
-    # interrupted after the checkpoint at 128 steps: resumes there, and the curve keeps only what came before
-    for name in ("summary.json", "model.zip", "checkpoints/rl_model_256_steps.zip"):
-        (folder / name).unlink()
-    with (folder / "curve.csv").open("a", newline="") as f:
-        csv.writer(f).writerow([999, 1])  # an episode logged after the checkpoint, lost with the crash
-    again = train_run("SwingXtimes", "ppo", 0, steps=256, out=tmp_path, envs=2, eval_episodes=2, log=logs.append)
-    assert any("resuming from rl_model_128_steps.zip" in line for line in logs)
-    resumed = read_curve(folder / "curve.csv")
-    assert max(t for t, _ in resumed) <= 256 and [r for r in resumed if r[0] <= 128] == [r for r in curve if r[0] <= 128]
-    assert again["trained_steps"] == 256 and (folder / "checkpoints/rl_model_256_steps.zip").exists()
 
 
 def test_recurrent_and_stacked_agents_act_and_references_learn_nothing(tmp_path):
@@ -80,7 +84,8 @@ def test_unknown_agent_and_bad_budgets_are_refused():
         main(["train", "--agents", "dqn", "--out", "unused"])
     with pytest.raises(SystemExit, match="must be positive integers"):
         main(["train", "--steps", "0", "--out", "unused"])
-    assert set(RL_AGENTS) == {"ppo", "ppo-stack4", "ppo-stack16", "recurrent", "ppo-memory", "nomem", "oracle"}
+    assert set(RL_AGENTS) == {"ppo", "ppo-stack4", "ppo-stack16", "recurrent", "ppo-memory", "nomem", "memory",
+                              "oracle"}
 
 
 def _fake_run(root, task, agent, seed, outcomes, curve, steps=100):

@@ -13,7 +13,9 @@ of the subgoals offered now) and differs only in what it observes and how it rem
 ============== ============================================================================
 
 The references are executed directly, without learning: ``nomem`` always takes the memoryless
-composer's proposal (option 0 of the plain offer), ``oracle`` the privileged composer's.
+composer's proposal (option 0 of the plain offer), ``memory`` MemoryWrapper's subgoal (option 0
+under the memory: what ``ppo-memory`` would reach by always choosing it), ``oracle`` the
+privileged composer's.
 """
 from __future__ import annotations
 
@@ -25,7 +27,7 @@ import numpy as np
 from ..envs.splits import SPLIT_SIZES
 
 LEARNED = ("ppo", "ppo-stack4", "ppo-stack16", "recurrent", "ppo-memory")
-REFERENCES = ("nomem", "oracle")
+REFERENCES = ("nomem", "memory", "oracle")
 RL_AGENTS = LEARNED + REFERENCES
 
 
@@ -55,6 +57,7 @@ def rl_agent(name: str) -> RLAgent:
         "recurrent": RLAgent("recurrent", "RecurrentPPO"),
         "ppo-memory": RLAgent("ppo-memory", "PPO", memory=True),
         "nomem": RLAgent("nomem", None),
+        "memory": RLAgent("memory", None, memory=True),
         "oracle": RLAgent("oracle", None, composer="oracle"),
     }
     if name not in table:

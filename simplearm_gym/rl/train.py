@@ -4,11 +4,12 @@ A run lives in ``OUT/TASK/AGENT/seedS/``:
 
 - ``curve.csv``: one row per training episode (environment steps so far, success), appended as
   episodes end;
-- ``checkpoints/``: SB3 models saved between rollouts (four per run, and the last); an interrupted
-  run resumes from the latest;
+- ``checkpoints/``: the latest SB3 model saved between rollouts (four times a run); an interrupted
+  run resumes from it, and a finished one removes it;
 - ``tb/``: SB3's TensorBoard logs (when tensorboard is installed);
 - ``monitor/``: SB3 ``Monitor`` files, one per environment process;
-- ``model.zip`` and ``summary.json``, written last: a run with a summary is finished and is skipped.
+- ``model.zip`` (the trained policy: ``PPO.load`` / ``RecurrentPPO.load``) and ``summary.json``,
+  written last: a run with a summary is finished and is skipped.
 
 References (``nomem``, ``oracle``) learn nothing: their run is the test-split measurement alone.
 """
@@ -19,6 +20,7 @@ import json
 import os
 import platform
 import re
+import shutil
 import time
 from pathlib import Path
 
@@ -64,17 +66,24 @@ def _rollout_checkpoint_callback(folder: Path, every_rollouts: int):
             folder.mkdir(parents=True, exist_ok=True)
             self._start, self._rollouts = self.num_timesteps, 0
 
+        def _save(self) -> None:
+            path = folder / f"rl_model_{self.num_timesteps}_steps.zip"
+            self.model.save(path)
+            for old in folder.glob("rl_model_*_steps.zip"):  # resuming needs only the latest
+                if old != path:
+                    old.unlink()
+
         def _on_rollout_start(self) -> None:
             if self.num_timesteps > self._start:
                 self._rollouts += 1
                 if self._rollouts % every_rollouts == 0:
-                    self.model.save(folder / f"rl_model_{self.num_timesteps}_steps.zip")
+                    self._save()
 
         def _on_step(self) -> bool:
             return True
 
         def _on_training_end(self) -> None:
-            self.model.save(folder / f"rl_model_{self.num_timesteps}_steps.zip")
+            self._save()
 
     return RolloutCheckpoint()
 
@@ -181,6 +190,7 @@ def train_run(task: str, agent_name: str, seed: int, *, steps: int, out: str | o
     summary.update(eval_successes=int(sum(outcomes)), eval_success_rate=float(np.mean(outcomes)),
                    eval_outcomes=outcomes, eval_seconds=round(time.time() - t0, 1))
     (folder / "summary.json").write_text(json.dumps(summary, indent=1))
+    shutil.rmtree(folder / "checkpoints", ignore_errors=True)  # finished: model.zip is the policy
     log(f"{task} {agent.name} seed {seed}: test success {sum(outcomes)}/{len(outcomes)}"
         + (f", {summary['steps_per_second']} steps/s" if agent.learns else ""))
     return summary
