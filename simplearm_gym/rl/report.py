@@ -64,7 +64,8 @@ def throughput_table(runs: list[dict]) -> str:
             by[r["agent"]].append(r)
     if not by:
         return "(no training runs)"
-    lines = ["| agent | algorithm | steps/s (mean over runs) | min–max | runs | envs | machine (cpus) |",
+    lines = ["| agent | algorithm | steps/s (mean over runs, while they shared the machine) | min–max | runs | envs | "
+             "machine (cpus) |",
              "|---|---|---|---|---|---|---|"]
     for a in _order(by):
         rs = by[a]
@@ -141,8 +142,8 @@ def write_report(results: str | Path, out: str | Path | None = None) -> Path:
         "",
         f"{len(runs)} runs from `{results}`. Training budget: {', '.join(map(str, budgets)) or '–'} environment steps "
         f"(subgoal decisions) per run; each run is then measured on the first {', '.join(map(str, eval_eps))} "
-        "test-split episodes with its deterministic policy. References (nomem, oracle) are the composers "
-        "executed directly on the same episodes.",
+        "test-split episodes with its deterministic policy. The references are executed directly on the same "
+        "episodes: nomem (the memoryless composer's proposal), memory (MemoryWrapper's subgoal), oracle.",
         "",
         "## Final success on the test split (%)",
         "",
