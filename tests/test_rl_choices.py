@@ -45,3 +45,25 @@ def test_choice_wrapper_spaces_pass_sb3_check_env():
         env.step(9)
     obs, reward, *_ = env.step(np.int64(7))  # not offered: option 0 runs
     assert reward == 0.0
+
+
+def test_a_small_image_of_the_current_view_is_observed_on_request():
+    pytest.importorskip("stable_baselines3", reason="stable-baselines3 is not installed: pip install -e .[rl]")
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.env_checker import check_env
+
+    from simplearm_gym.rl.agents import make_rl_env
+    from simplearm_gym.rl.wrappers import SubgoalChoiceWrapper
+
+    env = make_rl_env("SwingXtimes", "ppo", image_size=48)
+    check_env(env, warn=True)
+    obs, _ = env.reset(options={"episode": 0})
+    assert obs["image"].shape == (48, 48, 3) and obs["image"].dtype == np.uint8 and obs["image"].std() > 0
+    model = PPO("MultiInputPolicy", env, n_steps=16, batch_size=16)  # the image gets SB3's CNN
+    assert "image" in model.policy.features_extractor.extractors
+    assert 0 <= int(model.predict(obs, deterministic=True)[0]) < 8
+    env.close()
+    with pytest.raises(ValueError, match="image_size=20 not accepted; accepted: None .* 36..256"):
+        SubgoalChoiceWrapper(gym.make("SimpleARM/SwingXtimes-v0", frame_interval=0), image_size=20)
+    with pytest.raises(ValueError, match="not accepted for ppo-stack4: stacked images are not offered"):
+        make_rl_env("SwingXtimes", "ppo-stack4", image_size=48)

@@ -39,8 +39,10 @@ def test_ppo_trains_over_subprocess_envs_checkpoints_and_resumes(tmp_path, monke
     assert [r for r in resumed if r[0] <= 128] == [r for r in curve if r[0] <= 128]
     assert not (folder / "checkpoints").exists() and (folder / "model.zip").exists()  # finished: the policy stays
     assert len(list((folder / "monitor").glob("*.monitor.csv"))) == 2 and any((folder / "tb").rglob("events.*"))
-    # finished: a rerun returns the summary and trains nothing
+    # finished: a rerun returns the summary and trains nothing; one with another budget is refused
     assert train_run("SwingXtimes", "ppo", 0, steps=256, out=tmp_path, envs=2, eval_episodes=2) == s
+    with pytest.raises(ValueError, match=r"made with steps=256; this one asks steps=512: give another output"):
+        train_run("SwingXtimes", "ppo", 0, steps=512, out=tmp_path, envs=2, eval_episodes=2)
 
 
 def test_recurrent_and_stacked_agents_act_and_references_learn_nothing(tmp_path):
@@ -84,6 +86,10 @@ def test_unknown_agent_and_bad_budgets_are_refused():
         main(["train", "--agents", "dqn", "--out", "unused"])
     with pytest.raises(SystemExit, match="must be positive integers"):
         main(["train", "--steps", "0", "--out", "unused"])
+    with pytest.raises(SystemExit, match="--image-size 8 not accepted; accepted: 36..256"):
+        main(["train", "--image-size", "8", "--out", "unused"])
+    with pytest.raises(SystemExit, match="not offered for ppo-stack4, ppo-stack16"):
+        main(["train", "--image-size", "64", "--out", "unused"])
     assert set(RL_AGENTS) == {"ppo", "ppo-stack4", "ppo-stack16", "recurrent", "ppo-memory", "nomem", "memory",
                               "oracle"}
 

@@ -49,8 +49,14 @@ def train_main(args) -> int:
         raise SystemExit(f"simplearm rl train: {e}")
     if args.steps < 1 or args.envs < 1 or args.jobs < 1 or args.eval_episodes < 1:
         raise SystemExit("simplearm rl train: --steps, --envs, --jobs and --eval-episodes must be positive integers")
+    if args.image_size is not None and not 36 <= args.image_size <= 256:
+        raise SystemExit(f"simplearm rl train: --image-size {args.image_size} not accepted; accepted: 36..256")
+    stacked = [a for a in agents if a.startswith("ppo-stack")]
+    if args.image_size is not None and stacked:
+        raise SystemExit(f"simplearm rl train: --image-size is not offered for {', '.join(stacked)} (stacked images); "
+                         "leave them out or drop --image-size")
     kw = {"steps": args.steps, "out": args.out, "envs": args.envs, "eval_episodes": args.eval_episodes,
-          "executor": args.executor}
+          "executor": args.executor, "image_size": args.image_size}
     jobs = [(t, a, s, kw) for s in args.seeds for t in tasks for a in agents]  # every agent on a seed before the next seed
     print(f"{len(tasks)} tasks x {len(agents)} agents x {len(args.seeds)} seeds = {len(jobs)} runs of {args.steps} "
           f"environment steps ({args.envs} envs each, {args.jobs} at a time) -> {args.out}")
@@ -97,6 +103,8 @@ def main(argv=None) -> int:
     t.add_argument("--jobs", type=int, default=1, help="runs at a time")
     t.add_argument("--eval-episodes", type=int, default=10, help="test-split episodes measured after training")
     t.add_argument("--executor", default="fast", choices=["fast", "motion_planning"])
+    t.add_argument("--image-size", type=int, default=None,
+                   help="also observe the current view as an S x S image (SB3's CNN; 36..256; not with ppo-stackK)")
     t.add_argument("--out", default="results/rl", help="folder of the runs")
     r = sub.add_parser("report", help="learning curves and tables from a folder of runs")
     r.add_argument("results", help="folder of the runs (simplearm rl train --out)")

@@ -133,10 +133,10 @@ def _latest_checkpoint(folder: Path) -> tuple[Path | None, int]:
 
 
 def evaluate(task: str, agent: RLAgent, model=None, *, episodes: int = 20, split: str = "test",
-             executor: str = "fast", seed: int = 0) -> list[int]:
+             executor: str = "fast", seed: int = 0, image_size: int | None = None) -> list[int]:
     """Success (0/1) of each of the split's first ``episodes`` episodes: the model's deterministic
     choice, or option 0 (the composer's subgoal) for a reference."""
-    env = make_rl_env(task, agent, split=split, executor=executor, composer_seed=seed)
+    env = make_rl_env(task, agent, split=split, executor=executor, composer_seed=seed, image_size=image_size)
     outcomes = []
     try:
         for k in range(episodes):
@@ -159,15 +159,24 @@ def evaluate(task: str, agent: RLAgent, model=None, *, episodes: int = 20, split
 
 
 def train_run(task: str, agent_name: str, seed: int, *, steps: int, out: str | os.PathLike, envs: int = 2,
-              eval_episodes: int = 20, executor: str = "fast", log=print) -> dict:
+              eval_episodes: int = 20, executor: str = "fast", image_size: int | None = None, log=print) -> dict:
     """Train (or, for a reference, only measure) and write the run's folder; returns its summary.
-    A finished run is not redone; an interrupted one resumes from its latest checkpoint."""
+    A finished run is not redone (one made with another budget or observation is an error: give
+    another ``out``); an interrupted one resumes from its latest checkpoint."""
     agent = rl_agent(agent_name)
     rollout = HYPERPARAMETERS["n_steps"] * envs
     steps = -(-int(steps) // rollout) * rollout  # SB3 trains whole rollouts: the budget is rounded up to one
     folder = run_dir(out, task, agent.name, seed)
     done = load_summary(folder)
     if done is not None:
+        asked = {"steps": steps if agent.learns else 0, "executor": executor, "eval_episodes": eval_episodes,
+                 "image_size": image_size}
+        differs = {k: (done.get(k), v) for k, v in asked.items() if done.get(k) != v}
+        if differs:
+            raise ValueError(f"{folder} holds a finished run made with "
+                             + ", ".join(f"{k}={was!r}" for k, (was, _) in differs.items()) + "; this one asks "
+                             + ", ".join(f"{k}={now!r}" for k, (_, now) in differs.items())
+                             + ": give another output folder, or the same settings to reuse it")
         return done
     folder.mkdir(parents=True, exist_ok=True)
     import torch
@@ -175,18 +184,19 @@ def train_run(task: str, agent_name: str, seed: int, *, steps: int, out: str | o
     torch.set_num_threads(1)  # SB3 on small networks: one thread is ~10x faster than two here
     summary = {"task": task, "agent": agent.name, "seed": seed, "steps": steps if agent.learns else 0,
                "envs": envs, "executor": executor, "eval_split": "test", "eval_episodes": eval_episodes,
-               "machine": platform.node(), "cpus": os.cpu_count()}
+               "image_size": image_size, "machine": platform.node(), "cpus": os.cpu_count()}
     model = None
     if agent.learns:
         model, seconds, trained = _learn(task, agent, seed, steps=steps, envs=envs, executor=executor,
-                                         folder=folder, log=log)
+                                         image_size=image_size, folder=folder, log=log)
         # throughput of the last (uninterrupted) stretch of training, environment time included
         summary.update(trained_steps=int(model.num_timesteps), train_seconds=round(seconds, 1),
                        steps_per_second=round(trained / max(seconds, 1e-9), 2),
                        algorithm=agent.algorithm, policy=agent.policy, hyperparameters=HYPERPARAMETERS,
                        net_arch=NET_ARCH)
     t0 = time.time()
-    outcomes = evaluate(task, agent, model, episodes=eval_episodes, executor=executor, seed=seed)
+    outcomes = evaluate(task, agent, model, episodes=eval_episodes, executor=executor, seed=seed,
+                        image_size=image_size)
     summary.update(eval_successes=int(sum(outcomes)), eval_success_rate=float(np.mean(outcomes)),
                    eval_outcomes=outcomes, eval_seconds=round(time.time() - t0, 1))
     (folder / "summary.json").write_text(json.dumps(summary, indent=1))
@@ -196,14 +206,15 @@ def train_run(task: str, agent_name: str, seed: int, *, steps: int, out: str | o
     return summary
 
 
-def _learn(task: str, agent: RLAgent, seed: int, *, steps: int, envs: int, executor: str, folder: Path, log):
+def _learn(task: str, agent: RLAgent, seed: int, *, steps: int, envs: int, executor: str,
+           image_size: int | None, folder: Path, log):
     from stable_baselines3.common.callbacks import CallbackList
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
     vec = make_vec_env(make_rl_env, n_envs=envs, seed=seed,
                        env_kwargs={"task": task, "agent": agent.name, "split": "train", "executor": executor,
-                                   "composer_seed": seed},
+                                   "composer_seed": seed, "image_size": image_size},
                        monitor_dir=str(folder / "monitor"), monitor_kwargs={"info_keywords": ("is_success",)},
                        vec_env_cls=SubprocVecEnv if envs > 1 else DummyVecEnv)
     algo = _algorithm(agent)

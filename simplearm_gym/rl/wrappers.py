@@ -29,7 +29,9 @@ class SubgoalChoiceWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
     - ``view``: the objects visible now (kind, colour, pixel), at most ``max_objects``;
     - ``proprio``: the end-effector pose and the gripper opening;
     - ``progress``: decisions and control steps used, as fractions of the budget;
-    - ``memory``: MemoryWrapper's state vector, when it is wrapped with ``memory_vector=True``.
+    - ``memory``: MemoryWrapper's state vector, when it is wrapped with ``memory_vector=True``;
+    - ``image``: with ``image_size=S``, the current front view scaled to ``S x S`` (``uint8``, channels
+      last: SB3's ``MultiInputPolicy`` gives it its CNN, which needs ``S >= 36``).
 
     The reward is 1 when the episode ends in success and 0 otherwise; ``info["is_success"]`` says
     the same at the episode's end (what SB3's ``Monitor`` and success-rate logging read).  The info
@@ -46,13 +48,18 @@ class SubgoalChoiceWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
         (8, True)
     """
 
-    def __init__(self, env: gym.Env, *, max_options: int = 8, max_objects: int = 12, full_info: bool = False):
+    def __init__(self, env: gym.Env, *, max_options: int = 8, max_objects: int = 12, full_info: bool = False,
+                 image_size: int | None = None):
         gym.utils.RecordConstructorArgs.__init__(self, max_options=max_options, max_objects=max_objects,
-                                                 full_info=full_info)
+                                                 full_info=full_info, image_size=image_size)
         self.full_info = bool(full_info)
         super().__init__(env)
         if max_options < 2:
             raise ValueError(f"max_options={max_options!r} not accepted; accepted: an int >= 2")
+        if image_size is not None and not (isinstance(image_size, (int, np.integer)) and 36 <= image_size <= 256):
+            raise ValueError(f"image_size={image_size!r} not accepted; accepted: None (no image) or an int in "
+                             "36..256 (SB3's CNN needs at least 36 pixels a side)")
+        self.image_size = None if image_size is None else int(image_size)
         self.max_options, self.max_objects = int(max_options), int(max_objects)
         base = env.unwrapped
         if not hasattr(base, "task_cls") or base.control != "subgoal":
@@ -67,6 +74,8 @@ class SubgoalChoiceWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
         }
         if "memory" in inner:
             obs_spaces["memory"] = inner["memory"]
+        if self.image_size:
+            obs_spaces["image"] = spaces.Box(0, 255, (self.image_size, self.image_size, 3), np.uint8)
         self.observation_space = spaces.Dict(obs_spaces)
         self.action_space = spaces.Discrete(self.max_options)
         self.options: list = []
@@ -105,6 +114,11 @@ class SubgoalChoiceWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
                "view": objs, "proprio": np.clip(proprio, -10, 10), "progress": progress}
         if "memory" in self.observation_space.spaces:
             out["memory"] = np.asarray(obs["memory"], np.float32)
+        if self.image_size:
+            import cv2
+
+            out["image"] = cv2.resize(np.asarray(obs["front_rgb"], np.uint8), (self.image_size, self.image_size),
+                                      interpolation=cv2.INTER_AREA)
         return out
 
     def _lean(self, info: dict) -> dict:
