@@ -260,6 +260,12 @@ def test_report_tables_and_figures(tmp_path):
                     for t in ("SwingXtimes", "PatternLock")]) for s in (7, 11, 23)]
     mean, sd = mean_std(mem)
     assert f"| memory | {100 * mem[0]:.1f} | {100 * mem[1]:.1f} | {100 * mem[2]:.1f} | {100 * mean:.1f} ± {100 * sd:.1f} |" in per_seed
+    # a seed that holds fewer of an agent's tasks is marked and left out of its mean and sd
+    partial = [r for r in rows if not (r["agent"] == "memory" and r["seed"] == 23 and r["task"] == "SwingXtimes")]
+    lone = np.mean([r["success"] for r in rows if r["agent"] == "memory" and r["seed"] == 23 and r["task"] == "PatternLock"])
+    mean, sd = mean_std(mem[:2])
+    assert (f"| memory | {100 * mem[0]:.1f} | {100 * mem[1]:.1f} | {100 * lone:.1f} (1/2 tasks) | "
+            f"{100 * mean:.1f} ± {100 * sd:.1f} |") in report.seed_table(partial, ["memory"])
 
 
 def test_cli_errors_name_what_is_accepted(tmp_path):

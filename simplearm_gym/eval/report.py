@@ -126,18 +126,25 @@ def main_table(rows, agents) -> str:
 
 
 def seed_table(rows, agents) -> str:
+    """Each agent's mean task success per seed, and mean ± sd over the seeds that hold all of its
+    tasks; a seed holding fewer is shown with how many and left out of the mean (not like for like)."""
     seeds = sorted({r["seed"] for r in rows})
     cells = _by(rows, "agent", "seed", "task")
     lines = ["| agent | " + " | ".join(f"seed {s}" for s in seeds) + " | mean ± sd |",
              "|---|" + "---|" * (len(seeds) + 1)]
     for a in agents:
-        per_seed = []
+        tasks = {s: {t for (aa, ss, t) in cells if aa == a and ss == s} for s in seeds}
+        n_all = len(set().union(*tasks.values()))
+        per_seed, shown = [], []
         for s in seeds:
-            rates = [_rate(rs) for (aa, ss, _), rs in cells.items() if aa == a and ss == s]
-            per_seed.append(float(np.mean(rates)) if rates else float("nan"))
+            rates = [_rate(cells[(a, s, t)]) for t in sorted(tasks[s])]
+            x = float(np.mean(rates)) if rates else float("nan")
+            full = len(tasks[s]) == n_all
+            per_seed.append(x if full else float("nan"))
+            shown.append(_pct(x) + ("" if full or not rates else f" ({len(tasks[s])}/{n_all} tasks)"))
         have = [x for x in per_seed if x == x]
         m, sd = mean_std(have) if have else (float("nan"), float("nan"))
-        lines.append(f"| {a} | " + " | ".join(_pct(x) for x in per_seed) + f" | {_pct(m)} ± {_pct(sd)} |")
+        lines.append(f"| {a} | " + " | ".join(shown) + f" | {_pct(m)} ± {_pct(sd)} |")
     return "\n".join(lines)
 
 
@@ -365,7 +372,8 @@ def write_report(paths, out_dir, *, command: str = "") -> Path:
              "means of the task rates.", "", *([" ".join(coverage), ""] if coverage else []),
              main_table(rows, agents), "",
              "## Per seed", "", "Each agent's average task success for each policy seed; mean and sample "
-             "standard deviation over seeds.", "", seed_table(rows, agents), "",
+             "standard deviation over the seeds that hold all of the agent's tasks (a seed marked k/N tasks "
+             "holds fewer and is left out of it).", "", seed_table(rows, agents), "",
              "## Episode-matched comparison", "",
              f"Episodes run by both `{OURS}` and the baseline (same task, seed and episode).", "",
              matched_table(rows, agents), "",

@@ -181,7 +181,7 @@ def train_run(task: str, agent_name: str, seed: int, *, steps: int, out: str | o
     folder.mkdir(parents=True, exist_ok=True)
     import torch
 
-    torch.set_num_threads(1)  # SB3 on small networks: one thread is ~10x faster than two here
+    torch.set_num_threads(1)  # SB3 on small networks: one thread was ~10x faster than two here (another ManiSkill task)
     summary = {"task": task, "agent": agent.name, "seed": seed, "steps": steps if agent.learns else 0,
                "envs": envs, "executor": executor, "eval_split": "test", "eval_episodes": eval_episodes,
                "image_size": image_size, "machine": platform.node(), "cpus": os.cpu_count()}
