@@ -49,9 +49,12 @@ def train_main(args) -> int:
         raise SystemExit(f"simplearm rl train: {e}")
     if args.steps < 1 or args.envs < 1 or args.jobs < 1 or args.eval_episodes < 1:
         raise SystemExit("simplearm rl train: --steps, --envs, --jobs and --eval-episodes must be positive integers")
-    if args.image_size is not None and not 36 <= args.image_size <= 256:
-        raise SystemExit(f"simplearm rl train: --image-size {args.image_size} not accepted; accepted: 36..256")
-    stacked = [a for a in agents if a.startswith("ppo-stack")]
+    from .wrappers import IMAGE_SIZES
+
+    if args.image_size is not None and args.image_size not in IMAGE_SIZES:
+        raise SystemExit(f"simplearm rl train: --image-size {args.image_size} not accepted; "
+                         f"accepted: {IMAGE_SIZES.start}..{IMAGE_SIZES.stop - 1}")
+    stacked = [a for a in agents if rl_agent(a).stack]
     if args.image_size is not None and stacked:
         raise SystemExit(f"simplearm rl train: --image-size is not offered for {', '.join(stacked)} (stacked images); "
                          "leave them out or drop --image-size")

@@ -1,6 +1,7 @@
 """The RL view of a SimpleARM environment: discrete subgoal choices and a compact vector observation."""
 from __future__ import annotations
 
+import cv2
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
@@ -11,6 +12,7 @@ from .choices import action_key, composer_options, option_order
 KINDS = ("cube", "container", "button", "target", "peg", "box", "board", "obstacle")
 COLORS = ("red", "green", "blue")
 IMAGE_SIZE = 256.0
+IMAGE_SIZES = range(36, 257)  # the optional image's side: SB3's CNN needs 36 pixels, the camera gives 256
 OPTION_FEATURES = len(VERBS) + 4  # verb one-hot, y, x, has point, offered
 OBJECT_FEATURES = len(KINDS) + len(COLORS) + 3  # kind one-hot, colour one-hot, y, x, seen
 
@@ -56,7 +58,7 @@ class SubgoalChoiceWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
         super().__init__(env)
         if max_options < 2:
             raise ValueError(f"max_options={max_options!r} not accepted; accepted: an int >= 2")
-        if image_size is not None and not (isinstance(image_size, (int, np.integer)) and 36 <= image_size <= 256):
+        if image_size is not None and not (isinstance(image_size, (int, np.integer)) and image_size in IMAGE_SIZES):
             raise ValueError(f"image_size={image_size!r} not accepted; accepted: None (no image) or an int in "
                              "36..256 (SB3's CNN needs at least 36 pixels a side)")
         self.image_size = None if image_size is None else int(image_size)
@@ -115,8 +117,6 @@ class SubgoalChoiceWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
         if "memory" in self.observation_space.spaces:
             out["memory"] = np.asarray(obs["memory"], np.float32)
         if self.image_size:
-            import cv2
-
             out["image"] = cv2.resize(np.asarray(obs["front_rgb"], np.uint8), (self.image_size, self.image_size),
                                       interpolation=cv2.INTER_AREA)
         return out
