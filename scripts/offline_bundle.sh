@@ -1,0 +1,60 @@
+#!/usr/bin/env bash
+# Run simplearm-gym on a machine without network access (a GPU node of a cluster, say) that already
+# has Python and PyTorch: build here a site-packages folder of every other dependency for its Python,
+# carry it over in pieces, unpack it there.
+#
+#   bash scripts/offline_bundle.sh build [PYVER] [PIECE_BYTES]   # here: .bundle/site.partNN (default cp312, 44 MB pieces)
+#   bash scripts/offline_bundle.sh unpack [DIR] [FROM]          # there, in the repository: FROM's pieces (default
+#                                                               .bundle) into DIR (default /tmp/site)
+#   export PYTHONPATH=/tmp/site:$PWD                             # there; then python -m simplearm_gym.eval ...
+#
+# The versions are the ones setup.cfg pins (numpy < 2 for mplib 0.1.1, opencv < 4.12 for numpy 1).
+# ManiSkill's wheel is trimmed to what the Panda tasks load (no other robots, no environment maps,
+# no ReplicaCAD sky), which takes it from 100 MB to 15 MB; the Panda's wrist-camera mesh stays: the
+# robot that the cameras see carries it. PyTorch is not included: the target's own build is used.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+OUT=.bundle
+
+PACKAGES=(sapien==3.0.3 mani_skill==3.0.1 gymnasium==1.4.0 farama-notifications toppra transforms3d trimesh==5.2.5
+  dacite tyro docstring_parser typeguard GitPython gitdb smmap pytorch-kinematics arm_pytorch_utilities pytorch-seed
+  defusedxml numpy==1.26.4 scipy==1.17.1 mplib==0.1.1 opencv-python-headless==4.11.0.86
+  stable-baselines3==2.9.2 sb3_contrib==2.9.2
+  # mani_skill imports IPython for its notebook helpers
+  ipython==8.31.0 traitlets jedi parso decorator matplotlib-inline pexpect ptyprocess prompt_toolkit wcwidth
+  stack_data executing asttokens pure_eval)
+
+build() {
+  local pyver=${1:-312} piece=${2:-44000000} work; work=$(mktemp -d)
+  local platforms=(--platform any)
+  for p in manylinux_2_35 manylinux_2_31 manylinux_2_28 manylinux_2_27 manylinux_2_24 manylinux_2_17 manylinux2014 manylinux1; do
+    platforms+=(--platform "${p}_x86_64"); done
+  python3 -m pip download -q --no-deps --only-binary=:all: --python-version "$pyver" --implementation cp \
+    "${platforms[@]}" -d "$work/wheels" "${PACKAGES[@]}"
+  # trim ManiSkill's assets
+  (cd "$work" && mkdir ms && cd ms && unzip -q ../wheels/mani_skill-*.whl && rm ../wheels/mani_skill-*.whl &&
+    for r in mani_skill/assets/robots/*; do [ "$(basename "$r")" = panda ] || rm -rf "$r"; done &&
+    rm -rf mani_skill/assets/robots/panda/sciurus17_description mani_skill/assets/environment_maps \
+      mani_skill/utils/scene_builder/replicacad/*.hdr &&
+    find mani_skill/assets/robots/panda/realsense2_description -type f ! -name d415.stl -delete &&
+    zip -qr ../wheels/mani_skill-3.0.1-py3-none-any.whl .)
+  python3 -m pip install -q --no-deps --no-index --no-compile --target "$work/site" --python-version "$pyver" \
+    --implementation cp "${platforms[@]}" --only-binary=:all: "$work"/wheels/*.whl
+  find "$work/site" -depth -type d \( -name tests -path '*/numpy/*' -o -name tests -path '*/scipy/*' \) -exec rm -rf {} +
+  mkdir -p "$OUT" && rm -f "$OUT"/site.part*
+  tar -C "$work/site" -cf - . | xz -T0 -6 | split -b "$piece" -d - "$OUT/site.part"
+  rm -rf "$work"
+  ls -l "$OUT"
+}
+
+unpack() {
+  local dir=${1:-/tmp/site} from=${2:-$OUT}
+  mkdir -p "$dir" && cat "$from"/site.part* | xz -d | tar -x -C "$dir"
+  echo "unpacked into $dir: export PYTHONPATH=$dir:$PWD"
+}
+
+case "${1:-}" in
+  build) shift; build "$@" ;;
+  unpack) shift; unpack "$@" ;;
+  *) sed -n '2,14p' "$0"; exit 2 ;;
+esac
