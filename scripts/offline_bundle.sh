@@ -3,12 +3,12 @@
 # has Python and PyTorch: build here a site-packages folder of every other dependency for its Python,
 # carry it over in pieces, unpack it there.
 #
-#   bash scripts/offline_bundle.sh build [PYVER] [PIECE_BYTES]   # here: .bundle/site.partNN (default cp312, 44 MB pieces)
+#   bash scripts/offline_bundle.sh build [PYVER] [PIECE_BYTES]   # here: .bundle/site.partNN (default Python 3.12, 44 MB pieces)
 #   bash scripts/offline_bundle.sh unpack [DIR] [FROM]          # there, in the repository: FROM's pieces (default
 #                                                               .bundle) into DIR (default /tmp/site)
 #   export PYTHONPATH=/tmp/site:$PWD                             # there; then python -m simplearm_gym.eval ...
 #
-# The versions are the ones setup.cfg pins (numpy < 2 for mplib 0.1.1, opencv < 4.12 for numpy 1).
+# The versions are the ones tested here, inside setup.cfg's ranges (numpy < 2 for mplib 0.1.1, opencv < 4.12).
 # ManiSkill's wheel is trimmed to what the Panda tasks load (no other robots, no environment maps,
 # no ReplicaCAD sky), which takes it from 100 MB to 15 MB; the Panda's wrist-camera mesh stays: the
 # robot that the cameras see carries it. PyTorch is not included: the target's own build is used.
