@@ -8,10 +8,11 @@ import simplearm_gym  # noqa: F401
 os.environ.setdefault("MPLBACKEND", "Agg")
 TASKS = tuple(simplearm_gym.IMPLEMENTED_TASKS)
 #: tasks whose per-task contract tests (check_env, same-seed frames, composer purity, the oracle's
-#: first episodes) run in the default tier; the others, whose demonstrations make each reset slow
-#: on two cores, with ``-m slow`` (their memory test stays in the default tier)
-DEFAULT_TIER_TASKS = ("BinFill", "PickXtimes", "SwingXtimes", "StopCube", "VideoUnmask", "VideoUnmaskSwap",
-                      "ButtonUnmask", "ButtonUnmaskSwap", "PatternLock", "PickHighlight", "MoveCube")
+#: first episodes) run in the default tier: one per suite, each with a different kind of state
+#: (counter, binding through swaps, marks, route).  The other twelve, each reset of which renders a
+#: demonstration or a long scene on two cores, run with ``-m slow``; so does every task in CI's
+#: slow tier.  Every task keeps a memory test in the default tier or the slow one (test_memory.py).
+DEFAULT_TIER_TASKS = ("SwingXtimes", "ButtonUnmaskSwap", "PickHighlight", "PatternLock")
 
 
 def tiered(tasks=TASKS):

@@ -2,6 +2,8 @@
 import importlib.util
 from pathlib import Path
 
+import pytest
+
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 
 
@@ -45,9 +47,8 @@ def test_demo_runs_one_episode_three_ways(tmp_path, capsys):
     assert len(list(tmp_path.glob("*.mp4"))) == 3 and len(list(tmp_path.glob("*_trace.jsonl"))) == 1
 
 
+@pytest.mark.slow  # trains twice (about 3 minutes on 2 cores); the RL smoke test in the default tier trains once
 def test_rl_example_trains_ppo_with_and_without_memory(tmp_path, capsys):
-    import pytest
-
     pytest.importorskip("stable_baselines3", reason="stable-baselines3 is not installed: pip install -e .[rl]")
     rates = load("rl_ppo_with_and_without_memory").main(
         ["--task", "SwingXtimes", "--steps", "64", "--envs", "1", "--eval-episodes", "1", "--out", str(tmp_path)])

@@ -58,12 +58,18 @@ def run(env, **reset):
     return info, records
 
 
-@pytest.mark.parametrize("task,episode", [("ButtonUnmaskSwap", 3), ("SwingXtimes", 3), ("PatternLock", 3),
-                                          ("VideoUnmask", 3), ("VideoUnmaskSwap", 3), ("ButtonUnmask", 7),
-                                          ("PickXtimes", 3), ("BinFill", 7), ("StopCube", 3),
-                                          ("PickHighlight", 3), ("VideoRepick", 1), ("VideoPlaceButton", 7),
-                                          ("VideoPlaceOrder", 7), ("RouteStick", 3),
-                                          ("MoveCube", 2), ("InsertPeg", 3)])
+#: one hard validation episode per task; the default tier holds one task for each memory module
+#: (counter, binding through swaps, marks, the handled entity, the ordinal placement, the manner, both
+#: kinds of route), the slow tier the tasks whose module one of those already exercises
+MEMORY_EPISODES = (("ButtonUnmaskSwap", 3), ("SwingXtimes", 3), ("PatternLock", 3), ("VideoUnmaskSwap", 3),
+                   ("PickHighlight", 3), ("VideoRepick", 1), ("VideoPlaceOrder", 7), ("RouteStick", 3),
+                   ("MoveCube", 2))
+SLOW_MEMORY_EPISODES = (("VideoUnmask", 3), ("ButtonUnmask", 7), ("PickXtimes", 3), ("BinFill", 7),
+                        ("StopCube", 3), ("VideoPlaceButton", 7), ("InsertPeg", 3))
+
+
+@pytest.mark.parametrize("task,episode", [*MEMORY_EPISODES, *(pytest.param(*p, marks=pytest.mark.slow)
+                                                              for p in SLOW_MEMORY_EPISODES)])
 def test_memory_solves_a_hard_episode_without_the_oracle(env_factory, task, episode):
     base = env_factory(task, composer="current_view", split="val")
     hidden = HideOracle(base)

@@ -359,7 +359,8 @@ def write_report(paths, out_dir, *, command: str = "") -> Path:
     ]
     if command:
         text += ["Made with:", "", "```", command, "```", ""]
-    counts = {k: len(v) for k, v in _by(rows, "task", "agent").items()}
+    # the main table's cells (the ablation table gives its own counts)
+    counts = {k: len(v) for k, v in _by(rows, "task", "agent").items() if k[1] in agents}
     tasks_of = {a: {t for (t, aa) in counts if aa == a} for a in agents}
     coverage = []
     if len(set(counts.values())) > 1:
