@@ -10,8 +10,8 @@ TASKS = tuple(simplearm_gym.IMPLEMENTED_TASKS)
 #: tasks whose per-task contract tests (check_env, same-seed frames, composer purity, the oracle's
 #: first episodes) run in the default tier: one per suite, each with a different kind of state
 #: (counter, binding through swaps, marks, route).  The other twelve, each reset of which renders a
-#: demonstration or a long scene on two cores, run with ``-m slow``; so does every task in CI's
-#: slow tier.  Every task keeps a memory test in the default tier or the slow one (test_memory.py).
+#: demonstration or a long scene on two cores, run with ``-m slow``.  Every task
+#: keeps a memory test in the default tier or the slow one (test_memory.py).
 DEFAULT_TIER_TASKS = ("SwingXtimes", "ButtonUnmaskSwap", "PickHighlight", "PatternLock")
 
 

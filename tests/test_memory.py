@@ -58,14 +58,14 @@ def run(env, **reset):
     return info, records
 
 
-#: one hard validation episode per task; the default tier holds one task for each memory module
-#: (counter, binding through swaps, marks, the handled entity, the ordinal placement, the manner, both
-#: kinds of route), the slow tier the tasks whose module one of those already exercises
-MEMORY_EPISODES = (("ButtonUnmaskSwap", 3), ("SwingXtimes", 3), ("PatternLock", 3), ("VideoUnmaskSwap", 3),
-                   ("PickHighlight", 3), ("VideoRepick", 1), ("VideoPlaceOrder", 7), ("RouteStick", 3),
-                   ("MoveCube", 2))
-SLOW_MEMORY_EPISODES = (("VideoUnmask", 3), ("ButtonUnmask", 7), ("PickXtimes", 3), ("BinFill", 7),
-                        ("StopCube", 3), ("VideoPlaceButton", 7), ("InsertPeg", 3))
+#: one hard validation episode per task; the default tier holds a task for each memory module (the
+#: binding both formed live and from the video), the slow tier the tasks whose module another
+#: default-tier task already runs
+MEMORY_EPISODES = (("ButtonUnmaskSwap", 3), ("VideoUnmaskSwap", 3), ("SwingXtimes", 3), ("PickXtimes", 3),
+                   ("BinFill", 7), ("StopCube", 3), ("PickHighlight", 3), ("VideoRepick", 1),
+                   ("VideoPlaceOrder", 7), ("MoveCube", 2), ("InsertPeg", 3), ("PatternLock", 3),
+                   ("RouteStick", 3))
+SLOW_MEMORY_EPISODES = (("VideoUnmask", 3), ("ButtonUnmask", 7), ("VideoPlaceButton", 7))
 
 
 @pytest.mark.parametrize("task,episode", [*MEMORY_EPISODES, *(pytest.param(*p, marks=pytest.mark.slow)
