@@ -155,6 +155,38 @@ def test_bad_options_and_missing_keys_are_explained():
     assert set(MECHANISMS) >= {"binding", "count", "route", "flow", "gates"}
 
 
+def test_a_rewrite_pointing_off_the_image_is_dropped_and_the_proposal_stands(env_factory, monkeypatch):
+    from simplearm_gym.subgoal import SLOT, Subgoal
+
+    build = SimpleARMMemory._build_modules
+
+    def off_image_modules(self, spec):
+        mods = build(self, spec)
+        for m in mods:  # every read answers with a point past the right edge
+            m.read = lambda proposal, view: Subgoal(proposal.verb, f"go to {SLOT}", ((161, 260),))
+        return mods
+
+    monkeypatch.setattr(SimpleARMMemory, "_build_modules", off_image_modules)
+    env = MemoryWrapper(env_factory("SwingXtimes", composer="current_view"), access="always")
+    obs, info = env.reset(seed=8)
+    assert info["memory"]["read"] and not info["memory"]["rewritten"]
+    assert info["memory"]["subgoal"] == info["memory"]["proposal"]
+    assert set(info["memory"]["abstained"]) == set(info["memory"]["modules"])
+    assert any(e.get("reason") == "the rewritten point lies outside the view" for e in env.memory.trace.events)
+    env.step(obs["subgoal"])  # the proposal is a valid action
+
+
+@pytest.mark.slow
+def test_an_ablation_that_projects_off_the_image_fails_instead_of_erroring():
+    """VideoPlaceButton test episode 15 without grounding projects the remembered target past the
+    image's edge; before the guard, the episode ended with a ValueError from the action check."""
+    from simplearm_gym.eval.protocol import Job
+    from simplearm_gym.eval.runner import run_episode
+
+    row = run_episode(Job("VideoPlaceButton", "memory-no-grounding", 7, 15))
+    assert row["status"] == "fail" and "error" not in row, row.get("error")
+
+
 def test_trace_exports_as_json_lines(env_factory, tmp_path):
     import json
 
