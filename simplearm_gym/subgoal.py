@@ -89,6 +89,10 @@ class Subgoal:
                 f"Subgoal.phrase {self.phrase!r} has {self.phrase.count(SLOT)} '<>' slots "
                 f"but {len(pts)} points were given")
 
+    def point_outside(self, height: int, width: int) -> tuple[int, int] | None:
+        """The first point that lies outside a ``height`` x ``width`` image, or None."""
+        return next(((y, x) for y, x in self.points if not (0 <= y < height and 0 <= x < width)), None)
+
     @property
     def point(self) -> tuple[int, int] | None:
         """The first point, or None."""
@@ -218,10 +222,11 @@ def coerce_subgoal(action: Any, image_shape: tuple[int, int]) -> Subgoal:
         raise ValueError(
             f"subgoal action of type {type(action).__name__} not accepted; accepted: a Subgoal, "
             "its text (e.g. 'press the button at <40, 121>'), or a dict {'verb': int, 'point': (y, x)}")
-    for i, (y, x) in enumerate(sg.points):
-        if not (0 <= y < h and 0 <= x < w):
-            raise ValueError(f"action['point'] (y={y}, x={x}) lies outside the {h}x{w} front image; "
-                             f"accepted: 0 <= y < {h}, 0 <= x < {w}")
+    outside = sg.point_outside(h, w)
+    if outside is not None:
+        y, x = outside
+        raise ValueError(f"action['point'] (y={y}, x={x}) lies outside the {h}x{w} front image; "
+                         f"accepted: 0 <= y < {h}, 0 <= x < {w}")
     if sg.verb in POINT_VERBS and not sg.points:
         raise ValueError(f"action['point']: verb {sg.verb!r} needs a (y, x) point; none was given")
     return sg

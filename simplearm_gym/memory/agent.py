@@ -177,7 +177,7 @@ class SimpleARMMemory:
                 out = m.read(current, view)
                 self.trace.log("read", module=m.name, proposal=current.text(),
                                result=None if out is None else out.text())
-                if out is not None and not _inside(out, obs["front_rgb"].shape):
+                if out is not None and out.point_outside(*obs["front_rgb"].shape[:2]) is not None:
                     # a remembered place projected off the image (possible with grounding disabled):
                     # no executor accepts it, so the proposal stands
                     self.trace.log("abstain", module=m.name, reason="the rewritten point lies outside the view")
@@ -228,11 +228,6 @@ def memory_vector(memory: "SimpleARMMemory", record: dict) -> np.ndarray:
     v[22] = float(record.get("rewritten", False))
     v[23] = float(record.get("read", False))
     return v
-
-
-def _inside(subgoal: Subgoal, shape) -> bool:
-    h, w = shape[:2]
-    return all(0 <= y < h and 0 <= x < w for y, x in subgoal.points)
 
 
 def check_keys(obs: dict) -> None:
