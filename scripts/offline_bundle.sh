@@ -3,10 +3,13 @@
 # has Python and PyTorch: build here a site-packages folder of every other dependency for its Python,
 # carry it over in pieces, unpack it there.
 #
-#   bash scripts/offline_bundle.sh build [PYVER] [PIECE_BYTES]   # here: .bundle/site.partNN (default Python 3.12, 44 MB pieces)
+#   bash scripts/offline_bundle.sh build [PYVER] [PIECE_BYTES]   # here: .bundle/site.partNN (default Python 3.12, 32 MB pieces)
 #   bash scripts/offline_bundle.sh unpack [DIR] [FROM]          # there, in the repository: FROM's pieces (default
 #                                                               .bundle) into DIR (default /tmp/site)
 #   export PYTHONPATH=/tmp/site:$PWD                             # there; then python -m simplearm_gym.eval ...
+#
+# Pieces are small because a transfer that carries one also carries the working tree (about 26 MB with
+# results/), and some transfer tools cap a call at 64 MiB.
 #
 # The versions are the ones tested here, inside setup.cfg's ranges (numpy < 2 for mplib 0.1.1, opencv < 4.12).
 # ManiSkill's wheel is trimmed to what the Panda tasks load (no other robots, no environment maps,
@@ -25,7 +28,7 @@ PACKAGES=(sapien==3.0.3 mani_skill==3.0.1 gymnasium==1.4.0 farama-notifications 
   stack_data executing asttokens pure_eval)
 
 build() {
-  local pyver=${1:-312} piece=${2:-44000000} work; work=$(mktemp -d)
+  local pyver=${1:-312} piece=${2:-32000000} work; work=$(mktemp -d)
   local platforms=(--platform any)
   for p in manylinux_2_35 manylinux_2_31 manylinux_2_28 manylinux_2_27 manylinux_2_24 manylinux_2_17 manylinux2014 manylinux1; do
     platforms+=(--platform "${p}_x86_64"); done
