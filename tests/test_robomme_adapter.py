@@ -7,7 +7,7 @@ behaviour: plain ``reset``/``step`` methods and two space attributes.
 import numpy as np
 import pytest
 
-from simplearm_gym.subgoal import parse_subgoal
+from simplearm_gym.subgoal import Subgoal, parse_subgoal
 from simplearm_gym.wrappers.memory import MemoryWrapper
 from simplearm_gym.wrappers.robomme import RoboMMEAdapter, rpy_to_quat_wxyz
 
@@ -200,3 +200,171 @@ def test_memory_without_the_adapter_says_which_option_to_pass():
     with pytest.raises(KeyError, match="adapter='robomme'"):
         SimpleARMMemory().reset({"front_rgb_list": []}, [])
     assert parse_subgoal("pick up the green cube at <77, 170> for the first time").point == (77, 170)
+
+
+# ---------------------------------------------------------------------------------------- the bridge
+K_TEST = np.array([[100.0, 0, 64], [0, 100.0, 64], [0, 0, 1]])
+E_TEST = np.hstack([np.eye(3), [[0.0], [0.0], [1.0]]])
+SWAP_CHOICES = [{"label": "a", "action": "press the first button", "need_parameter": False},
+                {"label": "b", "action": "press the second button", "need_parameter": False},
+                {"label": "c", "action": "pick up the container", "need_parameter": True},
+                {"label": "d", "action": "put down the container", "need_parameter": False}]
+STOP_CHOICES = [{"label": "a", "action": "move to the top of the button to prepare", "need_parameter": False},
+                {"label": "b", "action": "remain static", "need_parameter": False},
+                {"label": "c", "action": "press button to stop the cube", "need_parameter": False}]
+
+
+def robomme_frames(n, size=32, **override):
+    raw = {"front_rgb_list": [np.full((size, size, 3), i, np.uint8) for i in range(n)],
+           "front_depth_list": [np.full((size, size, 1), 1000, np.int16)] * n,
+           "eef_state_list": [np.zeros(6)] * n,
+           "gripper_state_list": [np.array([0.04, 0.04])] * n,
+           "front_camera_extrinsic_list": [E_TEST] * n}
+    raw.update(override)
+    return raw
+
+
+def test_clock_follows_the_simulator_when_the_env_reports_its_steps():
+    adapter = RoboMMEAdapter(intrinsic=K_TEST)
+    _, info = adapter.convert(robomme_frames(3), {"task_goal": ["x"], "elapsed_steps": 0}, reset=True)
+    assert [f["elapsed_steps"] for f in info["frames"]] == [0, 0, 0] and info["clock"] == "simulator"
+    # RoboMME returns fewer frames than the steps it simulated: the frames spread over those steps
+    _, info = adapter.convert(robomme_frames(4), {"task_goal": ["x"], "elapsed_steps": 40}, reset=False)
+    assert [f["elapsed_steps"] for f in info["frames"]] == [10, 20, 30, 40] and info["elapsed_steps"] == 40
+    # without a reported clock, one step per frame
+    counted = RoboMMEAdapter(intrinsic=K_TEST)
+    counted.convert(robomme_frames(2), {"task_goal": ["x"]}, reset=True)
+    _, info = counted.convert(robomme_frames(2), {"task_goal": ["x"]}, reset=False)
+    assert [f["elapsed_steps"] for f in info["frames"]] == [3, 4] and info["clock"] == "frames"
+
+
+def test_both_intrinsics_come_from_the_info():
+    wrist = np.array([[50.0, 0, 16], [0, 50.0, 16], [0, 0, 1]])
+    obs, _ = RoboMMEAdapter().convert(robomme_frames(1), {"task_goal": ["x"], "front_camera_intrinsic": K_TEST,
+                                                          "wrist_camera_intrinsic": wrist}, reset=True)
+    assert np.allclose(obs["front_intrinsic"], K_TEST) and np.allclose(obs["wrist_intrinsic"], wrist)
+    obs, _ = RoboMMEAdapter().convert(robomme_frames(1), {"task_goal": ["x"], "front_camera_intrinsic": K_TEST},
+                                      reset=True)
+    assert np.allclose(obs["wrist_intrinsic"], K_TEST)  # none given: the front one stands in
+
+
+def test_robomme_commands_read_back_as_the_subgoals_they_execute():
+    adapter = RoboMMEAdapter(intrinsic=K_TEST)
+    obs, _ = adapter.convert(robomme_frames(1), {"task_goal": ["x"], "available_multi_choices": SWAP_CHOICES},
+                             reset=True)
+    assert [c["label"] for c in obs["available_choices"]] == ["a", "b", "c", "d"]
+    sg = adapter.read_command({"choice": "C", "point": [40, 12]})
+    assert (sg.verb, sg.point, sg.text()) == ("pick", (40, 12), "pick up the container at <40, 12>")
+    assert adapter.read_command({"choice": "b"}).text() == "press the second button"
+    assert adapter.read_command({"choice": "d"}).verb == "put_down"
+    with pytest.raises(ValueError, match="not among the offered choices.*A='press the first button'"):
+        adapter.read_command({"choice": "E"})
+
+
+def test_subgoals_become_the_matching_robomme_command():
+    adapter = RoboMMEAdapter(intrinsic=K_TEST)
+    adapter.convert(robomme_frames(1), {"task_goal": ["x"], "available_multi_choices": SWAP_CHOICES}, reset=True)
+    assert adapter.to_command("press the second button at <20, 30>") == {"choice": "B"}
+    assert adapter.to_command("press the first button") == {"choice": "A"}
+    assert adapter.to_command("pick up the container at <99, 168> that hides the blue cube") == \
+        {"choice": "C", "point": [99, 168]}
+    assert adapter.to_command("put down the container") == {"choice": "D"}
+    with pytest.raises(ValueError, match="needs a point"):
+        adapter.to_command(Subgoal("pick", "pick up the container", ()))
+    with pytest.raises(ValueError, match="matches none of the offered RoboMME choices"):
+        adapter.to_command("move left")
+    # a timed press: remain static until the press must start
+    timed = RoboMMEAdapter(intrinsic=K_TEST, press_lead_steps=30)
+    timed.convert(robomme_frames(1), {"task_goal": ["x"], "available_multi_choices": STOP_CHOICES,
+                                      "elapsed_steps": 100}, reset=True)
+    press = "press the button at <10, 10> to stop the cube on the target at step 200"
+    assert timed.to_command(press) == {"choice": "B"}
+    timed.convert(robomme_frames(1), {"task_goal": ["x"], "available_multi_choices": STOP_CHOICES,
+                                      "elapsed_steps": 175}, reset=False)
+    assert timed.to_command(press) == {"choice": "C"}
+    assert timed.to_command("move to the top of the button at <10, 10>") == {"choice": "A"}
+
+
+class ChoiceEnv:
+    """A RoboMME-like environment in multi-choice mode that keeps the commands it was sent."""
+
+    observation_space = action_space = None
+
+    def __init__(self):
+        self.sent = []
+
+    def _out(self):
+        return robomme_frames(2), {"task_goal": ["press the first button, then pick up the container"],
+                                   "front_camera_intrinsic": K_TEST, "available_multi_choices": SWAP_CHOICES,
+                                   "elapsed_steps": 10 * len(self.sent)}
+
+    def reset(self, seed=None, options=None):
+        self.sent = []
+        return self._out()
+
+    def step(self, action):
+        self.sent.append(action)
+        obs, info = self._out()
+        return obs, 0.0, False, False, info
+
+
+def test_memory_wrapper_closes_the_loop_on_robomme_commands():
+    inner = ChoiceEnv()
+    env = MemoryWrapper(inner, adapter="robomme", composer=lambda obs: "press the first button")
+    obs, _ = env.reset()
+    env.step(obs["subgoal"])  # a subgoal: sent as RoboMME's command
+    env.step({"choice": "C", "point": [5, 6]})  # a RoboMME command: passed on, read back
+    assert inner.sent[0] == {"choice": "A"} and inner.sent[1] == {"choice": "C", "point": [5, 6]}
+    assert env.records[-1]["proposal"] == "press the first button"
+
+
+@pytest.mark.parametrize("override, message", [
+    ({"front_rgb_list": [np.zeros((32, 32), np.uint8)]}, r"front_rgb_list\[0\] must be \(H, W, 3\)"),
+    ({"front_rgb_list": [np.full((32, 32, 3), 300.0)]}, r"front_rgb_list\[0\] must be uint8"),
+    ({"front_depth_list": [np.full((32, 32), np.nan, np.float32)]}, r"front_depth_list\[0\] has non-finite"),
+    ({"front_depth_list": [np.zeros((16, 16), np.int16)]}, r"front_depth_list\[0\] must be \(32, 32\)"),
+    ({"eef_state_list": [np.zeros(3)]}, r"eef_state_list\[0\] must be 6 finite numbers"),
+    ({"front_camera_extrinsic_list": [np.zeros((3, 3))]}, r"front_camera_extrinsic_list\[0\] must be a finite 3x4"),
+    ({"gripper_state_list": [np.array([np.inf, 0.0])]}, r"gripper_state_list\[0\] must be finite"),
+])
+def test_malformed_robomme_observations_name_the_key_and_what_is_expected(override, message):
+    with pytest.raises(ValueError, match=message):
+        RoboMMEAdapter(intrinsic=K_TEST).convert(robomme_frames(1, **override), {"task_goal": ["x"]}, reset=True)
+    with pytest.raises(ValueError, match="available_multi_choices.*'label'"):
+        RoboMMEAdapter(intrinsic=K_TEST).convert(robomme_frames(1), {"task_goal": ["x"],
+                                                                     "available_multi_choices": ["a"]}, reset=True)
+
+
+def test_an_env_without_frames_is_read_one_observation_per_step_with_a_warning():
+    from simplearm_gym.wrappers.memory import MemoryWrapper as Wrapper
+
+    class NoFrames:
+        observation_space = action_space = None
+
+        def __init__(self):
+            self.adapter = RoboMMEAdapter(intrinsic=K_TEST)
+
+        def _obs(self, reset):
+            obs, _ = self.adapter.convert(robomme_frames(1), {"task_goal": ["press the button"]}, reset=reset)
+            obs["subgoal"] = "press the button at <3, 4>"
+            return obs
+
+        def reset(self, seed=None, options=None):
+            return self._obs(True), {}
+
+        def step(self, action):
+            return self._obs(False), 0.0, False, False, {}
+
+    env = Wrapper(NoFrames())
+    with pytest.warns(UserWarning, match="no info\\['frames'\\]"):
+        obs, _ = env.reset()
+    seen = []
+    env.memory.observe = lambda executed, frames: seen.append(frames)
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # once only
+        env.step(obs["subgoal"])
+        env.step(obs["subgoal"])
+    assert [len(f) for f in seen] == [1, 1] and [f[0]["elapsed_steps"] for f in seen] == [1, 2]
+    assert not seen[0][0]["demonstration"] and seen[0][0]["front_rgb"].shape == (32, 32, 3)

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import json
+import warnings
 from pathlib import Path
 from typing import Callable
 
@@ -12,6 +13,10 @@ from ..memory.agent import VECTOR_SIZE, SimpleARMMemory, memory_vector
 from ..memory.episode import save_episode
 from ..memory.spec import compile_instruction
 from ..subgoal import VERB_IDS, Subgoal, coerce_subgoal, parse_subgoal
+
+#: Observation keys copied into the frame the memory reads when an environment gives no ``info["frames"]``.
+FRAME_KEYS = ("front_rgb", "front_depth", "wrist_rgb", "wrist_depth", "ee_pose", "joint_pos", "gripper",
+              "wrist_extrinsic")
 from .robomme import ForeignEnv, make_adapter
 
 
@@ -23,7 +28,11 @@ class MemoryWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
     proposal comes from ``composer``).  At every observation the memory sees the frames recorded since the last
     step (``info["frames"]``) and the subgoal that was executed, maintains its typed state, and, when
     structured access finds a field of the proposal that history determines, rewrites
-    ``obs["subgoal"]`` and its structured fields in place.  ``info["memory"]`` keeps the proposal and
+    ``obs["subgoal"]`` and its structured fields in place.  On an adapted environment a subgoal given
+    to :meth:`step` is turned into the environment's own command (RoboMME: the offered multi-choice
+    command that matches it), and the environment's commands are read back as the subgoals they
+    execute.  An environment that gives no ``info["frames"]`` is read one observation per step, with
+    a warning.  ``info["memory"]`` keeps the proposal and
     what the memory did.  A policy that executes ``obs["subgoal"]`` is unchanged.
 
     Args:
@@ -70,6 +79,8 @@ class MemoryWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
         self.record_episode = record_episode
         self.episode: list[dict] = []
         self._emitted: Subgoal | None = None
+        self._warned_no_frames = False
+        self._clock = 0
 
     def _image_shape(self, obs):
         return tuple(np.asarray(obs["front_rgb"]).shape[:2])
@@ -81,10 +92,22 @@ class MemoryWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
         return parse_subgoal(str(obs["subgoal"]))
 
     def _adapt(self, obs, info, reset: bool):
-        if self.adapter is None:
-            return obs, info
-        new_obs, new_info = self.adapter.convert(obs, info, reset=reset)
-        return new_obs, {**info, **new_info}
+        if self.adapter is not None:
+            new_obs, new_info = self.adapter.convert(obs, info, reset=reset)
+            return new_obs, {**info, **new_info}
+        if "frames" not in info:
+            # an environment that records nothing between decisions: the memory reads each observation
+            # as the one frame of its step, and says once that it sees no more than that
+            if not self._warned_no_frames:
+                warnings.warn("the environment gives no info['frames']; the memory reads one observation per "
+                              "step and misses whatever happened between steps", stacklevel=3)
+                self._warned_no_frames = True
+            frame = {k: obs[k] for k in FRAME_KEYS if k in obs}
+            self._clock = 0 if reset else self._clock + 1
+            frame["elapsed_steps"] = int(info.get("elapsed_steps", self._clock))
+            frame["demonstration"] = False
+            info = {**info, "frames": [] if reset else [frame]}
+        return obs, info
 
     def _apply(self, obs, info, executed: Subgoal | None = None):
         proposal = self._proposal(obs)
@@ -119,18 +142,31 @@ class MemoryWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
         return obs, info
 
     def _executed(self, action) -> Subgoal | None:
-        """The subgoal an action carries out: itself when it is one, else (a RoboMME command, a
-        low-level action) the subgoal this wrapper last emitted, which the policy was given."""
+        """The subgoal an action carries out: itself when it is one; a RoboMME command read back through
+        the choices it picks; else (a low-level action) the subgoal this wrapper last emitted."""
         if not hasattr(self, "_last_obs"):
             return None
+        if self.adapter is not None and hasattr(self.adapter, "read_command"):
+            read = self.adapter.read_command(action)
+            if read is not None:
+                return read
         try:
             return coerce_subgoal(action, self._image_shape(self._last_obs))
         except (ValueError, TypeError):
             return self._emitted if self.adapter is not None else None
 
+    def _command(self, action):
+        """What the wrapped environment is given: on an adapted environment (RoboMME), a subgoal is
+        turned into the environment's own command; everything else passes unchanged."""
+        if self.adapter is None or not hasattr(self.adapter, "to_command"):
+            return action
+        if isinstance(action, (Subgoal, str)):
+            return self.adapter.to_command(action)
+        return action
+
     def step(self, action):
         executed = self._executed(action)
-        obs, reward, terminated, truncated, info = self.env.step(action)
+        obs, reward, terminated, truncated, info = self.env.step(self._command(action))
         obs, info = self._adapt(obs, info, reset=False)
         self.memory.observe(executed, info.get("frames", []))
         obs, info = self._apply(obs, info, executed)
