@@ -1,6 +1,9 @@
 """simplearm-gym: SimpleARM memory for robot policies, as a Gymnasium plugin.
 
-``import simplearm_gym`` registers ``SimpleARM/<Task>-v0`` for every implemented task.
+``import simplearm_gym`` registers ``SimpleARM/<Task>-v0`` for every implemented task and imports
+no simulator: the memory core (``simplearm_gym.memory``, ``simplearm_gym.wrappers``) needs only
+gymnasium, numpy and OpenCV.  Making a task needs the simulator stack, ``pip install
+'simplearm-gym[sim]'``; without it ``gym.make("SimpleARM/...")`` raises ``SimulatorNotInstalled``.
 """
 __version__ = "0.1.0"
 

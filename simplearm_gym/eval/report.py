@@ -238,7 +238,11 @@ def ablation_table(rows) -> str:
 
 # ---------------------------------------------------------------------------------------- figures
 def _plt():
-    import matplotlib
+    try:
+        import matplotlib
+    except ImportError as e:  # the core install has no matplotlib: the tables need none, the figures do
+        raise ModuleNotFoundError("the report's figures need matplotlib: pip install 'simplearm-gym[report]' "
+                                  "(or [sim])", name="matplotlib") from e
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
