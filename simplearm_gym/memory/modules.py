@@ -529,14 +529,22 @@ class DepositModule(Module):
             self.pending = (self.held_color, hand) if self.held_color else None
             self.held_color = None
         elif self.pending is not None and not self.grip.was_holding and hand[2] > self.pending[1][2] + 0.02:
-            color, at = self.pending
-            left = [b for b in cubes if b.color == color and np.linalg.norm(b.position[:2] - at[:2]) < 0.06]
-            self.ctx.progress.add(f"deposit_{color}", gate=not left or "gates" in self.ctx.disabled,
-                                  evidence=f"let go of a {color} cube" +
-                                  (" and it is gone from the table" if not left else ", and it still lies there"),
-                                  value=at[:2])
-            self.pending = None
+            self._settle(cubes)
         self.recent = blobs
+
+    def executed(self, subgoal, frames):
+        # the step is over: a cube let go of has landed by now, whether or not the hand rose after
+        if self.pending is not None and not self.grip.was_holding:
+            self._settle([b for b in self.recent if b.kind == "cube"])
+
+    def _settle(self, cubes) -> None:
+        color, at = self.pending
+        left = [b for b in cubes if b.color == color and np.linalg.norm(b.position[:2] - at[:2]) < 0.06]
+        self.ctx.progress.add(f"deposit_{color}", gate=not left or "gates" in self.ctx.disabled,
+                              evidence=f"let go of a {color} cube" +
+                              (" and it is gone from the table" if not left else ", and it still lies there"),
+                              value=at[:2])
+        self.pending = None
 
     def tally(self) -> dict:
         return {c: self.ctx.progress.count(f"deposit_{c}") for c in self.quota}

@@ -324,6 +324,8 @@ class RoboMMEAdapter:
                              f"({offered})")
         verb = choice_verb(choice["action"]) or "none"
         point = command.get("point")
+        if point is not None and np.size(point) == 0:  # RoboMME's "no point"
+            point = None
         if point is not None:
             arr = np.asarray(point, dtype=np.float64).reshape(-1)
             if arr.size < 2 or not np.all(np.isfinite(arr[:2])):
