@@ -33,6 +33,10 @@ FLAT_MAX = 0.012  # targets, flashes and highlight discs lie flat
 CUBE_HEIGHT = (0.008, 0.06)
 CONTAINER_HEIGHT = (0.042, 0.09)
 BLOCK_HEIGHT = (0.012, 0.05)  # anything low that stands off the table, whatever its colour  # the container's roof and handle; a button's cap tops out at 0.033
+#: Flat or standing, whatever the renderer's sizes: an object whose top stands lower than this
+#: fraction of its width lies flat (a disc, a ring, a lit target: ours are 5 mm tall and 5 cm wide,
+#: RoboMME's red flash discs 2 cm tall and 4 cm wide), a cube stands as tall as it is wide.
+STANDING_RATIO = 0.7
 #: The workspace on the table (world x, y ranges); the robot's base and the far table lie outside.
 WORKSPACE = ((-0.36, 0.32), (-0.36, 0.36))
 
@@ -100,6 +104,13 @@ class Blob:
     area: int
     position: np.ndarray  # world xyz of the median pixel
     anchor: np.ndarray | None = None  # appearance: mean HSV
+    top: float = 0.0  # how high its pixels stand above the table (90th percentile, metres)
+    extent: float = 0.0  # its horizontal size (metres, the larger side of its pixels' footprint)
+
+    @property
+    def flat(self) -> bool:
+        """Lies flat rather than standing (see :data:`STANDING_RATIO`)."""
+        return self.top < STANDING_RATIO * self.extent
 
     @property
     def pixel(self) -> tuple[int, int]:
@@ -201,7 +212,10 @@ def _blobs(kind, color, mask, camera, depth, hsv, min_area, max_area=100000, spl
         if not (xlo <= pos[0] <= xhi and ylo <= pos[1] <= yhi):
             continue
         anchor = hsv[y0:y0 + h, x0:x0 + w][sel].mean(axis=0)
-        blobs.append(Blob(kind, color, (float(c[1]), float(c[0])), (y0, x0, y0 + h, x0 + w), area, pos, anchor))
+        lo, hi = np.percentile(pts[:, :2], (5, 95), axis=0)
+        top = float(np.percentile(pts[:, 2], 90))
+        blobs.append(Blob(kind, color, (float(c[1]), float(c[0])), (y0, x0, y0 + h, x0 + w), area, pos, anchor,
+                          top, float(np.max(hi - lo))))
     return blobs
 
 
@@ -255,15 +269,20 @@ def detect(rgb: np.ndarray, depth: np.ndarray, camera: Camera, kinds=("cube", "c
         for color, spec in CUBE_COLORS.items():
             # saturated colours are never the robot's grey fingers: no exclusion (a held cube is seen)
             m = hue_mask(hsv, spec) & (raw_height > CUBE_HEIGHT[0]) & (raw_height < CUBE_HEIGHT[1]) & apart
-            cubes += _blobs("cube", color, m, camera, depth, hsv, min_area)
+            # a red disc lying on the table is a flash, not a cube, however tall the renderer makes it
+            cubes += [b for b in _blobs("cube", color, m, camera, depth, hsv, min_area) if not b.flat]
     if "cube" in kinds:
         out += cubes
     if "flash" in kinds:
-        m = hue_mask(hsv, FLASH_RED) & (height <= FLAT_MAX)
-        # rings into discs, and the halves of a disc that the fingers split back into one
+        # saturated red is never the robot's grey: no gripper exclusion (a stick's tip hovers right above)
+        m = hue_mask(hsv, FLASH_RED) & (raw_height < CUBE_HEIGHT[1])
+        # rings into discs, and the halves of a disc that the fingers split back into one; then apart
+        # again where depth jumps (a cube held over a lit target)
         m = cv2.morphologyEx(m.astype(np.uint8), cv2.MORPH_CLOSE, np.ones((7, 7), np.uint8)) > 0
+        m &= ~depth_edges(depth)
         for b in _blobs("flash", "red", m, camera, depth, hsv, FLASH_MIN_AREA):
-            if not any(c.color == "red" and np.linalg.norm(c.position[:2] - b.position[:2]) < 0.03 for c in cubes):
+            if b.flat and not any(c.color == "red" and np.linalg.norm(c.position[:2] - b.position[:2]) < 0.03
+                                  for c in cubes):
                 out.append(b)
     grey = hsv[..., 1] <= GREY_MAX_SAT
     cont_mask = None
