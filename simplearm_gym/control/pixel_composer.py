@@ -53,7 +53,7 @@ from typing import Mapping
 import cv2
 import numpy as np
 
-from ..memory.perception import (GREY_MAX_SAT, PEG_MIN_SAT, WORKSPACE, Blob, Camera, components, denoise,
+from ..memory.perception import (GREY_MAX_SAT, WORKSPACE, Blob, Camera, components, denoise,
                                  detect)
 from ..memory.spec import compile_instruction
 from ..subgoal import POINT_VERBS, SLOT, Subgoal
@@ -173,7 +173,8 @@ def detect_fixtures(rgb: np.ndarray, depth: np.ndarray, camera: Camera) -> list[
     hsv = cv2.cvtColor(np.ascontiguousarray(rgb), cv2.COLOR_RGB2HSV)
     height = camera.heights(depth)
     sat = hsv[..., 1]
-    mask = (sat > GREY_MAX_SAT) & (sat < PEG_MIN_SAT) & (height > FIXTURE_HEIGHT[0]) & (height < FIXTURE_HEIGHT[1])
+    # tinted (not the robot's grey) and taller than cubes and pegs lying on the table
+    mask = (sat > GREY_MAX_SAT) & (height > FIXTURE_HEIGHT[0]) & (height < FIXTURE_HEIGHT[1])
     mask = cv2.morphologyEx(mask.astype(np.uint8), cv2.MORPH_CLOSE, np.ones((5, 5), np.uint8)) > 0
     labels, comps = components(mask, FIXTURE_MIN_AREA)
     points = camera.points(depth)
