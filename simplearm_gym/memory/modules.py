@@ -523,8 +523,10 @@ class DepositModule(Module):
             near = min(cubes, key=lambda b: np.linalg.norm(b.position - hand), default=None)
             before = min((b for b in self.recent if b.kind == "cube"),
                          key=lambda b: np.linalg.norm(b.position[:2] - hand[:2]), default=None)
-            pick = near if near is not None and np.linalg.norm(near.position - hand) < 0.04 else before
-            self.held_color = pick.color if pick is not None else None
+            if near is None or np.linalg.norm(near.position - hand) >= 0.04:
+                # the fingers hide what they close on: the cube seen right below them a frame before, if any
+                near = before if before is not None and np.linalg.norm(before.position[:2] - hand[:2]) < 0.04 else None
+            self.held_color = near.color if near is not None else None
         elif event == "release":
             self.pending = (self.held_color, hand) if self.held_color else None
             self.held_color = None
