@@ -15,10 +15,20 @@ EPILOG = f"""agents: {' '.join(MAIN_AGENTS)}; ablations: {' '.join(ABLATIONS)}; 
 example (the paper's protocol on one suite, resumable):
   simplearm eval --tasks Counting --agents main --workers 2 --out results/eval/counting.jsonl
   simplearm report results/eval/counting.jsonl --out results/eval/report
+
+the real RoboMME benchmark (multi_choice; run in RoboMME's venv; agents nomem, memory, oracle and the
+ablations; 'main' stands for those three; --split test for the final table only, develop on train/val):
+  .venv-robomme/bin/python -m simplearm_gym.eval --env robomme --tasks all --agents main --split test \
+      --episodes 10 --workers 2 --out results/eval/robomme.jsonl
 """
 
 
 def add_eval_arguments(ap: argparse.ArgumentParser) -> None:
+    ap.add_argument("--env", default="simplearm", choices=["simplearm", "robomme"],
+                    help="our ManiSkill tasks (default), or the real RoboMME benchmark in its multi_choice "
+                         "action space (needs RoboMME's venv)")
+    ap.add_argument("--max-decisions", type=int, default=60,
+                    help="RoboMME only: most multi_choice commands per episode (status max_decisions past it)")
     ap.add_argument("--tasks", nargs="+", default=["all"],
                     help="task names, suite names (Counting, Permanence, Reference, Imitation) or 'all'")
     ap.add_argument("--agents", nargs="+", default=["main"], help="agent names (see below), 'main', 'ablations'")
@@ -51,6 +61,10 @@ def expand_agents(names) -> list[str]:
 
 
 def run_eval(args) -> int:
+    if getattr(args, "env", "simplearm") == "robomme":  # imports nothing of our simulator stack
+        from .robomme_live import run_eval as run_robomme_eval
+
+        return run_robomme_eval(args)
     from .protocol import Protocol, ResultsFile, row_key
     from .runner import execute, unused_ablation_keys
 

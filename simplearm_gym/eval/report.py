@@ -10,6 +10,9 @@ Writes ``DIR/report.md`` with
 - the ablation-by-task matrix, with the cells whose mechanism the task's specification uses marked,
 
 and the figures ``success_by_suite.png``, ``ablation_matrix.png`` and ``paired_differences.png``.
+Rows of the real RoboMME benchmark (``"env": "robomme"``, from ``simplearm eval --env robomme``) get
+their own section: the same success cells by task and suite for nomem / memory / oracle, and our mean
+beside the paper's reported RoboMME means (:data:`PAPER_ROBOMME`), in a row of their own.
 Several results files may be given; for an episode that appears twice the later file's row wins.
 """
 from __future__ import annotations
@@ -28,6 +31,15 @@ from .stats import mean_std, paired_bootstrap, wilson
 SUITE_ORDER = ("Counting", "Permanence", "Reference", "Imitation")
 OURS = "memory"
 PREDICTED = "\u25cf"  # marks an ablation cell whose mechanism the task's specification uses
+#: The paper's reported RoboMME success (%, mean over its sixteen tasks), by our agent names:
+#: SimpleARM (memory), no memory (nomem), oracle.  Theirs, not ours: shown beside our numbers only.
+PAPER_ROBOMME = {"nomem": 32.70, "memory": 67.17, "oracle": 84.08}
+PAPER_ROBOMME_NAMES = {"nomem": "no memory", "memory": "SimpleARM", "oracle": "oracle"}
+ROBOMME_AGENT_ORDER = ("nomem", "memory", "oracle")
+
+
+def is_robomme(row) -> bool:
+    return row.get("env") == "robomme"
 
 
 def load(paths) -> list[dict]:
@@ -236,6 +248,70 @@ def ablation_table(rows) -> str:
     return "\n".join(lines)
 
 
+def robomme_agents(rows) -> list[str]:
+    present = {r["agent"] for r in rows}
+    return [a for a in ROBOMME_AGENT_ORDER if a in present] + [a for a in agent_order(rows)
+                                                               if a not in ROBOMME_AGENT_ORDER]
+
+
+def robomme_table(rows, agents=None) -> str:
+    """RoboMME rows: suite, task, one column per agent (success % [Wilson 95%]), suite means and the
+    overall mean of the task rates; then our mean beside the paper's reported means, row by row."""
+    rows = [r for r in rows if is_robomme(r)]
+    agents = list(agents or robomme_agents(rows))
+    tasks, cells = task_order(rows), _by(rows, "task", "agent")
+    suite_of = {r["task"]: r.get("suite", "") for r in rows}
+    lines = ["| suite | task | " + " | ".join(agents) + " |", "|---|---|" + "---|" * len(agents)]
+    suite_rates = defaultdict(lambda: defaultdict(list))
+    for t in tasks:
+        s = suite_of[t]
+        lines.append(f"| {s} | {t} | " + " | ".join(_cell(cells.get((t, a), [])) for a in agents) + " |")
+        for a in agents:
+            if cells.get((t, a)):
+                suite_rates[s][a].append(_rate(cells[(t, a)]))
+    for s in [x for x in SUITE_ORDER if x in suite_rates] + sorted(set(suite_rates) - set(SUITE_ORDER)):
+        lines.append(f"| **{s}** | *average* | " + " | ".join(
+            _pct(np.mean(suite_rates[s][a])) if suite_rates[s][a] else "–" for a in agents) + " |")
+    means, covered = {}, {}
+    for a in agents:
+        rates = [_rate(cells[(t, a)]) for t in tasks if cells.get((t, a))]
+        means[a], covered[a] = (float(np.mean(rates)) if rates else float("nan")), len(rates)
+    lines.append("| **all** | *average* | " + " | ".join(f"**{_pct(means[a])}**" if covered[a] else "–"
+                                                         for a in agents) + " |")
+    splits = "/".join(sorted({r["split"] for r in rows}))
+    head = "| mean success (%) | " + " | ".join(
+        a + (f" (paper: {PAPER_ROBOMME_NAMES[a]})" if a in PAPER_ROBOMME_NAMES and PAPER_ROBOMME_NAMES[a] != a else "")
+        for a in agents) + " |"
+    compare = [head, "|---|" + "---|" * len(agents),
+               f"| ours, {splits} split (tasks covered) | " + " | ".join(
+                   f"{_pct(means[a])} ({covered[a]}/16)" if covered[a] else "–" for a in agents) + " |",
+               "| the paper, reported (16 tasks; not ours) | " + " | ".join(
+                   f"{PAPER_ROBOMME[a]:.2f}" if a in PAPER_ROBOMME else "–" for a in agents) + " |"]
+    return "\n".join(lines) + "\n\n" + "\n".join(compare)
+
+
+def robomme_section(rows) -> list[str]:
+    rows = [r for r in rows if is_robomme(r)]
+    agents = robomme_agents(rows)
+    statuses = defaultdict(int)
+    for r in rows:
+        statuses[r.get("status", "?")] += 1
+    seeds = sorted({r["seed"] for r in rows})
+    text = ["## RoboMME (the real benchmark, multi_choice)", "",
+            f"{len(rows)} episodes of RoboMME ({'/'.join(sorted({r['split'] for r in rows}))} split), policy seeds "
+            f"{', '.join(map(str, seeds))} (the oracle has none: one run per episode); statuses: "
+            + ", ".join(f"{k} {v}" for k, v in sorted(statuses.items())) + ".  Success (%) with the Wilson 95% "
+            "interval over a cell's episodes and seeds; averages are means of the task rates.  The last table "
+            "puts our mean beside the paper's reported RoboMME means (SimpleARM 67.17, no memory 32.70, "
+            "oracle 84.08), which are the paper's numbers, not results of this run.", "",
+            robomme_table(rows, agents), ""]
+    if "memory" in agents and len(agents) > 1:
+        text += [f"Episode-matched (same task, seed and episode) `{OURS}` against each baseline:", "",
+                 matched_table(rows, agents), ""]
+    text += ["Episodes per cell:", "", success_table(rows), ""]
+    return text
+
+
 # ---------------------------------------------------------------------------------------- figures
 def _plt():
     try:
@@ -347,6 +423,15 @@ def write_report(paths, out_dir, *, command: str = "") -> Path:
         raise ValueError(f"no results in {', '.join(map(str, paths))}")
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
+    robomme = [r for r in rows if is_robomme(r)]
+    rows = [r for r in rows if not is_robomme(r)]
+    if not rows:  # RoboMME's rows alone
+        text = ["# SimpleARM evaluation report", ""]
+        if command:
+            text += ["Made with:", "", "```", command, "```", ""]
+        path = out / "report.md"
+        path.write_text("\n".join(text + robomme_section(robomme)))
+        return path
     agents = [a for a in agent_order(rows) if a not in ABLATIONS]
     seeds = sorted({r["seed"] for r in rows})
     n_eps = len({(r["task"], r["episode"]) for r in rows})
@@ -390,6 +475,8 @@ def write_report(paths, out_dir, *, command: str = "") -> Path:
              "", ablation_table(rows), "", "## Figures", ""]
     text += [f"![{f.stem}]({f.name})" for f in figs if f is not None]
     text += ["", "## Episodes per cell", "", success_table(rows), ""]
+    if robomme:
+        text += robomme_section(robomme)
     path = out / "report.md"
     path.write_text("\n".join(text))
     return path

@@ -118,17 +118,18 @@ def _worker_init(trace_dir):
         pass
 
 
-def _local(jobs: list[Job], workers: int, trace_dir) -> Iterator[dict]:
+def _local(jobs: list[Job], workers: int, trace_dir, fn: Callable[[Job], dict] = run_episode) -> Iterator[dict]:
     if workers <= 1:
         _worker_init(trace_dir)
         for job in jobs:
-            yield run_episode(job)
+            yield fn(job)
         return
     with mp.get_context("spawn").Pool(workers, initializer=_worker_init, initargs=(trace_dir,)) as pool:
-        yield from pool.imap_unordered(run_episode, jobs)
+        yield from pool.imap_unordered(fn, jobs)
 
 
-def _ray(jobs: list[Job], address: str, workers: int, trace_dir) -> Iterator[dict]:
+def _ray(jobs: list[Job], address: str, workers: int, trace_dir,
+         fn: Callable[[Job], dict] = run_episode) -> Iterator[dict]:
     try:
         import ray
     except ImportError as e:
@@ -145,7 +146,7 @@ def _ray(jobs: list[Job], address: str, workers: int, trace_dir) -> Iterator[dic
     try:
         while queue or in_flight:
             while queue and len(in_flight) < limit:
-                in_flight.append(remote.remote(queue.popleft(), trace_dir))
+                in_flight.append(remote.remote(queue.popleft(), trace_dir, fn))
             ready, in_flight = ray.wait(in_flight, num_returns=1)
             for ref in ready:
                 yield ray.get(ref)
@@ -154,9 +155,9 @@ def _ray(jobs: list[Job], address: str, workers: int, trace_dir) -> Iterator[dic
             ray.shutdown()
 
 
-def _ray_episode(job: Job, trace_dir):
+def _ray_episode(job: Job, trace_dir, fn: Callable[[Job], dict] = run_episode):
     _worker_init(trace_dir)
-    return run_episode(job)
+    return fn(job)
 
 
 def unused_ablation_keys(jobs: list[Job], rows: list[dict]) -> set:
@@ -177,7 +178,8 @@ def unused_ablation_keys(jobs: list[Job], rows: list[dict]) -> set:
 def execute(protocol: Protocol, out: str | os.PathLike, *, workers: int = 1, ray_address: str | None = None,
             trace_dir: str | None = None, progress: bool = True,
             on_result: Callable[[dict], None] | None = None, log: Callable[[str], None] | None = None,
-            done_elsewhere: Iterable[str | os.PathLike] = (), run_unused_ablations: bool = False) -> list[dict]:
+            done_elsewhere: Iterable[str | os.PathLike] = (), run_unused_ablations: bool = False,
+            episode_fn: Callable[[Job], dict] = run_episode) -> list[dict]:
     """Run the protocol's missing episodes, appending each result to ``out`` as it finishes; returns
     the rows of the protocol's episodes (those already in ``out`` included).
 
@@ -186,7 +188,11 @@ def execute(protocol: Protocol, out: str | os.PathLike, *, workers: int = 1, ray
 
     An ablation that switches off a mechanism the episode's specification does not use is the
     memory itself, computation for computation (tested), so it is not run where the memory's row
-    for that episode says so, unless ``run_unused_ablations``."""
+    for that episode says so, unless ``run_unused_ablations``.
+
+    ``episode_fn``: what runs one job (a module-level function, for the worker processes):
+    :func:`run_episode` for our tasks, :func:`~simplearm_gym.eval.robomme_live.run_robomme_episode`
+    for RoboMME's (``protocol`` is then a :class:`~simplearm_gym.eval.robomme_live.RoboMMEProtocol`)."""
     results = ResultsFile(out)
     all_jobs = protocol.jobs()
     todo = pending(all_jobs, results)
@@ -212,9 +218,9 @@ def execute(protocol: Protocol, out: str | os.PathLike, *, workers: int = 1, ray
     if not todo:
         stream = []
     elif ray_address:
-        stream = _ray(todo, ray_address, workers, trace_dir)
+        stream = _ray(todo, ray_address, workers, trace_dir, episode_fn)
     else:
-        stream = _local(todo, workers, trace_dir)
+        stream = _local(todo, workers, trace_dir, episode_fn)
     bar = None
     if progress and todo:
         from tqdm.auto import tqdm
