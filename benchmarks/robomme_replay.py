@@ -25,9 +25,12 @@ from simplearm_gym.eval import robomme_replay as rr  # noqa: E402
 from simplearm_gym.memory.agent import SimpleARMMemory  # noqa: E402
 
 
-def frame_costs(folders) -> np.ndarray:
-    """Milliseconds the memory spends on each frame of the recordings (one core)."""
-    times = []
+def frame_costs(folders, ours=()) -> tuple[np.ndarray, np.ndarray]:
+    """Milliseconds the memory spends on each frame of the RoboMME recordings, and of our own recorded
+    episodes (``MemoryWrapper(record_episode=True).save_episode``), in one run on one core."""
+    from simplearm_gym.memory.episode import replay_episode
+
+    times: list[float] = []
     original = SimpleARMMemory._frame
 
     def timed(self, frame):
@@ -39,9 +42,13 @@ def frame_costs(folders) -> np.ndarray:
     try:
         for folder in folders:
             rr.replay(rr.load_recording(folder), "oracle")
+        robomme = np.array(times) * 1000
+        times.clear()
+        for path in ours:
+            replay_episode(path)
     finally:
         SimpleARMMemory._frame = original
-    return np.array(times) * 1000
+    return robomme, np.array(times) * 1000
 
 
 def main():
@@ -52,6 +59,8 @@ def main():
     ap.add_argument("--seed", type=int, default=0, help="draw of the wrong alternatives")
     ap.add_argument("--out", help="write every decision as JSON lines")
     ap.add_argument("--cost", action="store_true", help="also time the memory per frame")
+    ap.add_argument("--ours", nargs="*", default=[], metavar="EPISODE.npz",
+                    help="with --cost, also time it on these recorded episodes of our tasks, in the same run")
     ap.add_argument("--quiet", action="store_true")
     a = ap.parse_args()
     folders = rr.recording_folders(a.root, a.tasks, a.split)
@@ -76,9 +85,13 @@ def main():
     rate = 100 * tot[0] / max(1, tot[1])
     print(f"| **all** | {len(folders)} | | **{tot[0]}/{tot[1]} ({rate:.1f}%)** | {tot[2]} | {tot[3]}/{tot[4]} |")
     if a.cost:
-        ms = frame_costs(folders)
-        print(f"\nmemory cost on RoboMME frames: {len(ms)} frames, median {np.median(ms):.2f} ms, "
-              f"p95 {np.percentile(ms, 95):.2f} ms (one core)")
+        robomme, ours = frame_costs(folders, a.ours)
+        for name, ms in (("RoboMME", robomme), ("our", ours)):
+            if len(ms):
+                print(f"memory cost on {name} frames: {len(ms)} frames, median {np.median(ms):.2f} ms, "
+                      f"p95 {np.percentile(ms, 95):.2f} ms (one core)")
+        if len(robomme) and len(ours):
+            print(f"RoboMME / ours, median: {np.median(robomme) / np.median(ours):.2f}x")
 
 
 if __name__ == "__main__":

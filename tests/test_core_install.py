@@ -57,7 +57,7 @@ def run_blocked(body: str, timeout: int = 120) -> dict:
 # run inside the blocked subprocess (through runpy), so everything is imported here, lazily
 H = W = 128
 BUTTON = (40, 96)  # pixel centre; a disc of radius 6, 3 cm high
-CUBE = (76, 30)  # top-left corner of the blue cube, 10 x 10 px, 4 cm high
+CUBE = (76, 30)  # top-left corner of the blue cube, 5 x 5 px (4 cm at 1 m) and 4 cm high: as tall as wide
 UNDER = (72, 26)  # the container that comes down over the cube, 16 x 16 px, 6 cm high
 OTHER = (72, 80)  # the other container
 
@@ -87,8 +87,8 @@ def _view(cube: bool, containers, ee=(0.0, 0.0, 0.5), fingers=0.04):
     disc = (ys - BUTTON[0]) ** 2 + (xs - BUTTON[1]) ** 2 <= 36
     rgb[disc], depth[disc] = 150, 970
     if cube:
-        rgb[CUBE[0]:CUBE[0] + 10, CUBE[1]:CUBE[1] + 10] = (20, 20, 220)
-        depth[CUBE[0]:CUBE[0] + 10, CUBE[1]:CUBE[1] + 10] = 960
+        rgb[CUBE[0]:CUBE[0] + 5, CUBE[1]:CUBE[1] + 5] = (20, 20, 220)
+        depth[CUBE[0]:CUBE[0] + 5, CUBE[1]:CUBE[1] + 5] = 960
     for y, x in containers:
         rgb[y:y + 16, x:x + 16], depth[y:y + 16, x:x + 16] = 170, 940
     eef = np.array([*ee, np.pi, 0.0, 0.0])

@@ -655,19 +655,19 @@ class VisitModule(Module):
         self.samples.append((t, xy))
         self._update()
 
-    def _axis(self) -> np.ndarray | None:
-        pts = np.array([p for _, p in self.samples])
+    def _axis(self, pts: np.ndarray) -> np.ndarray | None:
         if len(pts) < 3 or np.ptp(pts, axis=0).max() < 0.05:
             return None
-        _, _, vt = np.linalg.svd(pts - pts.mean(axis=0))
+        _, _, vt = np.linalg.svd(pts - pts.mean(axis=0), full_matrices=False)  # not N x N: N grows every frame
         return vt[0]
 
     def _update(self):
-        axis = self._axis()
+        pts = np.array([p for _, p in self.samples])
+        axis = self._axis(pts)
         if axis is None:
             return
         ts = [t for t, _ in self.samples]
-        s = [float((p - self.goal) @ axis) for _, p in self.samples]
+        s = ((pts - self.goal) @ axis).tolist()
         i = len(s) - 1
         if i >= 1 and s[i - 1] * s[i] < 0 and abs(s[i - 1]) < 0.2 and abs(s[i]) < 0.2:
             tc = ts[i - 1] + (ts[i] - ts[i - 1]) * abs(s[i - 1]) / (abs(s[i - 1]) + abs(s[i]))

@@ -217,8 +217,8 @@ def _blobs(kind, color, mask, camera, depth, hsv, min_area, max_area=100000, spl
         if not (xlo <= pos[0] <= xhi and ylo <= pos[1] <= yhi):
             continue
         anchor = hsv[y0:y0 + h, x0:x0 + w][sel].mean(axis=0)
-        lo, hi = np.percentile(pts[:, :2], (5, 95), axis=0)
-        top, middle = (float(v) for v in np.percentile(pts[:, 2], (90, 50)))
+        lo, middle, top, hi = np.percentile(pts, (5, 50, 90, 95), axis=0)  # one call: this runs every frame
+        middle, top, lo, hi = float(middle[2]), float(top[2]), lo[:2], hi[:2]
         blobs.append(Blob(kind, color, (float(c[1]), float(c[0])), (y0, x0, y0 + h, x0 + w), area, pos, anchor,
                           top, float(np.max(hi - lo)), middle))
     return blobs
