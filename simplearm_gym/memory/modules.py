@@ -535,8 +535,8 @@ class DepositModule(Module):
         self.recent = blobs
 
     def executed(self, subgoal, frames):
-        # the step is over: a cube let go of has landed by now, whether or not the hand rose after
-        if self.pending is not None and not self.grip.was_holding:
+        # a placing step is over: the cube it let go of has landed by now, whether or not the hand rose
+        if self.pending is not None and not self.grip.was_holding and subgoal.verb == "place":
             self._settle([b for b in self.recent if b.kind == "cube"])
 
     def _settle(self, cubes) -> None:

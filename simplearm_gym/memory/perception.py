@@ -21,11 +21,10 @@ TARGET_PURPLE = (141, 8, 100, 80)  # the rings of a purple target render at H 14
 FLASH_MIN_AREA = 16
 GREY_MAX_SAT = 30  # containers, targets, robot and buttons are unsaturated; the table is S ~ 160
 TABLE_HUE = (6, 16)
-#: Peg ends: coloured (not grey) and clear of the table's orange and of a light-orange box
-#: (H 19, S 60); our peg colours measure S 230-255, RoboMME's pastel ones S 67-121 (a lying peg stands
-#: 2 cm, a box 8 cm: PEG_HEIGHT keeps them apart)
+#: Peg ends: strongly saturated colours clear of the table's orange and of a light-orange box
+#: (H 19, S 60); rendered peg colours measure S 230-255
 PEG_HUES = (26, 175)
-PEG_MIN_SAT = 50
+PEG_MIN_SAT = 180
 PEG_HEIGHT = (0.004, 0.04)  # a link lying on the table is 2 cm high
 PEG_HUE_SPLIT = 30  # the two ends of a peg differ by about 90 in hue; pixels this close share a colour
 
@@ -34,12 +33,6 @@ FLAT_MAX = 0.012  # targets, flashes and highlight discs lie flat
 CUBE_HEIGHT = (0.008, 0.06)
 CONTAINER_HEIGHT = (0.042, 0.09)
 BLOCK_HEIGHT = (0.012, 0.05)  # anything low that stands off the table, whatever its colour  # the container's roof and handle; a button's cap tops out at 0.033
-#: Flat or standing, whatever the renderer's sizes: an object whose top stands lower than this
-#: fraction of its width lies flat (a disc, a ring, a lit target: ours are 5 mm tall and 5 cm wide,
-#: RoboMME's red flash discs 2 cm tall and 4 cm wide), a cube stands as tall as it is wide.
-STANDING_RATIO = 0.85
-#: A flat thing is level: its median pixel stands within this fraction of its top's height below it
-LEVEL_SPREAD = 0.4
 #: The workspace on the table (world x, y ranges); the robot's base and the far table lie outside.
 WORKSPACE = ((-0.36, 0.32), (-0.36, 0.36))
 
@@ -107,15 +100,6 @@ class Blob:
     area: int
     position: np.ndarray  # world xyz of the median pixel
     anchor: np.ndarray | None = None  # appearance: mean HSV
-    top: float = 0.0  # how high its pixels stand above the table (90th percentile, metres)
-    extent: float = 0.0  # its horizontal size (metres, the larger side of its pixels' footprint)
-    middle: float = 0.0  # the median height of its pixels (metres)
-
-    @property
-    def flat(self) -> bool:
-        """Lies flat rather than standing: lower than :data:`STANDING_RATIO` of its width, and of one
-        height throughout (a cube beside a lying stick is as low as wide, but not level)."""
-        return self.top < STANDING_RATIO * self.extent and self.top - self.middle < LEVEL_SPREAD * self.top
 
     @property
     def pixel(self) -> tuple[int, int]:
@@ -217,10 +201,7 @@ def _blobs(kind, color, mask, camera, depth, hsv, min_area, max_area=100000, spl
         if not (xlo <= pos[0] <= xhi and ylo <= pos[1] <= yhi):
             continue
         anchor = hsv[y0:y0 + h, x0:x0 + w][sel].mean(axis=0)
-        lo, middle, top, hi = np.percentile(pts, (5, 50, 90, 95), axis=0)  # one call: this runs every frame
-        middle, top, lo, hi = float(middle[2]), float(top[2]), lo[:2], hi[:2]
-        blobs.append(Blob(kind, color, (float(c[1]), float(c[0])), (y0, x0, y0 + h, x0 + w), area, pos, anchor,
-                          top, float(np.max(hi - lo)), middle))
+        blobs.append(Blob(kind, color, (float(c[1]), float(c[0])), (y0, x0, y0 + h, x0 + w), area, pos, anchor))
     return blobs
 
 
@@ -269,26 +250,21 @@ def detect(rgb: np.ndarray, depth: np.ndarray, camera: Camera, kinds=("cube", "c
             height = np.where(near & (height > 0.02), np.float32(1.0), height)
     out: list[Blob] = []
     cubes: list[Blob] = []
-    discs: list[Blob] = []
     if "cube" in kinds or "flash" in kinds:
-        edges = depth_edges(depth)
-        # red discs lying flat: a lit target's red and white rings closed into one disc (and the halves
-        # of a disc that the fingers split back into one), apart again where depth jumps (a cube held
-        # over a lit target); saturated red is never the robot's grey, so no gripper exclusion
-        m = hue_mask(hsv, FLASH_RED) & (raw_height < CUBE_HEIGHT[1])
-        m = cv2.morphologyEx(m.astype(np.uint8), cv2.MORPH_CLOSE, np.ones((7, 7), np.uint8)) > 0
-        discs = [b for b in _blobs("flash", "red", m & ~edges, camera, depth, hsv, FLASH_MIN_AREA) if b.flat]
+        apart = ~depth_edges(depth)  # two same-coloured cubes, one behind the other, touch in the image
         for color, spec in CUBE_COLORS.items():
             # saturated colours are never the robot's grey fingers: no exclusion (a held cube is seen)
-            m = hue_mask(hsv, spec) & (raw_height > CUBE_HEIGHT[0]) & (raw_height < CUBE_HEIGHT[1]) & ~edges
-            # a piece of a red disc is no cube, however tall the renderer makes the disc
-            cubes += [b for b in _blobs("cube", color, m, camera, depth, hsv, min_area)
-                      if not b.flat and not (color == "red" and _part_of_disc(b, discs))]
+            m = hue_mask(hsv, spec) & (raw_height > CUBE_HEIGHT[0]) & (raw_height < CUBE_HEIGHT[1]) & apart
+            cubes += _blobs("cube", color, m, camera, depth, hsv, min_area)
     if "cube" in kinds:
         out += cubes
     if "flash" in kinds:
-        out += [b for b in discs if not any(c.color == "red" and np.linalg.norm(c.position[:2] - b.position[:2]) < 0.03
-                                            for c in cubes)]
+        m = hue_mask(hsv, FLASH_RED) & (height <= FLAT_MAX)
+        # rings into discs, and the halves of a disc that the fingers split back into one
+        m = cv2.morphologyEx(m.astype(np.uint8), cv2.MORPH_CLOSE, np.ones((7, 7), np.uint8)) > 0
+        for b in _blobs("flash", "red", m, camera, depth, hsv, FLASH_MIN_AREA):
+            if not any(c.color == "red" and np.linalg.norm(c.position[:2] - b.position[:2]) < 0.03 for c in cubes):
+                out.append(b)
     grey = hsv[..., 1] <= GREY_MAX_SAT
     cont_mask = None
     if "container" in kinds or "button" in kinds:
@@ -304,36 +280,21 @@ def detect(rgb: np.ndarray, depth: np.ndarray, camera: Camera, kinds=("cube", "c
         m = grey & (height > 0.012) & (height < 0.04) & ~near_cont
         m = cv2.morphologyEx(m.astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8)) > 0
         out += _blobs("button", None, m, camera, depth, hsv, 2 * min_area)
-    targets: list[Blob] = []
-    if "target" in kinds or "block" in kinds:
-        low = (height < CUBE_HEIGHT[1]) & (height > -0.01)
-        m = grey & (height <= FLAT_MAX) & (height > -0.01)
-        purple = hue_mask(hsv, TARGET_PURPLE) & low
-        if purple.any():  # purple and white rings into one disc, however tall the renderer makes it
-            ring = cv2.morphologyEx(purple.astype(np.uint8), cv2.MORPH_CLOSE, np.ones((3, 3), np.uint8)) > 0
-            disc = cv2.morphologyEx(ring.astype(np.uint8), cv2.MORPH_CLOSE, np.ones((5, 5), np.uint8)) > 0
-            m |= disc & (grey | ring)
-        m = cv2.morphologyEx(m.astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8)) > 0
-        targets = [b for b in _blobs("target", None, m, camera, depth, hsv, 2 * min_area, split=True)
-                   if b.flat or b.top <= FLAT_MAX]
-        target_mask = m
-    if "target" in kinds:
-        out += targets
     if "block" in kinds:
         m = (height > BLOCK_HEIGHT[0]) & (height < BLOCK_HEIGHT[1])
-        if targets:  # a lit or raised target disc is no block, and a block on it stays a block of its own
-            m &= ~(cv2.dilate(target_mask.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0) | (height > max(b.top for b in targets) + 0.004)
         m = cv2.morphologyEx(m.astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8)) > 0
         out += _blobs("block", None, m, camera, depth, hsv, 2 * min_area)
     if "peg" in kinds:
         out += _peg_ends(hsv, raw_height, camera, depth, min_area)
+    if "target" in kinds:
+        flat = (height <= FLAT_MAX) & (height > -0.01)
+        m = grey & flat
+        purple = hue_mask(hsv, TARGET_PURPLE) & flat
+        if purple.any():  # purple and white rings into one disc
+            m |= cv2.morphologyEx(purple.astype(np.uint8), cv2.MORPH_CLOSE, np.ones((3, 3), np.uint8)) > 0
+        m = cv2.morphologyEx(m.astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8)) > 0
+        out += _blobs("target", None, m, camera, depth, hsv, 2 * min_area, split=True)
     return out
-
-
-def _part_of_disc(blob: Blob, discs: list[Blob]) -> bool:
-    """Whether ``blob`` lies within one of the flat ``discs`` and stands no higher than it."""
-    return any(np.linalg.norm(blob.position[:2] - d.position[:2]) < max(0.01, d.extent / 2) and blob.top < d.top + 0.005
-               for d in discs)
 
 
 def hue_distance(a: float, b: float) -> float:
