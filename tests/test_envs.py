@@ -64,7 +64,7 @@ def test_front_camera_pose_matches_the_spec(env_factory):
     E, K = obs["front_extrinsic"].astype(float), obs["front_intrinsic"].astype(float)
     cam = E[:, :3] @ np.array([-0.1, 0.0, 0.0]) + E[:, 3]
     v, u = (K @ cam)[1] / cam[2], (K @ cam)[0] / cam[2]
-    assert abs(v - 85) < 2 and abs(u - 128) < 2  # TASKS.md 0.2: (-0.1, 0, 0) lands at row ~85, column 128
+    assert abs(v - 85) < 2 and abs(u - 128) < 2  # the front camera: (-0.1, 0, 0) lands at row ~85, column 128
     cam = E[:, :3] @ np.array([-0.1, 0.1, 0.0]) + E[:, 3]
     assert (K @ cam)[0] / cam[2] > 128  # +y (robot's left) is image right
 

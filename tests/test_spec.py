@@ -1,4 +1,4 @@
-"""The instruction compiler: every template of TASKS.md, rewordings, and never raising."""
+"""The instruction compiler: every task's instruction templates, rewordings, and never raising."""
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st

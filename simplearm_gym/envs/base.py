@@ -252,7 +252,7 @@ class SimpleARMTask(BaseEnv):
         return obj
 
     def add_button(self, name: str = "button") -> SceneObject:
-        """A spring-loaded button (TASKS.md 0.3), grounded by its cap's pixels."""
+        """A spring-loaded button, grounded by its cap's pixels."""
         art = build_button(self.scene, name)
         return self.add_object(name, "button", art, visible_link=art.links_map[f"{name}_cap"])
 

@@ -1,7 +1,7 @@
 """The Gymnasium environment users make with ``gym.make("SimpleARM/<Task>-v0")``.
 
 It owns one ManiSkill task (:class:`~simplearm_gym.envs.base.SimpleARMTask`), an executor and a
-composer, and speaks the observation and info format of DESIGN.md: numpy arrays of fixed shape, the
+composer, and speaks the observation and info format the memory reads: numpy arrays of fixed shape, the
 instruction and proposed subgoal as text plus structured fields, every frame seen since the last
 step in ``info["frames"]``, ``info["status"]``, and the oracle's values only in ``info["oracle"]``.
 """

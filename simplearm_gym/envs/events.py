@@ -1,4 +1,4 @@
-"""Timed scene events on the task's step clock (TASKS.md section 0.3).
+"""Timed scene events on the task's step clock.
 
 Events set poses directly: they are scripted, not simulated.  Each event is active on a window
 ``[start, end)`` of ``elapsed_steps``; ``blocking`` events are ones the robot waits out before it is

@@ -1,7 +1,7 @@
-"""Builders for the objects that recur across the tasks (TASKS.md section 0.3).
+"""Builders for the objects that recur across the tasks.
 
 Each builder returns a ManiSkill ``Actor`` or ``Articulation``.  Sizes are in metres and follow
-RoboMME's ``utils/object_generation.py`` as TASKS.md records it; the code is ours.
+RoboMME's ``utils/object_generation.py``; the code is ours.
 """
 from __future__ import annotations
 

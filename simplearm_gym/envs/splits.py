@@ -1,4 +1,4 @@
-"""Episode seeds and difficulties of the train/val/test splits (TASKS.md section 0.8).
+"""Episode seeds and difficulties of the train/val/test splits.
 
 seed = base + 100 * slot; the difficulty repeats over slots as easy, easy, medium, hard.  Our
 samplers never fail, so RoboMME's regeneration offsets are always 0.

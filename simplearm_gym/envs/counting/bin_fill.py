@@ -29,7 +29,7 @@ never shows how many have gone in; in about half of the seeds further cubes appe
 a progress counter per colour: how many cubes of each colour are already in the bin.
 
 **RoboMME differences:**
-- none in the judging (TASKS.md section 17.11: any cube satisfies a pick subgoal and the tally is
+- none in the judging (any cube satisfies a pick subgoal and the tally is
   checked once the button subgoal begins, as here);
 - the oracle's "pick up the i-th {colour} cube" points at the i-th spawned cube of the colour, or,
   while the arm hides that one, at another of the colour in view (any of them will do).

@@ -21,7 +21,7 @@ target after every cycle, so "cube on the target, gripper free" looks the same a
 a progress counter: how many pick-and-place cycles are done.
 
 **RoboMME differences:**
-none for this task (TASKS.md section 17.2 notes only that easy has a single cube, as here).
+none for this task (only that easy has a single cube, as here).
 """
 from __future__ import annotations
 

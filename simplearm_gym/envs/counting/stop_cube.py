@@ -26,7 +26,7 @@ a progress counter of the cube's visits to the target, and the timing of the nex
 
 **RoboMME differences:**
 - RoboMME's "remain static" waits for checkpoints computed from the hidden press time, so repeating
-  it and then pressing succeeds without counting (TASKS.md section 17.3).  Here "remain static"
+  it and then pressing succeeds without counting.  Here "remain static"
   holds for a fixed time (or "for N steps" where the subgoal says so) and never reads the answer;
   the privileged oracle instead times its press by the clock ("press ... at step T").
 - Difficulty is unused, as in RoboMME (section 17.2): StopCube has one distribution.

@@ -34,7 +34,7 @@ an imitated procedure: which of three look-alike pegs the video grasped (its pla
 go back where they were), which end (the two ends differ in colour) and from which side of the box
 it was inserted.
 
-**RoboMME defects fixed / differences (TASKS.md section 17):**
+**RoboMME defects fixed / differences:**
 - RoboMME always uses pegs[0]: a random index is drawn and then overwritten (17.8); here the active
   peg is drawn at random among the three;
 - difficulty is read and unused there (17.2); the same here, since the task has one level of

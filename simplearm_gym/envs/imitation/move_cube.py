@@ -27,7 +27,7 @@ the same way.  Each manner is physically possible in the new layout.
 a procedure (the manner of moving): parsed from what the demonstration's gripper did (what it
 closed on, and how the cube moved) and used to constrain the proposal's verb.
 
-**RoboMME differences (TASKS.md section 17.2):**
+**RoboMME differences:**
 difficulty is unused there and here; the manner is uniform at every level.
 """
 from __future__ import annotations

@@ -34,7 +34,7 @@ progress through them.  At any target both neighbours and both ways round are po
 hard a revisited target can be left differently on different visits.
 
 **RoboMME differences:**
-- RoboMME falls back to easy whenever no difficulty is passed (TASKS.md 17.2); ours takes the
+- RoboMME falls back to easy whenever no difficulty is passed; ours takes the
   episode's difficulty from the split (or ``seed % 3``) like every other task.
 - The odd slots' targets that RoboMME hides under the table are not built: nothing can touch them
   without going through a slab.

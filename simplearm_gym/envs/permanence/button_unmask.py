@@ -22,7 +22,7 @@ it is pressed every container looks the same, and only the robot's early frames 
 **Memory:**
 entity-container binding formed live during the robot's first steps, plus progress (the press).
 
-**RoboMME defects fixed (TASKS.md section 17):**
+**RoboMME defects fixed:**
 - hard asks for 15 containers and keeps whatever fits before the first failed placement (10); here
   hard always has 8.
 """

@@ -10,7 +10,7 @@ each) while the robot is busy with the buttons.
 **Randomizations:**
 - button positions: (-0.2, -0.1) and (-0.2, 0.1), each +-2.5 cm
 - layout: 4 containers at (0, -0.1 + o1), (0, 0.1 + o1), (0.1, 0.1 + o2), (0.1, -0.1 + o2), o1, o2 in
-  [0, 0.1]; or 3 containers in a triangle or a line (TASKS.md section 8); each +-4.25 cm, 2 cm gap,
+  [0, 0.1]; or 3 containers in a triangle or a line; each +-4.25 cm, 2 cm gap,
   random yaw in [0, 90 deg)
 - which colours (red, green, blue) go under containers 0-2; container 3 is always empty
 - swaps: the first two start from different containers among 0-2, the third from one of the others;

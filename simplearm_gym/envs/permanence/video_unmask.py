@@ -19,7 +19,7 @@ scene stays still to step 64.  The robot must then lift the container hiding the
 **Memory:**
 entity-container binding formed from the demonstration video (the cubes seen, then covered).
 
-**RoboMME defects fixed (TASKS.md section 17):**
+**RoboMME defects fixed:**
 - hard asks for 15 containers and keeps whatever fits before the first failed placement (10), so its
   count varies by seed; here hard always has 8, placed by rejection sampling (the layout is redrawn
   until all 8 fit).

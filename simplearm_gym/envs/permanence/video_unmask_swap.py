@@ -26,7 +26,7 @@ colour).
 **Memory:**
 entity-container binding formed from the demonstration video and carried through 1-3 swaps in it.
 
-**RoboMME defects fixed (TASKS.md section 17):**
+**RoboMME defects fixed:**
 - the layout rotation passes degrees (0, 180) to a function that expects radians (7); here the
   angle is drawn uniformly in radians over the full turn, which is what that code does in effect.
 """

@@ -23,7 +23,7 @@ instruction template the robot must finally press the button again.
 entity-mark relations: which cubes carried a transient highlight, kept after it disappears and
 carried along when a cube is picked and put back; a progress counter of highlighted cubes picked.
 
-**RoboMME defects fixed (TASKS.md section 17.1):**
+**RoboMME defects fixed:**
 - the button subgoal's failure check was evaluated once, when the list was built, so picking a cube
   before pressing was never penalised; here it fails;
 - success was tested outside the subgoal chain, so neither press was required; here the first press

@@ -25,7 +25,7 @@ after) the press.
 an event-relative reference: the sequence of targets the cube was placed on in the video and where
 the button press fell in it, with the targets followed through the swap.
 
-**RoboMME differences (TASKS.md section 17.5, 17.6):**
+**RoboMME differences:**
 - cubes and targets are kept within 0.76 m of the robot's base (the square's far corners on the
   robot's right lie beyond a top-down grasp, where the video itself could not pick the cube);
 - the optional extra placements are never performed there (``additional_place`` is false at every

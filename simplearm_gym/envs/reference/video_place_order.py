@@ -24,7 +24,7 @@ place the cube of the instructed colour on the k-th target of that sequence.
 an ordinal reference: the ordered sequence of targets the cube visited in the video, with the
 targets followed through the swap.
 
-**RoboMME differences (TASKS.md section 17.6):**
+**RoboMME differences:**
 - the goal site always sits at (-0.1, 0) and under the table, as there; it is not drawn here;
 - cubes and targets are kept within 0.76 m of the robot's base, as in VideoPlaceButton.
 """

@@ -28,7 +28,7 @@ press the button.
 the entity the demonstration handled, followed through the swaps among look-alikes; a progress
 counter of the repetitions done.
 
-**RoboMME defects fixed (TASKS.md section 17):**
+**RoboMME defects fixed:**
 - an early press failed only between 50 and 500 steps into the phase, through shared timers (9);
   here any press before the cycles are done fails;
 - the layout rotation passed degrees to a function that expects radians (7); here the angle is
