@@ -41,9 +41,9 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")  # two cores, shared: torch must n
 
 import numpy as np  # noqa: E402
 
-TASKS = ("BinFill", "PickXtimes", "SwingXtimes", "StopCube", "VideoUnmask", "VideoUnmaskSwap", "ButtonUnmask",
-         "ButtonUnmaskSwap", "PickHighlight", "VideoRepick", "VideoPlaceButton", "VideoPlaceOrder", "MoveCube",
-         "InsertPeg", "PatternLock", "RouteStick")
+from simplearm_gym.eval.robomme_live import ROBOMME_TASKS as TASKS  # noqa: E402
+from simplearm_gym.eval.robomme_live import RoboMMEOracle, flag, front_camera, make_env, plain, sim_elapsed_steps  # noqa: E402
+
 #: RoboMME observation list -> frames.npz array
 OBS_KEYS = {"front_rgb_list": "front_rgb", "front_depth_list": "front_depth", "eef_state_list": "eef_state",
             "gripper_state_list": "gripper_state", "joint_state_list": "joint_state",
@@ -57,118 +57,26 @@ def log(msg: str) -> None:
     print(f"[record-robomme] {msg}", flush=True)
 
 
-def plain(value):
-    """A JSON-ready copy of an info value, or raise TypeError."""
-    import torch
-
-    if isinstance(value, torch.Tensor):
-        value = value.detach().cpu().numpy()
-    if isinstance(value, np.ndarray):
-        return value.reshape(()).item() if value.size == 1 and value.ndim <= 1 else value.tolist()
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, dict):
-        return {str(k): plain(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [plain(v) for v in value]
-    if value is None or isinstance(value, (bool, int, float, str)):
-        return value
-    raise TypeError(type(value).__name__)
-
-
 def plain_info(info: dict) -> tuple[dict, dict]:
+    """The info entries JSON can hold (tensors and arrays as lists), and the type of each one left out."""
     out, skipped = {}, {}
     for key, value in (info or {}).items():
-        try:
+        if hasattr(value, "detach") or isinstance(value, (np.ndarray, np.generic, dict, list, tuple, bool, int, float,
+                                                             str, type(None))):
             out[key] = plain(value)
-            json.dumps(out[key])
-        except (TypeError, ValueError):
-            out.pop(key, None)
+        else:
             skipped[key] = type(value).__name__
     return out, skipped
 
 
-class Oracle:
-    """RoboMME's own choice of the next multi_choice command, read from the task's subgoal state."""
-
-    def __init__(self, env, task: str):
-        from robomme.env_record_wrapper.OraclePlannerDemonstrationWrapper import OraclePlannerDemonstrationWrapper
-        from robomme.robomme_env.utils import choice_action_mapping as cam
-        from robomme.robomme_env.utils.oracle_action_matcher import map_action_text_to_option_label
-        from robomme.robomme_env.utils.vqa_options import get_vqa_options
-
-        self.cam, self.label_of, self.options_of = cam, map_action_text_to_option_label, get_vqa_options
-        self.task, self.base = task, env.unwrapped
-        wrapper = env
-        while not isinstance(wrapper, OraclePlannerDemonstrationWrapper):
-            wrapper = wrapper.env
-        self.wrapper = wrapper  # builds the options with its planner and its inner env, as here
-
-    def _options(self):
-        target = {"obj": None, "name": None, "seg_id": None}
-        return self.options_of(self.wrapper.env, self.wrapper.planner, target, self.task)
-
-    def _pixel(self, actor, camera) -> list[int] | None:
-        pos = self.cam.extract_actor_position_xyz(actor)
-        if pos is None:
-            return None
-        xy = self.cam.project_world_to_pixel(pos, *camera)
-        return None if xy is None else [int(xy[1]), int(xy[0])]  # RoboMME's points are [y, x]
-
-    def decide(self, camera) -> tuple[dict | None, dict, dict]:
-        """(command, how it was chosen, candidates); camera = (intrinsic, extrinsic, image shape)."""
-        options = self._options()
-        text = getattr(self.base, "current_choice_label", "")
-        label = self.label_of(text, options)
-        segment = getattr(self.base, "current_segment", None)
-        objects: list = []
-        self.cam._collect_candidates(segment, objects)
-        point, position = [], None
-        for obj in objects:  # the first object with a pose, as RoboMME's RecordWrapper takes it
-            if self.cam.extract_actor_position_xyz(obj) is not None:
-                position = self.cam.extract_actor_position_xyz(obj).tolist()
-                point = self._pixel(obj, camera) or []
-                break
-        how = {"choice_text": text, "task_index": plain(getattr(self.base, "current_task_index", None)),
-               "subgoal": getattr(self.base, "current_task_name", None),
-               "segment": getattr(objects[0], "name", None) if objects else None, "segment_position": position}
-        candidates, names = {}, {}
-        for opt in options:
-            if "available" in opt:
-                objs = [(self._pixel(obj, camera), getattr(obj, "name", None))
-                        for obj in self.cam._unique_candidates(opt["available"])]
-                candidates[opt["label"]] = [p for p, _ in objs if p is not None]
-                names[opt["label"]] = [n for p, n in objs if p is not None]
-        how["candidate_names"] = names  # scoring only: which candidates are alike (same colour)
-        command = None if label is None else {"choice": label.upper(), "point": point}
-        return command, how, candidates
-
-
-def front_camera(obs, info):
-    rgb = np.asarray(obs["front_rgb_list"][-1])
-    extrinsic = np.asarray(obs["front_camera_extrinsic_list"][-1])
-    return np.asarray(info["front_camera_intrinsic"]), extrinsic, rgb.shape
-
-
-def sim_elapsed_steps(env) -> int:
-    return int(np.asarray(env.unwrapped.elapsed_steps).reshape(-1)[0])
-
-
 def record_episode(task: str, split: str, episode: int, folder: Path, max_steps: int, wrist: str) -> dict:
-    from robomme.env_record_wrapper import BenchmarkEnvBuilder
-
     t0 = time.time()
-    builder = BenchmarkEnvBuilder(env_id=task, dataset=split, action_space="multi_choice", gui_render=False)
-    env = builder.make_env_for_episode(
-        episode, include_front_depth=True, include_wrist_depth=True, include_front_camera_extrinsic=True,
-        include_wrist_camera_extrinsic=True, include_available_multi_choices=True,
-        include_front_camera_intrinsic=True, include_wrist_camera_intrinsic=True)
-    seed, difficulty = builder.resolve_episode(episode)
+    env, seed, difficulty = make_env(task, split, episode)
     frames = {name: [] for name in OBS_KEYS.values()}
     last = {name: [] for name in WRIST}
     step_of_frame: list[int] = []
     lines = []
-    oracle = Oracle(env, task)
+    oracle = RoboMMEOracle(env, task)
     command, terminated, truncated, status = None, False, False, "ongoing"
     try:
         call, ret = 0, env.reset()
@@ -178,7 +86,7 @@ def record_episode(task: str, split: str, episode: int, folder: Path, max_steps:
                 obs, info = ret
             else:
                 obs, _reward, terminated, truncated, info = env.step(command)
-                terminated, truncated = bool(plain(terminated)), bool(plain(truncated))
+                terminated, truncated = flag(terminated), flag(truncated)
             n = len(obs["front_rgb_list"]) if obs else 0
             for key, name in OBS_KEYS.items():
                 values = (obs or {}).get(key, [])

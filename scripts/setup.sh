@@ -10,30 +10,22 @@ cd "$(dirname "$0")/.."
 VENV=${VENV:-.venv}
 EXTRAS=${EXTRAS:-dev}
 PYTHON=${PYTHON:-python3}
-MIN_MESA=24.3
 
-log() { printf '[setup] %s\n' "$*"; }
+LOG_TAG=setup
+# shellcheck source=scripts/common.sh
+. scripts/common.sh
 
 sudo_if_needed() {
   if [ "$(id -u)" -eq 0 ]; then "$@"; elif command -v sudo >/dev/null; then sudo "$@"; else
     log "need root to run: $*"; exit 1; fi
 }
 
-mesa_version() {
-  dpkg-query -W -f='${Version}' mesa-vulkan-drivers 2>/dev/null | sed -E 's/^[0-9]+://; s/[-+~].*//' || true
-}
-
-version_ge() {  # version_ge A B: A >= B
-  [ -n "$1" ] && [ "$(printf '%s\n%s\n' "$2" "$1" | sort -V | head -n1)" = "$2" ]
-}
-
 install_system_packages() {
   if ! command -v apt-get >/dev/null; then
     log "not a Debian system: install Mesa >= $MIN_MESA (lavapipe) and libvulkan1 yourself"; return
   fi
-  local have; have=$(mesa_version)
-  if version_ge "$have" "$MIN_MESA" && dpkg -s libvulkan1 >/dev/null 2>&1; then
-    log "Mesa lavapipe $have already installed"; return
+  if mesa_ready; then
+    log "Mesa lavapipe $(mesa_version) already installed"; return
   fi
   local codename; codename=$(. /etc/os-release; echo "${VERSION_CODENAME:-}")
   local target=()
@@ -50,14 +42,9 @@ install_system_packages() {
   sudo_if_needed apt-get update -qq
   DEBIAN_FRONTEND=noninteractive sudo_if_needed apt-get install -y -qq "${target[@]}" \
     mesa-vulkan-drivers libvulkan1 libegl1 libgl1 >/dev/null
-  have=$(mesa_version)
-  version_ge "$have" "$MIN_MESA" || { log "Mesa $have < $MIN_MESA: SAPIEN cannot render"; exit 1; }
+  local have; have=$(mesa_version)
+  version_ge "$have" "$MIN_MESA" || die "Mesa $have < $MIN_MESA: SAPIEN cannot render"
   log "Mesa lavapipe $have installed"
-}
-
-pip_install() {  # quiet pip, without the warnings about local index folders some machines name
-  "$VENV/bin/python" -m pip install -q "$@" 2>&1 | grep -v "is ignored: it is neither a file nor a directory" || true
-  return "${PIPESTATUS[0]}"
 }
 
 install_python_packages() {

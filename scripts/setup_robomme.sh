@@ -16,10 +16,9 @@ cd "$(dirname "$0")/.."
 REPO=$(pwd)
 VENV=$VENV_ARG
 PYTHON=${PYTHON:-python3}
-MIN_MESA=24.3
-
-log() { printf '[setup-robomme] %s\n' "$*"; }
-die() { log "$*"; exit 1; }
+LOG_TAG=setup-robomme
+# shellcheck source=scripts/common.sh
+. scripts/common.sh
 
 # The versions RoboMME runs on here. RoboMME pins a ManiSkill fork (mani-skill 3.0.0b21 + patches) that
 # cannot be installed; stock 3.0.1 works once simplearm_gym/robomme_compat.py bridges the gaps.
@@ -61,28 +60,14 @@ check_source() {
   log "RoboMME source: $SRC ($(git -C "$SRC" rev-parse --short HEAD 2>/dev/null || echo 'not a git checkout'))"
 }
 
-mesa_version() {
-  dpkg-query -W -f='${Version}' mesa-vulkan-drivers 2>/dev/null | sed -E 's/^[0-9]+://; s/[-+~].*//' || true
-}
-
-version_ge() {  # version_ge A B: A >= B
-  [ -n "$1" ] && [ "$(printf '%s\n%s\n' "$2" "$1" | sort -V | head -n1)" = "$2" ]
-}
-
 check_mesa() {
   if ! command -v dpkg-query >/dev/null; then
     log "not a Debian system: make sure Mesa >= $MIN_MESA (lavapipe) and libvulkan1 are installed"; return
   fi
-  local have; have=$(mesa_version)
-  version_ge "$have" "$MIN_MESA" && dpkg -s libvulkan1 >/dev/null 2>&1 ||
-    die "SAPIEN renders on the CPU through Mesa lavapipe >= $MIN_MESA and libvulkan1 (found '${have:-none}'):" \
+  mesa_ready ||
+    die "SAPIEN renders on the CPU through Mesa lavapipe >= $MIN_MESA and libvulkan1 (found '$(mesa_version)'):" \
       "run bash scripts/setup.sh first (it needs root for apt)"
-  log "Mesa lavapipe $have found"
-}
-
-pip_install() {  # quiet pip, without the warnings about local index folders some machines name
-  "$VENV/bin/python" -m pip install -q "$@" 2>&1 | grep -v "is ignored: it is neither a file nor a directory" || true
-  return "${PIPESTATUS[0]}"
+  log "Mesa lavapipe $(mesa_version) found"
 }
 
 site_packages() {

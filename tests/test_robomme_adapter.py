@@ -285,6 +285,27 @@ def test_subgoals_become_the_matching_robomme_command():
     assert timed.to_command("move to the top of the button at <10, 10>") == {"choice": "A"}
 
 
+def test_a_timed_press_waits_only_while_a_wait_lands_it_nearer_its_time():
+    def at(adapter, step, reset=False):
+        adapter.convert(robomme_frames(1), {"task_goal": ["x"], "available_multi_choices": STOP_CHOICES,
+                                            "elapsed_steps": step}, reset=reset)
+
+    press = "press the button at <10, 10> to stop the cube on the target at step 200"
+    adapter = RoboMMEAdapter(intrinsic=K_TEST, press_lead_steps=30)
+    at(adapter, 100, reset=True)
+    assert adapter.wait_steps is None and adapter.to_command(press) == {"choice": "B"}
+    adapter.sent({"choice": "B"})  # a "remain static" that lasts 48 steps, on the episode's clock
+    at(adapter, 148)
+    assert adapter.wait_steps == 48
+    # a press now comes 22 steps early; after another 48-step wait it would come 26 steps late
+    assert adapter.to_command(press) == {"choice": "C"}
+    adapter.sent({"choice": "C"})  # not a wait: the measured wait stands
+    at(adapter, 150)
+    assert adapter.wait_steps == 48
+    at(adapter, 0, reset=True)  # a new episode measures its own waits
+    assert adapter.wait_steps is None
+
+
 class ChoiceEnv:
     """A RoboMME-like environment in multi-choice mode that keeps the commands it was sent."""
 

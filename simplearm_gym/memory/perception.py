@@ -21,10 +21,11 @@ TARGET_PURPLE = (141, 8, 100, 80)  # the rings of a purple target render at H 14
 FLASH_MIN_AREA = 16
 GREY_MAX_SAT = 30  # containers, targets, robot and buttons are unsaturated; the table is S ~ 160
 TABLE_HUE = (6, 16)
-#: Peg ends: strongly saturated colours clear of the table's orange and of a light-orange box
-#: (H 19, S 60); rendered peg colours measure S 230-255
+#: Peg ends: coloured (not grey) and clear of the table's orange and of a light-orange box
+#: (H 19, S 60); our peg colours measure S 230-255, RoboMME's pastel ones S 67-121 (a lying peg stands
+#: 2 cm, a box 8 cm: PEG_HEIGHT keeps them apart)
 PEG_HUES = (26, 175)
-PEG_MIN_SAT = 180
+PEG_MIN_SAT = 50
 PEG_HEIGHT = (0.004, 0.04)  # a link lying on the table is 2 cm high
 PEG_HUE_SPLIT = 30  # the two ends of a peg differ by about 90 in hue; pixels this close share a colour
 
@@ -33,6 +34,12 @@ FLAT_MAX = 0.012  # targets, flashes and highlight discs lie flat
 CUBE_HEIGHT = (0.008, 0.06)
 CONTAINER_HEIGHT = (0.042, 0.09)
 BLOCK_HEIGHT = (0.012, 0.05)  # anything low that stands off the table, whatever its colour  # the container's roof and handle; a button's cap tops out at 0.033
+#: Flat or standing, whatever the renderer's sizes: an object whose top stands lower than this
+#: fraction of its width lies flat (a disc, a ring, a lit target: ours are 5 mm tall and 5 cm wide,
+#: RoboMME's red flash discs 2 cm tall and 4 cm wide), a cube stands as tall as it is wide.
+STANDING_RATIO = 0.85
+#: A flat thing is level: its median pixel stands within this fraction of its top's height below it
+LEVEL_SPREAD = 0.4
 #: The workspace on the table (world x, y ranges); the robot's base and the far table lie outside.
 WORKSPACE = ((-0.36, 0.32), (-0.36, 0.36))
 
@@ -100,6 +107,18 @@ class Blob:
     area: int
     position: np.ndarray  # world xyz of the median pixel
     anchor: np.ndarray | None = None  # appearance: mean HSV
+    top: float = 0.0  # how high its pixels stand above the table (90th percentile, metres)
+    extent: float = 0.0  # its horizontal size (metres, the larger side of its pixels' footprint)
+    middle: float = 0.0  # the median height of its pixels (metres)
+    occluded: bool = False  # something taller borders it in the image: its top may be hidden
+
+    @property
+    def flat(self) -> bool:
+        """Lies flat rather than standing: lower than :data:`STANDING_RATIO` of its width, and of one
+        height throughout (a cube beside a lying stick is as low as wide, but not level), and not
+        :attr:`occluded` (a cube whose top the fingers hide is no flat thing)."""
+        return (not self.occluded and self.top < STANDING_RATIO * self.extent
+                and self.top - self.middle < LEVEL_SPREAD * self.top)
 
     @property
     def pixel(self) -> tuple[int, int]:
@@ -185,7 +204,9 @@ def split_components(mask: np.ndarray, min_area: int = 6, kernel: int = 7, min_c
     return out, parts
 
 
-def _blobs(kind, color, mask, camera, depth, hsv, min_area, max_area=100000, split=False):
+def _blobs(kind, color, mask, camera, depth, hsv, min_area, max_area=100000, split=False, height=None):
+    """One :class:`Blob` per connected component of ``mask``; with the ``height`` map, each blob also
+    says whether something taller borders it (:attr:`Blob.occluded`)."""
     labels, comps = (split_components if split else components)(mask, min_area)
     blobs = []
     d = depth[..., 0] if depth.ndim == 3 else depth
@@ -201,8 +222,31 @@ def _blobs(kind, color, mask, camera, depth, hsv, min_area, max_area=100000, spl
         if not (xlo <= pos[0] <= xhi and ylo <= pos[1] <= yhi):
             continue
         anchor = hsv[y0:y0 + h, x0:x0 + w][sel].mean(axis=0)
-        blobs.append(Blob(kind, color, (float(c[1]), float(c[0])), (y0, x0, y0 + h, x0 + w), area, pos, anchor))
+        # the footprint measured along its own minimum-area rectangle: a cube turned 45 degrees is as
+        # wide as a square one, not as wide as its diagonal
+        angle = np.deg2rad(cv2.minAreaRect((pts[:, :2] * 1000).astype(np.float32))[2])
+        axes = np.array([[np.cos(angle), np.sin(angle)], [-np.sin(angle), np.cos(angle)]])
+        local = np.column_stack(((pts[:, :2] - pos[:2]) @ axes.T, pts[:, 2]))
+        lo, middle, top, hi = np.percentile(local, (5, 50, 90, 95), axis=0)  # one call: this runs every frame
+        middle, top, lo, hi = float(middle[2]), float(top[2]), lo[:2], hi[:2]
+        occluded = height is not None and _overtopped(labels, i, (y0, x0, h, w), height, top)
+        blobs.append(Blob(kind, color, (float(c[1]), float(c[0])), (y0, x0, y0 + h, x0 + w), area, pos, anchor,
+                          top, float(np.max(hi - lo)), middle, occluded))
     return blobs
+
+
+#: a blob is occluded when this share of the pixels just around it stand over its top (fingers closing
+#: on a cube hide its upper half, and what is left of it looks flat)
+OCCLUDED_SHARE = 0.1
+
+
+def _overtopped(labels, i, box, height, top, pad=2) -> bool:
+    y0, x0, h, w = box
+    ya, xa = max(0, y0 - pad), max(0, x0 - pad)
+    yb, xb = min(height.shape[0], y0 + h + pad), min(height.shape[1], x0 + w + pad)
+    own = (labels[ya:yb, xa:xb] == i).astype(np.uint8)
+    ring = (cv2.dilate(own, np.ones((3, 3), np.uint8), iterations=pad) > 0) & (own == 0)
+    return bool(ring.any() and np.mean(height[ya:yb, xa:xb][ring] > top + 0.01) > OCCLUDED_SHARE)
 
 
 DEPTH_EDGE = 0.015  # metres between neighbouring pixels: a cube's own faces never jump this much
@@ -250,21 +294,27 @@ def detect(rgb: np.ndarray, depth: np.ndarray, camera: Camera, kinds=("cube", "c
             height = np.where(near & (height > 0.02), np.float32(1.0), height)
     out: list[Blob] = []
     cubes: list[Blob] = []
+    discs: list[Blob] = []
     if "cube" in kinds or "flash" in kinds:
-        apart = ~depth_edges(depth)  # two same-coloured cubes, one behind the other, touch in the image
+        edges = depth_edges(depth)
+        # red discs lying flat: a lit target's red and white rings closed into one disc (and the halves
+        # of a disc that the fingers split back into one), apart again where depth jumps (a cube held
+        # over a lit target); saturated red is never the robot's grey, so no gripper exclusion
+        m = hue_mask(hsv, FLASH_RED) & (raw_height < CUBE_HEIGHT[1])
+        m = cv2.morphologyEx(m.astype(np.uint8), cv2.MORPH_CLOSE, np.ones((7, 7), np.uint8)) > 0
+        discs = [b for b in _blobs("flash", "red", m & ~edges, camera, depth, hsv, FLASH_MIN_AREA, height=raw_height)
+                 if b.flat]
         for color, spec in CUBE_COLORS.items():
             # saturated colours are never the robot's grey fingers: no exclusion (a held cube is seen)
-            m = hue_mask(hsv, spec) & (raw_height > CUBE_HEIGHT[0]) & (raw_height < CUBE_HEIGHT[1]) & apart
-            cubes += _blobs("cube", color, m, camera, depth, hsv, min_area)
+            m = hue_mask(hsv, spec) & (raw_height > CUBE_HEIGHT[0]) & (raw_height < CUBE_HEIGHT[1]) & ~edges
+            # a piece of a red disc is no cube, however tall the renderer makes the disc
+            cubes += [b for b in _blobs("cube", color, m, camera, depth, hsv, min_area, height=raw_height)
+                      if not b.flat and not (color == "red" and _part_of_disc(b, discs))]
     if "cube" in kinds:
         out += cubes
     if "flash" in kinds:
-        m = hue_mask(hsv, FLASH_RED) & (height <= FLAT_MAX)
-        # rings into discs, and the halves of a disc that the fingers split back into one
-        m = cv2.morphologyEx(m.astype(np.uint8), cv2.MORPH_CLOSE, np.ones((7, 7), np.uint8)) > 0
-        for b in _blobs("flash", "red", m, camera, depth, hsv, FLASH_MIN_AREA):
-            if not any(c.color == "red" and np.linalg.norm(c.position[:2] - b.position[:2]) < 0.03 for c in cubes):
-                out.append(b)
+        out += [b for b in discs if not any(c.color == "red" and np.linalg.norm(c.position[:2] - b.position[:2]) < 0.03
+                                            for c in cubes)]
     grey = hsv[..., 1] <= GREY_MAX_SAT
     cont_mask = None
     if "container" in kinds or "button" in kinds:
@@ -280,21 +330,36 @@ def detect(rgb: np.ndarray, depth: np.ndarray, camera: Camera, kinds=("cube", "c
         m = grey & (height > 0.012) & (height < 0.04) & ~near_cont
         m = cv2.morphologyEx(m.astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8)) > 0
         out += _blobs("button", None, m, camera, depth, hsv, 2 * min_area)
+    targets: list[Blob] = []
+    if "target" in kinds or "block" in kinds:
+        low = (height < CUBE_HEIGHT[1]) & (height > -0.01)
+        m = grey & (height <= FLAT_MAX) & (height > -0.01)
+        purple = hue_mask(hsv, TARGET_PURPLE) & low
+        if purple.any():  # purple and white rings into one disc, however tall the renderer makes it
+            ring = cv2.morphologyEx(purple.astype(np.uint8), cv2.MORPH_CLOSE, np.ones((3, 3), np.uint8)) > 0
+            disc = cv2.morphologyEx(ring.astype(np.uint8), cv2.MORPH_CLOSE, np.ones((5, 5), np.uint8)) > 0
+            m |= disc & (grey | ring)
+        m = cv2.morphologyEx(m.astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8)) > 0
+        targets = [b for b in _blobs("target", None, m, camera, depth, hsv, 2 * min_area, split=True)
+                   if b.flat or b.top <= FLAT_MAX]
+        target_mask = m
+    if "target" in kinds:
+        out += targets
     if "block" in kinds:
         m = (height > BLOCK_HEIGHT[0]) & (height < BLOCK_HEIGHT[1])
+        if targets:  # a lit or raised target disc is no block, and a block on it stays a block of its own
+            m &= ~(cv2.dilate(target_mask.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0) | (height > max(b.top for b in targets) + 0.004)
         m = cv2.morphologyEx(m.astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8)) > 0
         out += _blobs("block", None, m, camera, depth, hsv, 2 * min_area)
     if "peg" in kinds:
         out += _peg_ends(hsv, raw_height, camera, depth, min_area)
-    if "target" in kinds:
-        flat = (height <= FLAT_MAX) & (height > -0.01)
-        m = grey & flat
-        purple = hue_mask(hsv, TARGET_PURPLE) & flat
-        if purple.any():  # purple and white rings into one disc
-            m |= cv2.morphologyEx(purple.astype(np.uint8), cv2.MORPH_CLOSE, np.ones((3, 3), np.uint8)) > 0
-        m = cv2.morphologyEx(m.astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8)) > 0
-        out += _blobs("target", None, m, camera, depth, hsv, 2 * min_area, split=True)
     return out
+
+
+def _part_of_disc(blob: Blob, discs: list[Blob]) -> bool:
+    """Whether ``blob`` lies within one of the flat ``discs`` and stands no higher than it."""
+    return any(np.linalg.norm(blob.position[:2] - d.position[:2]) < max(0.01, d.extent / 2) and blob.top < d.top + 0.005
+               for d in discs)
 
 
 def hue_distance(a: float, b: float) -> float:
