@@ -82,6 +82,35 @@ class Camera:
         d = depth[..., 0] if depth.ndim == 3 else depth
         return self.origin + float(d[y, x]) * self.rays(d.shape)[y, x].astype(np.float64)
 
+    def roi(self, shape, top: float = 0.1, margin: int = 4) -> tuple[int, int, int, int]:
+        """``(y0, y1, x0, x1)``: the rows and columns of an image of ``shape`` through which the
+        :data:`WORKSPACE` can be seen, from the table up to ``top`` metres (nothing the tools detect
+        stands higher), widened by ``margin`` pixels; the whole image if none.  Depends only on the
+        camera, so it is worked out once."""
+        key = (tuple(shape[:2]), top, margin)
+        if getattr(self, "_roi", None) is None or self._roi[0] != key:
+            h, w = shape[:2]
+            rays = self.rays(shape).astype(np.float64)
+            (xlo, xhi), (ylo, yhi) = WORKSPACE
+            seen = np.zeros((h, w), bool)
+            for z in (-0.01, top):
+                with np.errstate(divide="ignore", invalid="ignore"):
+                    s = (z - self.origin[2]) / rays[..., 2]
+                p = self.origin + s[..., None] * rays
+                seen |= (s > 0) & (p[..., 0] >= xlo) & (p[..., 0] <= xhi) & (p[..., 1] >= ylo) & (p[..., 1] <= yhi)
+            ys, xs = np.nonzero(seen)
+            box = (0, h, 0, w) if not len(ys) else (max(0, int(ys.min()) - margin), min(h, int(ys.max()) + 1 + margin),
+                                                    max(0, int(xs.min()) - margin), min(w, int(xs.max()) + 1 + margin))
+            self._roi = (key, box)
+        return self._roi[1]
+
+    def cropped(self, y0: int, x0: int) -> "Camera":
+        """The same camera for the image cut at row ``y0`` and column ``x0`` (its principal point moved)."""
+        K = self.K.copy()
+        K[0, 2] -= x0
+        K[1, 2] -= y0
+        return Camera(K, self.E)
+
     def project(self, world) -> tuple[int, int] | None:
         cam = self.R @ np.asarray(world, dtype=np.float64) + self.t
         if cam[2] <= 1e-6:
@@ -115,10 +144,9 @@ class Blob:
     @property
     def flat(self) -> bool:
         """Lies flat rather than standing: lower than :data:`STANDING_RATIO` of its width, and of one
-        height throughout (a cube beside a lying stick is as low as wide, but not level), and not
-        :attr:`occluded` (a cube whose top the fingers hide is no flat thing)."""
-        return (not self.occluded and self.top < STANDING_RATIO * self.extent
-                and self.top - self.middle < LEVEL_SPREAD * self.top)
+        height throughout (a cube beside a lying stick is as low as wide, but not level).  What the
+        visible pixels say: see :func:`hidden_by_fingers` for a blob whose top may be hidden."""
+        return self.top < STANDING_RATIO * self.extent and self.top - self.middle < LEVEL_SPREAD * self.top
 
     @property
     def pixel(self) -> tuple[int, int]:
@@ -168,7 +196,16 @@ def hue_mask(hsv: np.ndarray, spec) -> np.ndarray:
 
 def components(mask: np.ndarray, min_area: int = 6):
     """Connected components of a boolean mask: (label image, list of (label, stats, centroid))."""
-    n, labels, stats, cents = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=8)
+    m = np.ascontiguousarray(mask, dtype=np.uint8) if mask.dtype != bool else np.ascontiguousarray(mask).view(np.uint8)
+    x, y, w, h = cv2.boundingRect(m)  # labelled within the set pixels' box: most masks are sparse
+    labels = np.zeros(m.shape, np.int32)
+    if w == 0 or h == 0:
+        return labels, []
+    n, box_labels, stats, cents = cv2.connectedComponentsWithStats(m[y:y + h, x:x + w], connectivity=8)
+    labels[y:y + h, x:x + w] = box_labels
+    stats[:, 0] += x
+    stats[:, 1] += y
+    cents += (x, y)
     out = [(i, stats[i], cents[i]) for i in range(1, n) if stats[i, cv2.CC_STAT_AREA] >= min_area]
     return labels, out
 
@@ -177,30 +214,52 @@ def split_components(mask: np.ndarray, min_area: int = 6, kernel: int = 7, min_c
     """Like :func:`components`, but a component holding two or more cores (what survives an
     erosion) is cut into the parts nearest to each core: two discs that touch in the image, side by
     side on the table, come apart at their neck."""
+    m = np.ascontiguousarray(mask).astype(np.uint8)
+    x, y, w, h = cv2.boundingRect(m)
+    if w == 0 or h == 0:
+        return np.zeros(m.shape, np.int32), []
+    # the same split within the set pixels' box, widened so that the erosion sees the zeros around it
+    pad = kernel // 2 + 1
+    ya, xa, yb, xb = max(0, y - pad), max(0, x - pad), min(m.shape[0], y + h + pad), min(m.shape[1], x + w + pad)
+    box_labels, parts = _split_components(m[ya:yb, xa:xb], min_area, kernel, min_core)
+    labels = np.zeros(m.shape, np.int32)
+    labels[ya:yb, xa:xb] = box_labels
+    for _, stats, centroid in parts:
+        stats[0] += xa
+        stats[1] += ya
+        centroid += (xa, ya)
+    return labels, parts
+
+
+def _split_components(mask: np.ndarray, min_area: int, kernel: int, min_core: int):
     labels, comps = components(mask, min_area)
     core = cv2.erode(mask.astype(np.uint8), np.ones((kernel, kernel), np.uint8))
     n_core, core_labels, core_stats, _ = cv2.connectedComponentsWithStats(core, connectivity=8)
     out, next_label, parts = np.zeros_like(labels), 1, []
     for i, st, c in comps:
-        own = labels == i
-        cores = [k for k in np.unique(core_labels[own]) if k and core_stats[k, cv2.CC_STAT_AREA] >= min_core]
+        x0, y0, w, h = (int(v) for v in st[:4])
+        box = (slice(y0, y0 + h), slice(x0, x0 + w))  # a component's cores lie within its box
+        own = labels[box] == i
+        box_cores = core_labels[box]
+        cores = [k for k in np.unique(box_cores[own]) if k and core_stats[k, cv2.CC_STAT_AREA] >= min_core]
         if len(cores) < 2:
-            out[own] = next_label
+            out[box][own] = next_label
+            new_labels = [next_label]
         else:
-            dist = np.stack([cv2.distanceTransform((core_labels != k).astype(np.uint8), cv2.DIST_L2, 3)
-                             for k in cores])
+            dist = np.stack([cv2.distanceTransform((box_cores != k).astype(np.uint8), cv2.DIST_L2, 3) for k in cores])
             nearest_core = np.argmin(dist, axis=0)
             for j in range(len(cores)):
-                out[own & (nearest_core == j)] = next_label + j
-            next_label += len(cores) - 1
-        next_label += 1
-    for lab in range(1, next_label):
-        ys, xs = np.nonzero(out == lab)
-        if len(ys) < min_area:
-            continue
-        y0, x0 = int(ys.min()), int(xs.min())
-        stats = np.array([x0, y0, int(xs.max()) - x0 + 1, int(ys.max()) - y0 + 1, len(ys)])
-        parts.append((lab, stats, np.array([xs.mean(), ys.mean()])))
+                out[box][own & (nearest_core == j)] = next_label + j
+            new_labels = list(range(next_label, next_label + len(cores)))
+        next_label = new_labels[-1] + 1
+        for lab in new_labels:
+            ys, xs = np.nonzero(out[box] == lab)
+            if len(ys) < min_area:
+                continue
+            ys, xs = ys + y0, xs + x0
+            by0, bx0 = int(ys.min()), int(xs.min())
+            stats = np.array([bx0, by0, int(xs.max()) - bx0 + 1, int(ys.max()) - by0 + 1, len(ys)])
+            parts.append((lab, stats, np.array([xs.mean(), ys.mean()], dtype=np.float64)))
     return out, parts
 
 
@@ -217,22 +276,31 @@ def _blobs(kind, color, mask, camera, depth, hsv, min_area, max_area=100000, spl
             continue
         sel = labels[y0:y0 + h, x0:x0 + w] == i
         pts = camera.origin + d[y0:y0 + h, x0:x0 + w][sel][:, None] * rays[y0:y0 + h, x0:x0 + w][sel]
-        pos = np.median(pts, axis=0).astype(np.float64)
+        ordered = np.sort(pts, axis=0)  # one sort gives the median and the height percentiles
+        pos = _quantile(ordered, 50)
         (xlo, xhi), (ylo, yhi) = WORKSPACE
         if not (xlo <= pos[0] <= xhi and ylo <= pos[1] <= yhi):
             continue
-        anchor = hsv[y0:y0 + h, x0:x0 + w][sel].mean(axis=0)
+        anchor = np.array(cv2.mean(hsv[y0:y0 + h, x0:x0 + w], mask=sel.view(np.uint8))[:3])
         # the footprint measured along its own minimum-area rectangle: a cube turned 45 degrees is as
         # wide as a square one, not as wide as its diagonal
         angle = np.deg2rad(cv2.minAreaRect((pts[:, :2] * 1000).astype(np.float32))[2])
         axes = np.array([[np.cos(angle), np.sin(angle)], [-np.sin(angle), np.cos(angle)]])
-        local = np.column_stack(((pts[:, :2] - pos[:2]) @ axes.T, pts[:, 2]))
-        lo, middle, top, hi = np.percentile(local, (5, 50, 90, 95), axis=0)  # one call: this runs every frame
-        middle, top, lo, hi = float(middle[2]), float(top[2]), lo[:2], hi[:2]
+        across = np.sort((pts[:, :2] - pos[:2]) @ axes.T, axis=0)
+        extent = float(np.max(_quantile(across, 95) - _quantile(across, 5)))
+        middle, top = float(pos[2]), float(_quantile(ordered[:, 2:], 90)[0])
         occluded = height is not None and _overtopped(labels, i, (y0, x0, h, w), height, top)
-        blobs.append(Blob(kind, color, (float(c[1]), float(c[0])), (y0, x0, y0 + h, x0 + w), area, pos, anchor,
-                          top, float(np.max(hi - lo)), middle, occluded))
+        blobs.append(Blob(kind, color, (float(c[1]), float(c[0])), (y0, x0, y0 + h, x0 + w), area,
+                          pos.astype(np.float64), anchor, top, extent, middle, occluded))
     return blobs
+
+
+def _quantile(ordered: np.ndarray, q: float) -> np.ndarray:
+    """The ``q``-th percentile of each column of an already sorted array (numpy's linear rule)."""
+    at = q / 100.0 * (len(ordered) - 1)
+    lo = int(at)
+    hi = min(lo + 1, len(ordered) - 1)
+    return ordered[lo] + (ordered[hi] - ordered[lo]) * (at - lo)
 
 
 #: a blob is occluded when this share of the pixels just around it stand over its top (fingers closing
@@ -283,6 +351,21 @@ def detect(rgb: np.ndarray, depth: np.ndarray, camera: Camera, kinds=("cube", "c
     horizontally and above 2 cm is proposed, so that the robot's own fingers are not taken for objects
     (saturated cubes are proposed wherever they are, in the gripper too).
     """
+    y0, y1, x0, x1 = camera.roi(rgb.shape)
+    if (y0, y1, x0, x1) == (0, rgb.shape[0], 0, rgb.shape[1]):
+        return _detect(rgb, depth, camera, kinds, min_area, exclude)
+    # only the rows and columns that can show the workspace are looked at; pixels back in the image's frame
+    crop = getattr(camera, "_crop", None)
+    if crop is None or crop[0] != (y0, x0):
+        crop = camera._crop = ((y0, x0), camera.cropped(y0, x0))
+    blobs = _detect(rgb[y0:y1, x0:x1], depth[y0:y1, x0:x1], crop[1], kinds, min_area, exclude)
+    for b in blobs:
+        b.centroid = (b.centroid[0] + y0, b.centroid[1] + x0)
+        b.bbox = (b.bbox[0] + y0, b.bbox[1] + x0, b.bbox[2] + y0, b.bbox[3] + x0)
+    return blobs
+
+
+def _detect(rgb, depth, camera, kinds, min_area, exclude) -> list[Blob]:
     hsv = hsv_of(rgb)
     height = raw_height = camera.heights(depth)
     if exclude is not None and exclude[2] < 0.2:
@@ -303,13 +386,15 @@ def detect(rgb: np.ndarray, depth: np.ndarray, camera: Camera, kinds=("cube", "c
         m = hue_mask(hsv, FLASH_RED) & (raw_height < CUBE_HEIGHT[1])
         m = cv2.morphologyEx(m.astype(np.uint8), cv2.MORPH_CLOSE, np.ones((7, 7), np.uint8)) > 0
         discs = [b for b in _blobs("flash", "red", m & ~edges, camera, depth, hsv, FLASH_MIN_AREA, height=raw_height)
-                 if b.flat]
+                 if b.flat and not hidden_by_fingers(b, exclude)]
+        cube_band = (raw_height > CUBE_HEIGHT[0]) & (raw_height < CUBE_HEIGHT[1]) & ~edges
         for color, spec in CUBE_COLORS.items():
             # saturated colours are never the robot's grey fingers: no exclusion (a held cube is seen)
-            m = hue_mask(hsv, spec) & (raw_height > CUBE_HEIGHT[0]) & (raw_height < CUBE_HEIGHT[1]) & ~edges
+            m = hue_mask(hsv, spec) & cube_band
             # a piece of a red disc is no cube, however tall the renderer makes the disc
             cubes += [b for b in _blobs("cube", color, m, camera, depth, hsv, min_area, height=raw_height)
-                      if not b.flat and not (color == "red" and _part_of_disc(b, discs))]
+                      if hidden_by_fingers(b, exclude)
+                      or not b.flat and not (color == "red" and _part_of_disc(b, discs))]
     if "cube" in kinds:
         out += cubes
     if "flash" in kinds:
@@ -354,6 +439,20 @@ def detect(rgb: np.ndarray, depth: np.ndarray, camera: Camera, kinds=("cube", "c
     if "peg" in kinds:
         out += _peg_ends(hsv, raw_height, camera, depth, min_area)
     return out
+
+
+#: the fingers hide an object's top when they are this close to it (horizontally, metres) and at most
+#: FINGERS_ABOVE over its visible top (closing on a cube, not passing high over a lit target)
+FINGERS_NEAR = 0.05
+FINGERS_ABOVE = 0.03
+
+
+def hidden_by_fingers(blob: Blob, hand) -> bool:
+    """Whether the fingers (the hand's world ``xyz``, from proprioception) stand beside ``blob`` at
+    its own level, and something taller borders it in the image: then what is left of a cube may look
+    flat, so its shape says nothing."""
+    return (blob.occluded and hand is not None and hand[2] < blob.top + FINGERS_ABOVE
+            and float(np.linalg.norm(blob.position[:2] - np.asarray(hand)[:2])) < FINGERS_NEAR)
 
 
 def _part_of_disc(blob: Blob, discs: list[Blob]) -> bool:
