@@ -61,9 +61,13 @@ def main():
     ap.add_argument("--cost", action="store_true", help="also time the memory per frame")
     ap.add_argument("--ours", nargs="*", default=[], metavar="EPISODE.npz",
                     help="with --cost, also time it on these recorded episodes of our tasks, in the same run")
+    ap.add_argument("--cost-only", action="store_true", help="only time the memory per frame (no scoring)")
     ap.add_argument("--quiet", action="store_true")
     a = ap.parse_args()
     folders = rr.recording_folders(a.root, a.tasks, a.split)
+    if a.cost_only:
+        report_costs(folders, a.ours)
+        return
     say = None if a.quiet else print
     decisions = {p: rr.replay_all(folders, p, a.seed, say) for p in ("blind", "oracle")}
     if a.out:
@@ -85,13 +89,17 @@ def main():
     rate = 100 * tot[0] / max(1, tot[1])
     print(f"| **all** | {len(folders)} | | **{tot[0]}/{tot[1]} ({rate:.1f}%)** | {tot[2]} | {tot[3]}/{tot[4]} |")
     if a.cost:
-        robomme, ours = frame_costs(folders, a.ours)
-        for name, ms in (("RoboMME", robomme), ("our", ours)):
-            if len(ms):
-                print(f"memory cost on {name} frames: {len(ms)} frames, median {np.median(ms):.2f} ms, "
-                      f"p95 {np.percentile(ms, 95):.2f} ms (one core)")
-        if len(robomme) and len(ours):
-            print(f"RoboMME / ours, median: {np.median(robomme) / np.median(ours):.2f}x")
+        report_costs(folders, a.ours)
+
+
+def report_costs(folders, ours) -> None:
+    robomme, mine = frame_costs(folders, ours)
+    for name, ms in (("RoboMME", robomme), ("our", mine)):
+        if len(ms):
+            print(f"memory cost on {name} frames: {len(ms)} frames, median {np.median(ms):.2f} ms, "
+                  f"p95 {np.percentile(ms, 95):.2f} ms (one core)")
+    if len(robomme) and len(mine):
+        print(f"RoboMME / ours, median: {np.median(robomme) / np.median(mine):.2f}x")
 
 
 if __name__ == "__main__":

@@ -382,9 +382,12 @@ def _detect(rgb, depth, camera, kinds, min_area, exclude) -> list[Blob]:
         edges = depth_edges(depth)
         # red discs lying flat: a lit target's red and white rings closed into one disc (and the halves
         # of a disc that the fingers split back into one), apart again where depth jumps (a cube held
-        # over a lit target); saturated red is never the robot's grey, so no gripper exclusion
-        m = hue_mask(hsv, FLASH_RED) & (raw_height < CUBE_HEIGHT[1])
-        m = cv2.morphologyEx(m.astype(np.uint8), cv2.MORPH_CLOSE, np.ones((7, 7), np.uint8)) > 0
+        # over a lit target); saturated red is never the robot's grey, so no gripper exclusion.  Only
+        # red and unsaturated pixels are closed over: the table between two red cubes side by side
+        # does not join them into one wide, flat-looking thing
+        red = hue_mask(hsv, FLASH_RED) & (raw_height < CUBE_HEIGHT[1])
+        m = cv2.morphologyEx(red.astype(np.uint8), cv2.MORPH_CLOSE, np.ones((7, 7), np.uint8)) > 0
+        m &= red | (hsv[..., 1] <= GREY_MAX_SAT)
         discs = [b for b in _blobs("flash", "red", m & ~edges, camera, depth, hsv, FLASH_MIN_AREA, height=raw_height)
                  if b.flat and not hidden_by_fingers(b, exclude)]
         cube_band = (raw_height > CUBE_HEIGHT[0]) & (raw_height < CUBE_HEIGHT[1]) & ~edges
