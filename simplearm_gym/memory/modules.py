@@ -9,6 +9,7 @@ Modules are chosen from the specification alone; none knows which task it is in.
 from __future__ import annotations
 
 import re
+from collections import deque
 
 import numpy as np
 
@@ -499,6 +500,7 @@ class DepositModule(Module):
     name = "count"
     mechanisms = ("count", "gates")
     kinds = ("cube", "button")
+    SEEN_FRAMES = 30  # how far back a grasp looks for the cube under the fingers (a reach and descent)
 
     def __init__(self, ctx, counter):
         super().__init__(ctx)
@@ -508,6 +510,7 @@ class DepositModule(Module):
         self.held_color: str | None = None
         self.pending: tuple[str, np.ndarray] | None = None
         self.recent: list = []  # blobs of the last frame
+        self.seen: deque = deque(maxlen=self.SEEN_FRAMES)  # the cubes of the latest frames
         self.places: dict[str, list[np.ndarray]] = {}  # where cubes of each colour were last seen
 
     def frame(self, frame, blobs):
@@ -521,11 +524,11 @@ class DepositModule(Module):
             for color, places in self.places.items():  # the one taken is no longer where it lay
                 self.places[color] = [p for p in places if np.linalg.norm(p - hand[:2]) > 0.03]
             near = min(cubes, key=lambda b: np.linalg.norm(b.position - hand), default=None)
-            before = min((b for b in self.recent if b.kind == "cube"),
-                         key=lambda b: np.linalg.norm(b.position[:2] - hand[:2]), default=None)
             if near is None or np.linalg.norm(near.position - hand) >= 0.04:
-                # the fingers hide what they close on: the cube seen right below them a frame before, if any
-                near = before if before is not None and np.linalg.norm(before.position[:2] - hand[:2]) < 0.04 else None
+                # the hand hides what it closes on, often for the whole descent: the cube last seen
+                # right below the fingers in the frames before, if any
+                near = next((b for seen in reversed(self.seen) for b in seen
+                             if np.linalg.norm(b.position[:2] - hand[:2]) < 0.04), None)
             self.held_color = near.color if near is not None else None
         elif event == "release":
             self.pending = (self.held_color, hand) if self.held_color else None
@@ -533,6 +536,7 @@ class DepositModule(Module):
         elif self.pending is not None and not self.grip.was_holding and hand[2] > self.pending[1][2] + 0.02:
             self._settle(cubes)
         self.recent = blobs
+        self.seen.append(cubes)
 
     def executed(self, subgoal, frames):
         # a placing step is over: the cube it let go of has landed by now, whether or not the hand rose
@@ -565,8 +569,9 @@ class DepositModule(Module):
             return proposal if proposal.verb == "press" else button_press(self.ctx, self.buttons, view)
         asked = re.search(r"\b(red|green|blue) cube", proposal.phrase)
         cubes = [b for b in view if b.kind == "cube" and b.color in needed]
-        if proposal.verb == "pick" and proposal.point and asked and asked.group(1) in needed:
-            fits = [b for b in cubes if b.color == asked.group(1) and
+        if proposal.verb == "pick" and proposal.point and (asked is None or asked.group(1) in needed):
+            # the proposed cube stands: it is of a colour still needed (named or not)
+            fits = [b for b in cubes if (asked is None or b.color == asked.group(1)) and
                     np.hypot(b.pixel[0] - proposal.point[0], b.pixel[1] - proposal.point[1]) < 12]
             if fits:
                 cubes = fits
