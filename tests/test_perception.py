@@ -1,4 +1,5 @@
 """Perception tools on rendered frames, checked against the simulator's ground truth."""
+import cv2
 import numpy as np
 
 from simplearm_gym.memory.perception import Camera, FlowTracker, detect
@@ -89,3 +90,59 @@ def test_noise_estimate_separates_renders_from_camera_noise():
     assert noise_sigma(clean) < NOISE_SMOOTH_ABOVE < noise_sigma(noisy)
     assert 8 < noise_sigma(noisy) < 12
     assert denoise(clean) is clean and noise_sigma(denoise(noisy)) < NOISE_SMOOTH_ABOVE
+
+
+def test_detection_cut_to_the_workspace_finds_what_the_whole_image_does(env_factory):
+    from simplearm_gym.memory.perception import _detect
+
+    env = env_factory("ButtonUnmaskSwap", composer="oracle")
+    obs, _ = env.reset(seed=31)
+    cam = Camera(obs["front_intrinsic"], obs["front_extrinsic"])
+    y0, y1, x0, x1 = cam.roi(obs["front_rgb"].shape)
+    assert (y1 - y0) * (x1 - x0) < obs["front_rgb"].shape[0] * obs["front_rgb"].shape[1]  # a real cut
+    kinds = ("cube", "container", "button", "target", "flash", "block")
+    key = lambda b: (b.kind, str(b.color), b.centroid, b.bbox, b.area)  # noqa: E731
+    cut = sorted(detect(obs["front_rgb"], obs["front_depth"], cam, kinds=kinds), key=key)
+    whole = sorted(_detect(obs["front_rgb"], obs["front_depth"], Camera(cam.K, cam.E), kinds, 8, None), key=key)
+    assert [key(b) for b in cut] == [key(b) for b in whole] and cut
+    assert all(np.allclose(a.position, b.position) for a, b in zip(cut, whole))
+
+
+def test_flat_or_standing_is_told_by_shape_and_fingers_hide_a_cube_top():
+    from simplearm_gym.memory.perception import Blob, hidden_by_fingers
+
+    def blob(top, extent, middle, occluded=False, xy=(0.0, 0.0)):
+        return Blob("cube", "red", (0.0, 0.0), (0, 0, 1, 1), 50, np.array([*xy, middle]), None, top, extent, middle,
+                    occluded)
+
+    assert not blob(0.041, 0.034, 0.040).flat  # a 4 cm cube (ours)
+    assert not blob(0.021, 0.018, 0.020).flat  # a 2 cm cube (RoboMME)
+    assert blob(0.005, 0.048, 0.004).flat  # our lit target's disc
+    assert blob(0.020, 0.038, 0.018).flat  # RoboMME's red flash disc, 2 cm tall and 4 cm wide
+    assert not blob(0.020, 0.038, 0.004).flat  # as low as wide but not level: a cube beside a lying stick
+    half = blob(0.022, 0.034, 0.015, occluded=True, xy=(0.037, 0.092))  # fingers closing hide the top
+    assert half.flat and hidden_by_fingers(half, np.array([0.017, 0.092, 0.02]))
+    assert not hidden_by_fingers(half, np.array([0.017, 0.092, 0.09]))  # the hand hovers high above
+    assert not hidden_by_fingers(half, np.array([0.20, 0.092, 0.02]))  # the hand is elsewhere
+    assert not hidden_by_fingers(blob(0.022, 0.034, 0.015, xy=(0.037, 0.092)), np.array([0.017, 0.092, 0.02]))
+
+
+def test_components_are_labelled_in_image_coordinates():
+    from simplearm_gym.memory.perception import components, split_components
+
+    mask = np.zeros((120, 160), bool)
+    mask[40:50, 100:112] = True
+    mask[80:83, 20:30] = True
+    labels, comps = components(mask, 6)
+    boxes = sorted((int(st[1]), int(st[0]), int(st[3]), int(st[2]), int(st[4])) for _, st, _ in comps)
+    assert boxes == [(40, 100, 10, 12, 120), (80, 20, 3, 10, 30)]
+    for i, st, c in comps:
+        ys, xs = np.nonzero(labels == i)
+        assert np.allclose(c, [xs.mean(), ys.mean()])
+    discs = np.zeros((120, 160), np.uint8)  # two discs touching at a neck come apart, where they lie
+    cv2.circle(discs, (60, 70), 10, 1, -1)
+    cv2.circle(discs, (80, 70), 10, 1, -1)
+    _, parts = split_components(discs > 0, 6)
+    centres = sorted(tuple(np.round(c).astype(int)) for _, _, c in parts)
+    assert len(parts) == 2 and abs(centres[0][0] - 60) <= 2 and abs(centres[1][0] - 80) <= 2
+    assert all(abs(c[1] - 70) <= 1 for c in centres)
