@@ -57,6 +57,8 @@ class Camera:
         self.R, self.t = self.E[:, :3], self.E[:, 3]
         self.origin = -self.R.T @ self.t
         self._rays = None
+        self._roi = None  # (key, box) of roi()
+        self._crop = None  # ((y0, x0), Camera) of cropped()
 
     def rays(self, shape) -> np.ndarray:
         """World-frame direction of each pixel, scaled so that point = origin + depth * ray."""
@@ -88,7 +90,7 @@ class Camera:
         stands higher), widened by ``margin`` pixels; the whole image if none.  Depends only on the
         camera, so it is worked out once."""
         key = (tuple(shape[:2]), top, margin)
-        if getattr(self, "_roi", None) is None or self._roi[0] != key:
+        if self._roi is None or self._roi[0] != key:
             h, w = shape[:2]
             rays = self.rays(shape).astype(np.float64)
             (xlo, xhi), (ylo, yhi) = WORKSPACE
@@ -105,11 +107,14 @@ class Camera:
         return self._roi[1]
 
     def cropped(self, y0: int, x0: int) -> "Camera":
-        """The same camera for the image cut at row ``y0`` and column ``x0`` (its principal point moved)."""
-        K = self.K.copy()
-        K[0, 2] -= x0
-        K[1, 2] -= y0
-        return Camera(K, self.E)
+        """The same camera for the image cut at row ``y0`` and column ``x0`` (its principal point moved);
+        the last one is kept, with its rays."""
+        if self._crop is None or self._crop[0] != (y0, x0):
+            K = self.K.copy()
+            K[0, 2] -= x0
+            K[1, 2] -= y0
+            self._crop = ((y0, x0), Camera(K, self.E))
+        return self._crop[1]
 
     def project(self, world) -> tuple[int, int] | None:
         cam = self.R @ np.asarray(world, dtype=np.float64) + self.t
@@ -355,10 +360,7 @@ def detect(rgb: np.ndarray, depth: np.ndarray, camera: Camera, kinds=("cube", "c
     if (y0, y1, x0, x1) == (0, rgb.shape[0], 0, rgb.shape[1]):
         return _detect(rgb, depth, camera, kinds, min_area, exclude)
     # only the rows and columns that can show the workspace are looked at; pixels back in the image's frame
-    crop = getattr(camera, "_crop", None)
-    if crop is None or crop[0] != (y0, x0):
-        crop = camera._crop = ((y0, x0), camera.cropped(y0, x0))
-    blobs = _detect(rgb[y0:y1, x0:x1], depth[y0:y1, x0:x1], crop[1], kinds, min_area, exclude)
+    blobs = _detect(rgb[y0:y1, x0:x1], depth[y0:y1, x0:x1], camera.cropped(y0, x0), kinds, min_area, exclude)
     for b in blobs:
         b.centroid = (b.centroid[0] + y0, b.centroid[1] + x0)
         b.bbox = (b.bbox[0] + y0, b.bbox[1] + x0, b.bbox[2] + y0, b.bbox[3] + x0)
