@@ -4,8 +4,11 @@
 # carry it over in pieces, unpack it there.
 #
 #   bash scripts/offline_bundle.sh build [PYVER] [PIECE_BYTES]   # here: .bundle/site.partNN (default Python 3.12, 32 MB pieces)
-#   bash scripts/offline_bundle.sh unpack [DIR] [FROM]          # there, in the repository: FROM's pieces (default
-#                                                               .bundle) into DIR (default /tmp/site)
+#   bash scripts/offline_bundle.sh build-robomme ROBOMME_SRC [PYVER] [PIECE_BYTES]
+#                                                               # here: .bundle/robomme.partNN, RoboMME's stack
+#                                                               # (gymnasium 0.29.1, no RL) with RoboMME itself
+#   bash scripts/offline_bundle.sh unpack [DIR] [FROM] [NAME]   # there, in the repository: FROM's pieces NAME.partNN
+#                                                               # (default .bundle, site) into DIR (default /tmp/site)
 #   export PYTHONPATH=/tmp/site:$PWD                             # there; then python -m simplearm_gym.eval ...
 #
 # Pieces are small because a transfer that carries one also carries the working tree (about 26 MB with
@@ -15,6 +18,8 @@
 # ManiSkill's wheel is trimmed to what the Panda tasks load (no other robots, no environment maps,
 # no ReplicaCAD sky), which takes it from 100 MB to 15 MB; the Panda's wrist-camera mesh stays: the
 # robot that the cameras see carries it. PyTorch is not included: the target's own build is used.
+# The RoboMME bundle leaves out SciPy too (a target with PyTorch has it), and needs no compatibility
+# hook: `simplearm eval --env robomme` applies simplearm_gym/robomme_compat.py itself.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 OUT=.bundle
@@ -26,14 +31,21 @@ PACKAGES=(sapien==3.0.3 mani_skill==3.0.1 gymnasium==1.4.0 farama-notifications 
   # mani_skill imports IPython for its notebook helpers
   ipython==8.31.0 traitlets jedi parso decorator matplotlib-inline pexpect ptyprocess prompt_toolkit wcwidth
   stack_data executing asttokens pure_eval)
+# RoboMME's stack (scripts/setup_robomme.sh's pins): gymnasium 0.29.1, no stable-baselines3
+ROBOMME_PACKAGES=()
+for p in "${PACKAGES[@]}"; do
+  case $p in gymnasium==*) ROBOMME_PACKAGES+=(gymnasium==0.29.1) ;; scipy==* | stable-baselines3* | sb3_contrib*) ;;
+    *) ROBOMME_PACKAGES+=("$p") ;; esac
+done
 
+# build NAME PYVER PIECE_BYTES [ROBOMME_SRC] PACKAGE...
 build() {
-  local pyver=${1:-312} piece=${2:-32000000} work; work=$(mktemp -d)
+  local name=$1 pyver=${2:-312} piece=${3:-32000000} src=$4 work; shift 4; work=$(mktemp -d)
   local platforms=(--platform any)
   for p in manylinux_2_35 manylinux_2_31 manylinux_2_28 manylinux_2_27 manylinux_2_24 manylinux_2_17 manylinux2014 manylinux1; do
     platforms+=(--platform "${p}_x86_64"); done
   python3 -m pip download -q --no-deps --only-binary=:all: --python-version "$pyver" --implementation cp \
-    "${platforms[@]}" -d "$work/wheels" "${PACKAGES[@]}"
+    "${platforms[@]}" -d "$work/wheels" "$@"
   # trim ManiSkill's assets
   (cd "$work" && mkdir ms && cd ms && unzip -q ../wheels/mani_skill-*.whl && rm ../wheels/mani_skill-*.whl &&
     for r in mani_skill/assets/robots/*; do [ "$(basename "$r")" = panda ] || rm -rf "$r"; done &&
@@ -43,21 +55,28 @@ build() {
     zip -qr ../wheels/mani_skill-3.0.1-py3-none-any.whl .)
   python3 -m pip install -q --no-deps --no-index --no-compile --target "$work/site" --python-version "$pyver" \
     --implementation cp "${platforms[@]}" --only-binary=:all: "$work"/wheels/*.whl
+  # RoboMME is pure Python: its package folder goes in as it is (installed, not copied into this repository)
+  [ -z "$src" ] || cp -r "$src/src/robomme" "$work/site/robomme"
   find "$work/site" -depth -type d \( -name tests -path '*/numpy/*' -o -name tests -path '*/scipy/*' \) -exec rm -rf {} +
-  mkdir -p "$OUT" && rm -f "$OUT"/site.part*
-  tar -C "$work/site" -cf - . | xz -T0 -6 | split -b "$piece" -d - "$OUT/site.part"
+  mkdir -p "$OUT" && rm -f "$OUT/$name".part*
+  tar -C "$work/site" -cf - . | xz -T0 -6 | split -b "$piece" -d - "$OUT/$name.part"
   rm -rf "$work"
   ls -l "$OUT"
 }
 
 unpack() {
-  local dir=${1:-/tmp/site} from=${2:-$OUT}
-  mkdir -p "$dir" && cat "$from"/site.part* | xz -d | tar -x -C "$dir"
+  local dir=${1:-/tmp/site} from=${2:-$OUT} name=${3:-site}
+  mkdir -p "$dir" && cat "$from/$name".part* | xz -d | tar -x -C "$dir"
   echo "unpacked into $dir: export PYTHONPATH=$dir:$PWD"
 }
 
 case "${1:-}" in
-  build) shift; build "$@" ;;
+  build) shift; build site "${1:-}" "${2:-}" "" "${PACKAGES[@]}" ;;
+  build-robomme)
+    shift; [ -f "${1:-}/src/robomme/__init__.py" ] ||
+      { echo "usage: $0 build-robomme ROBOMME_SRC [PYVER] [PIECE_BYTES]: ROBOMME_SRC is a checkout of" \
+          "github.com/RoboMME/robomme_benchmark (with src/robomme/)" >&2; exit 2; }
+    build robomme "${2:-}" "${3:-}" "$1" "${ROBOMME_PACKAGES[@]}" ;;
   unpack) shift; unpack "$@" ;;
-  *) sed -n '2,14p' "$0"; exit 2 ;;
+  *) sed -n '2,17p' "$0"; exit 2 ;;
 esac

@@ -249,6 +249,9 @@ def test_protocol_jobs_and_clear_errors():
     oracle = [j for j in jobs if j.agent == "oracle"]
     assert len(jobs) == 4 * 2 * (2 * 2 + 1) and {j.seed for j in oracle} == {7}  # the oracle has no seed
     assert all(j.executor == "robomme" and j.max_decisions == 60 for j in jobs)
+    # episode-major: a run cut short has as many episodes of every task
+    assert [j.episode for j in jobs] == sorted(j.episode for j in jobs)
+    assert {j.task for j in jobs[:len(jobs) // 2]} == set(p.tasks)
     with pytest.raises(ValueError, match="not available on RoboMME"):
         live.RoboMMEProtocol(tasks=("PatternLock",), agents=("recent4",))
     with pytest.raises(ValueError, match="not a RoboMME task"):

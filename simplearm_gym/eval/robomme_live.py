@@ -409,11 +409,12 @@ class RoboMMEProtocol:
             raise ValueError("max_decisions must be at least 1")
 
     def jobs(self) -> list[RoboMMEJob]:
-        """Task-major, episodes before seeds and agents (as our protocol); the oracle, which has no
-        policy seed, once per episode under the first seed."""
+        """Episode-major: every task's episode k before any task's episode k + 1, so that a run cut
+        short (RoboMME's episodes take minutes) holds as many episodes of every task and agent; the
+        oracle, which has no policy seed, once per episode under the first seed."""
         eps = range(self.first_episode, self.first_episode + self.episodes)
         return [RoboMMEJob(t, a, s, k, self.split, EXECUTOR, "clean", self.max_decisions)
-                for t in self.tasks for k in eps for s in self.seeds for a in self.agents
+                for k in eps for s in self.seeds for t in self.tasks for a in self.agents
                 if not (a == "oracle" and s != self.seeds[0])]
 
 
