@@ -1,6 +1,7 @@
 """Perception tools on rendered frames, checked against the simulator's ground truth."""
 import cv2
 import numpy as np
+import pytest
 
 from simplearm_gym.memory.perception import Camera, FlowTracker, detect
 
@@ -146,3 +147,19 @@ def test_components_are_labelled_in_image_coordinates():
     centres = sorted(tuple(np.round(c).astype(int)) for _, _, c in parts)
     assert len(parts) == 2 and abs(centres[0][0] - 60) <= 2 and abs(centres[1][0] - 80) <= 2
     assert all(abs(c[1] - 70) <= 1 for c in centres)
+
+
+def test_denoiser_keeps_the_choice_between_estimates():
+    from simplearm_gym.memory.perception import NOISE_SMOOTH_ABOVE, Denoiser, noise_sigma
+
+    rng = np.random.default_rng(0)
+    clean = np.full((64, 64, 3), 120, np.uint8)
+    noisy = np.clip(clean + rng.normal(0, 10, clean.shape), 0, 255).astype(np.uint8)
+    d = Denoiser(every=3)
+    assert d(clean) is clean  # first frame: estimated clean
+    assert d(noisy) is noisy and d(noisy) is noisy  # the clean estimate holds until the next one
+    smoothed = d(noisy)  # fourth frame: estimated again, noisy
+    assert smoothed is not noisy and noise_sigma(smoothed) < NOISE_SMOOTH_ABOVE
+    assert d(clean) is not clean  # the noisy estimate holds
+    with pytest.raises(ValueError, match="every"):
+        Denoiser(every=0)

@@ -86,3 +86,17 @@ def test_replay_scores_the_memory_against_the_oracle(tmp_path):
         assert row["set_right"] + row["overturned"] <= 2
     with pytest.raises(ValueError, match="accepted: 'blind', 'oracle'"):
         rr.replay(rec, "random")
+
+
+def test_an_object_of_an_order_free_set_is_no_wrong_alternative(tmp_path):
+    """PickHighlight asks for every highlighted cube, in any order: another highlighted cube is as
+    right as the oracle's, so it is neither a wrong alternative nor a miss when the memory picks it."""
+    call = rr.load_recording(write_recording(tmp_path)).calls[1]
+    assert rr.object_of({"choice": "C", "point": [10, 6]}, call) == "container_1"
+    assert rr.object_of({"choice": "A", "point": []}, call) is None
+    assert rr.action_of({"choice": "C"}, call) == "pick up the container"
+    oracle = {"choice": "C", "point": [10, 20]}
+    rng = np.random.default_rng(0)
+    assert rr.wrong_alternative("ButtonUnmask", call, oracle, rng) == {"choice": "C", "point": [10, 5]}
+    both_right = lambda c: rr.object_of(c, call) in ("container_0", "container_1")  # noqa: E731
+    assert rr.wrong_alternative("ButtonUnmask", call, oracle, rng, also_right=both_right) is None

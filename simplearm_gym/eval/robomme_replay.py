@@ -146,6 +146,10 @@ class HistoryRule:
     confusable: tuple[tuple[str, ...], ...] = ()
     object_choice: tuple[str, ...] = ()
     alike_by_color: tuple[str, ...] = ()  # actions for which any candidate of the same colour will do
+    #: actions whose objects the instruction asks for as a set, in any order (RoboMME's success checks
+    #: count each object once, whenever): a command naming an object that the oracle itself takes with
+    #: the same action later in the episode is as right as the oracle's own
+    order_free: tuple[str, ...] = ()
 
 
 _MOVES = tuple(f"move {d}" for d in ("forward", "backward", "left", "right", "forward-left", "forward-right",
@@ -154,7 +158,8 @@ _ROUTES = tuple(f"move to the nearest {s} target by circling around the stick {r
                 for r in ("clockwise", "counterclockwise") for s in ("left", "right"))
 #: Evaluation knowledge of RoboMME's sixteen tasks (never seen by the memory).
 HISTORY_RULES: dict[str, HistoryRule] = {
-    "BinFill": HistoryRule(confusable=(("pick up the cube", "press the button"),), alike_by_color=("pick up the cube",)),
+    "BinFill": HistoryRule(confusable=(("pick up the cube", "press the button"),), alike_by_color=("pick up the cube",),
+                           order_free=("pick up the cube",)),
     "PickXtimes": HistoryRule(confusable=(("pick up the cube", "press the button to stop"),),
                               alike_by_color=("pick up the cube",)),
     "SwingXtimes": HistoryRule(confusable=(("move to the top of the target", "put the cube on the table"),)),
@@ -164,7 +169,8 @@ HISTORY_RULES: dict[str, HistoryRule] = {
     "ButtonUnmask": HistoryRule(object_choice=("pick up the container",)),
     "ButtonUnmaskSwap": HistoryRule(confusable=(("press the first button", "press the second button"),),
                                     object_choice=("pick up the container",)),
-    "PickHighlight": HistoryRule(object_choice=("pick up the highlighted cube",)),
+    "PickHighlight": HistoryRule(object_choice=("pick up the highlighted cube",),
+                                 order_free=("pick up the highlighted cube",)),
     "VideoRepick": HistoryRule(confusable=(("pick up the cube", "press the button to finish"),),
                                object_choice=("pick up the cube",)),
     "VideoPlaceButton": HistoryRule(object_choice=("drop onto",)),
@@ -219,9 +225,29 @@ def same_command(a: dict | None, b: dict | None, call: Call, alike_by_color: boo
     return bool(np.hypot(pa[0] - pb[0], pa[1] - pb[1]) <= 12)
 
 
-def wrong_alternative(task: str, call: Call, oracle: dict, rng: np.random.Generator) -> dict | None:
+def object_of(command: dict | None, call: Call, by_color: bool = False) -> str | None:
+    """The candidate object a command's point names (its colour with ``by_color``); None for a
+    command without a point or a choice whose candidates are not named."""
+    if not command or command.get("point") is None or not np.size(command.get("point")):
+        return None
+    label = str(command.get("choice", "")).lower()
+    cands, names = call.candidates.get(label), call.candidate_names.get(label) or []
+    if not cands or len(names) != len(cands):
+        return None
+    name = names[_nearest(command["point"], cands)]
+    return _color_of(name) if by_color else name
+
+
+def action_of(command: dict | None, call: Call) -> str | None:
+    return _choices(call).get(str((command or {}).get("choice", "")).lower(), {}).get("action")
+
+
+def wrong_alternative(task: str, call: Call, oracle: dict, rng: np.random.Generator,
+                      also_right: Callable[[dict], bool] | None = None) -> dict | None:
     """A command a memoryless composer might give instead of the oracle's, differing only in what
-    depends on history; None where the decision does not depend on history."""
+    depends on history; None where the decision does not depend on history.  ``also_right`` tells
+    the commands that would be as right as the oracle's (another object of an order-free set): they
+    are no alternative."""
     rule = HISTORY_RULES.get(task, HistoryRule())
     choices = _choices(call)
     label = str(oracle.get("choice", "")).lower()
@@ -245,6 +271,8 @@ def wrong_alternative(task: str, call: Call, oracle: dict, rng: np.random.Genera
         mine = _nearest(oracle["point"], pts)
         others = [p for i, p in enumerate(pts) if i != mine]
         options += [{"choice": label.upper(), "point": list(p)} for p in others]
+    if also_right is not None:
+        options = [o for o in options if not also_right(o)]
     if not options:
         return None
     return options[int(rng.integers(len(options)))]
@@ -282,23 +310,40 @@ def replay(recording: Recording, proposer: str = "blind", seed: int = 0,
     state = {"k": 0, "proposal": None, "history": False}
     calls = recording.calls
 
+    rule = HISTORY_RULES.get(recording.task, HistoryRule())
+
+    def alike(command, k: int) -> bool:
+        return action_of(command, calls[k]) in rule.alike_by_color
+
+    def taken_later(k: int) -> set:
+        """(action, object) of the oracle's order-free commands from decision ``k`` on."""
+        out = set()
+        for j in range(k + 1, len(calls)):
+            action = action_of(calls[j].command, calls[j - 1])
+            if action in rule.order_free:
+                out.add((action, object_of(calls[j].command, calls[j - 1], action in rule.alike_by_color)))
+        return out
+
+    def right(command, oracle, k) -> bool:
+        if same_command(command, oracle, calls[k], alike(oracle, k)):
+            return True
+        action = action_of(command, calls[k])
+        if action not in rule.order_free or action != action_of(oracle, calls[k]):
+            return False
+        name = object_of(command, calls[k], action in rule.alike_by_color)
+        return name is not None and (action, name) in taken_later(k)
+
     def compose(obs):
         k = state["k"]
         oracle = calls[k + 1].command if k + 1 < len(calls) else None
         if oracle is None:
             state["proposal"], state["history"] = None, False
             return "do nothing"
-        alt = wrong_alternative(recording.task, calls[k], oracle, rng)
+        alt = wrong_alternative(recording.task, calls[k], oracle, rng, also_right=lambda c: right(c, oracle, k))
         state["history"] = alt is not None
         chosen = alt if (proposer == "blind" and alt is not None) else oracle
         state["proposal"] = chosen
         return adapter.read_command(chosen)
-
-    rule = HISTORY_RULES.get(recording.task, HistoryRule())
-
-    def alike(command) -> bool:
-        action = _choices(calls[state["k"]]).get(str(command.get("choice", "")).lower(), {}).get("action")
-        return action in rule.alike_by_color
 
     env = MemoryWrapper(ReplayEnv(recording), adapter=adapter, composer=compose, **(wrapper_kwargs or {}))
     out: list[Decision] = []
@@ -312,8 +357,7 @@ def replay(recording: Recording, proposer: str = "blind", seed: int = 0,
         except ValueError as exc:
             mem_cmd, err = None, str(exc)
         out.append(Decision(recording.task, recording.episode, k, oracle, proposal, mem_cmd, state["history"],
-                            same_command(mem_cmd, oracle, calls[k], alike(oracle)),
-                            same_command(proposal, oracle, calls[k], alike(oracle)),
+                            right(mem_cmd, oracle, k), right(proposal, oracle, k),
                             bool(info["memory"]["rewritten"]), err))
         state["k"] = k + 1
         obs, _, _, _, info = env.step(oracle)  # what ran is the oracle's command

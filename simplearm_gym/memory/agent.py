@@ -15,7 +15,7 @@ from ..subgoal import Subgoal
 from .modules import BindingModule, DepositModule, Module, PickPlaceModule, PressModule, RouteModule, \
     StickRouteModule, SwingModule, VisitModule
 from .imitation import InsertionModule
-from .perception import Camera, denoise, detect
+from .perception import Camera, Denoiser, detect
 from .manner import MannerModule
 from .reference import HandledModule, MarkModule, PlacementModule
 from .spec import StateSpec, compile_instruction
@@ -62,6 +62,7 @@ class SimpleARMMemory:
         self.trace = Trace()
         self.spec = self.compiler(str(obs["instruction"]))
         self._camera = Camera(obs["front_intrinsic"], obs["front_extrinsic"])
+        self._denoise = Denoiser()
         self.trace.log("specify", spec=self.spec.to_dict(), empty=self.spec.empty)
         self._fresh_state(self.trace)
         self.kinds = tuple(sorted({k for m in self.modules for k in m.kinds}))
@@ -132,7 +133,7 @@ class SimpleARMMemory:
 
     def _perceive(self, frame: dict) -> tuple[dict, list]:
         """The frame with its image denoised, and what the perception tools detect in it."""
-        frame = {**frame, "front_rgb": denoise(frame["front_rgb"])}
+        frame = {**frame, "front_rgb": self._denoise(frame["front_rgb"])}
         blobs = detect(frame["front_rgb"], frame["front_depth"], self._camera, kinds=self.kinds,
                        exclude=np.asarray(frame["ee_pose"], dtype=np.float64)[:3])
         return frame, blobs
@@ -163,7 +164,7 @@ class SimpleARMMemory:
                 self._said_empty = True
             record["subgoal"] = proposal.text()
             return proposal, record
-        obs = {**obs, "front_rgb": denoise(obs["front_rgb"])}
+        obs = {**obs, "front_rgb": self._denoise(obs["front_rgb"])}
         self.ctx.current = obs
         view = detect(obs["front_rgb"], obs["front_depth"], self.ctx.camera, kinds=self.kinds,
                       exclude=np.asarray(obs["ee_pose"], dtype=np.float64)[:3])

@@ -56,6 +56,7 @@ class Camera:
         self.E = np.asarray(self.E, dtype=np.float64)
         self.R, self.t = self.E[:, :3], self.E[:, 3]
         self.origin = -self.R.T @ self.t
+        self._K_inv = np.linalg.inv(self.K)
         self._rays = None
         self._roi = None  # (key, box) of roi()
         self._crop = None  # ((y0, x0), Camera) of cropped()
@@ -66,7 +67,7 @@ class Camera:
             h, w = shape[:2]
             xs, ys = np.meshgrid(np.arange(w) + 0.5, np.arange(h) + 0.5)
             pix = np.stack([xs, ys, np.ones_like(xs)], -1)
-            cam = pix @ np.linalg.inv(self.K).T  # z = 1 in the camera frame
+            cam = pix @ self._K_inv.T  # z = 1 in the camera frame
             self._rays = (cam @ self.R).astype(np.float32)  # R^T applied to each row
         return self._rays
 
@@ -125,7 +126,7 @@ class Camera:
 
     def ray_point_on_plane(self, point, z: float = 0.0) -> np.ndarray:
         """Where the ray through pixel (y, x) meets the horizontal plane at height z."""
-        ray = self.R.T @ (np.linalg.inv(self.K) @ np.array([point[1] + 0.5, point[0] + 0.5, 1.0]))
+        ray = self.R.T @ (self._K_inv @ np.array([point[1] + 0.5, point[0] + 0.5, 1.0]))
         s = (z - self.origin[2]) / ray[2]
         return self.origin + s * ray
 
@@ -142,7 +143,8 @@ class Blob:
     position: np.ndarray  # world xyz of the median pixel
     anchor: np.ndarray | None = None  # appearance: mean HSV
     top: float = 0.0  # how high its pixels stand above the table (90th percentile, metres)
-    extent: float = 0.0  # its horizontal size (metres, the larger side of its pixels' footprint)
+    extent: float = 0.0  # its horizontal size (metres, the larger side of its pixels' footprint); measured
+    # for the kinds told apart by shape (cube, flash, target), 0 for the others
     middle: float = 0.0  # the median height of its pixels (metres)
     occluded: bool = False  # something taller borders it in the image: its top may be hidden
 
@@ -179,6 +181,24 @@ def denoise(rgb: np.ndarray) -> np.ndarray:
     if noise_sigma(rgb) <= NOISE_SMOOTH_ABOVE:
         return rgb
     return cv2.GaussianBlur(np.ascontiguousarray(rgb), (5, 5), 0)
+
+
+class Denoiser:
+    """:func:`denoise` for the frames of one episode: the noise is estimated on the first frame and
+    every ``every``-th one after it, and the last estimate's choice (smooth or not) holds in between
+    (a camera's noise does not change from one frame to the next; the estimate costs as much as the
+    smoothing)."""
+
+    def __init__(self, every: int = 16):
+        if every < 1:
+            raise ValueError(f"every must be at least 1 (got {every})")
+        self.every, self.seen, self.smooth = every, 0, False
+
+    def __call__(self, rgb: np.ndarray) -> np.ndarray:
+        if self.seen % self.every == 0:
+            self.smooth = noise_sigma(rgb) > NOISE_SMOOTH_ABOVE
+        self.seen += 1
+        return cv2.GaussianBlur(np.ascontiguousarray(rgb), (5, 5), 0) if self.smooth else rgb
 
 
 def hsv_of(rgb: np.ndarray) -> np.ndarray:
@@ -268,44 +288,48 @@ def _split_components(mask: np.ndarray, min_area: int, kernel: int, min_core: in
     return out, parts
 
 
-def _blobs(kind, color, mask, camera, depth, hsv, min_area, max_area=100000, split=False, height=None):
+def _blobs(kind, color, mask, camera, depth, hsv, min_area, max_area=100000, split=False, height=None, shape=True):
     """One :class:`Blob` per connected component of ``mask``; with the ``height`` map, each blob also
-    says whether something taller borders it (:attr:`Blob.occluded`)."""
+    says whether something taller borders it (:attr:`Blob.occluded`).  ``shape=False`` leaves out
+    the footprint's width (``extent`` stays 0), for the kinds that are not told apart by shape."""
     labels, comps = (split_components if split else components)(mask, min_area)
     blobs = []
     d = depth[..., 0] if depth.ndim == 3 else depth
     rays = camera.rays(d.shape)
+    (xlo, xhi), (ylo, yhi) = WORKSPACE
     for i, st, c in comps:
         x0, y0, w, h, area = (int(v) for v in st)
         if area > max_area:
             continue
         sel = labels[y0:y0 + h, x0:x0 + w] == i
         pts = camera.origin + d[y0:y0 + h, x0:x0 + w][sel][:, None] * rays[y0:y0 + h, x0:x0 + w][sel]
-        ordered = np.sort(pts, axis=0)  # one sort gives the median and the height percentiles
-        pos = _quantile(ordered, 50)
-        (xlo, xhi), (ylo, yhi) = WORKSPACE
+        pos, top = _percentiles(pts, (50, 90))
         if not (xlo <= pos[0] <= xhi and ylo <= pos[1] <= yhi):
             continue
         anchor = np.array(cv2.mean(hsv[y0:y0 + h, x0:x0 + w], mask=sel.view(np.uint8))[:3])
-        # the footprint measured along its own minimum-area rectangle: a cube turned 45 degrees is as
-        # wide as a square one, not as wide as its diagonal
-        angle = np.deg2rad(cv2.minAreaRect((pts[:, :2] * 1000).astype(np.float32))[2])
-        axes = np.array([[np.cos(angle), np.sin(angle)], [-np.sin(angle), np.cos(angle)]])
-        across = np.sort((pts[:, :2] - pos[:2]) @ axes.T, axis=0)
-        extent = float(np.max(_quantile(across, 95) - _quantile(across, 5)))
-        middle, top = float(pos[2]), float(_quantile(ordered[:, 2:], 90)[0])
-        occluded = height is not None and _overtopped(labels, i, (y0, x0, h, w), height, top)
+        extent = 0.0
+        if shape:
+            # the footprint measured along its own minimum-area rectangle: a cube turned 45 degrees is as
+            # wide as a square one, not as wide as its diagonal
+            angle = np.deg2rad(cv2.minAreaRect((pts[:, :2] * 1000).astype(np.float32))[2])
+            axes = np.array([[np.cos(angle), np.sin(angle)], [-np.sin(angle), np.cos(angle)]])
+            low, high = _percentiles((pts[:, :2] - pos[:2]) @ axes.T, (5, 95))
+            extent = float(np.max(high - low))
+        middle, top = float(pos[2]), float(top[2])
+        occluded = shape and height is not None and _overtopped(labels, i, (y0, x0, h, w), height, top)
         blobs.append(Blob(kind, color, (float(c[1]), float(c[0])), (y0, x0, y0 + h, x0 + w), area,
                           pos.astype(np.float64), anchor, top, extent, middle, occluded))
     return blobs
 
 
-def _quantile(ordered: np.ndarray, q: float) -> np.ndarray:
-    """The ``q``-th percentile of each column of an already sorted array (numpy's linear rule)."""
-    at = q / 100.0 * (len(ordered) - 1)
-    lo = int(at)
-    hi = min(lo + 1, len(ordered) - 1)
-    return ordered[lo] + (ordered[hi] - ordered[lo]) * (at - lo)
+def _percentiles(values: np.ndarray, qs) -> list[np.ndarray]:
+    """The ``q``-th percentile of each column of ``values`` for each ``q`` of ``qs`` (numpy's linear
+    rule), from one partial sort: a blob of thousands of pixels needs no full sort."""
+    n = len(values)
+    at = [q / 100.0 * (n - 1) for q in qs]
+    kth = sorted({k for a in at for k in (int(a), min(int(a) + 1, n - 1))})
+    part = np.partition(values, kth, axis=0)
+    return [part[int(a)] + (part[min(int(a) + 1, n - 1)] - part[int(a)]) * (a - int(a)) for a in at]
 
 
 #: a blob is occluded when this share of the pixels just around it stand over its top (fingers closing
@@ -374,9 +398,15 @@ def _detect(rgb, depth, camera, kinds, min_area, exclude) -> list[Blob]:
         gripper = camera.project(exclude)
         if gripper is not None:
             r = int(max(10, 0.07 * camera.K[0, 0] / max(0.15, np.linalg.norm(exclude - camera.origin))))
-            ys, xs = np.ogrid[:height.shape[0], :height.shape[1]]
-            near = (ys - gripper[0]) ** 2 + (xs - gripper[1]) ** 2 < r * r
-            height = np.where(near & (height > 0.02), np.float32(1.0), height)
+            # raised within a disc of radius r around the gripper's pixel (worked out within its box)
+            ya, yb = max(0, gripper[0] - r), min(height.shape[0], gripper[0] + r + 1)
+            xa, xb = max(0, gripper[1] - r), min(height.shape[1], gripper[1] + r + 1)
+            if ya < yb and xa < xb:
+                ys, xs = np.ogrid[ya:yb, xa:xb]
+                near = (ys - gripper[0]) ** 2 + (xs - gripper[1]) ** 2 < r * r
+                height = height.copy()
+                box = height[ya:yb, xa:xb]
+                box[near & (box > 0.02)] = 1.0
     out: list[Blob] = []
     cubes: list[Blob] = []
     discs: list[Blob] = []
@@ -411,7 +441,7 @@ def _detect(rgb, depth, camera, kinds, min_area, exclude) -> list[Blob]:
         m = grey & (height > CONTAINER_HEIGHT[0]) & (height < CONTAINER_HEIGHT[1])
         cont_mask = cv2.morphologyEx(m.astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))
     if "container" in kinds:
-        for b in _blobs("container", None, cont_mask > 0, camera, depth, hsv, 18 * min_area):
+        for b in _blobs("container", None, cont_mask > 0, camera, depth, hsv, 18 * min_area, shape=False):
             y0, x0, y1, x1 = b.bbox
             if max(y1 - y0, x1 - x0) <= 3 * min(y1 - y0, x1 - x0):  # compact, not an arm's edge
                 out.append(b)
@@ -419,7 +449,7 @@ def _detect(rgb, depth, camera, kinds, min_area, exclude) -> list[Blob]:
         near_cont = cv2.dilate(cont_mask, np.ones((9, 9), np.uint8)) > 0
         m = grey & (height > 0.012) & (height < 0.04) & ~near_cont
         m = cv2.morphologyEx(m.astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8)) > 0
-        out += _blobs("button", None, m, camera, depth, hsv, 2 * min_area)
+        out += _blobs("button", None, m, camera, depth, hsv, 2 * min_area, shape=False)
     targets: list[Blob] = []
     if "target" in kinds or "block" in kinds:
         low = (height < CUBE_HEIGHT[1]) & (height > -0.01)
@@ -440,7 +470,7 @@ def _detect(rgb, depth, camera, kinds, min_area, exclude) -> list[Blob]:
         if targets:  # a lit or raised target disc is no block, and a block on it stays a block of its own
             m &= ~(cv2.dilate(target_mask.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0) | (height > max(b.top for b in targets) + 0.004)
         m = cv2.morphologyEx(m.astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8)) > 0
-        out += _blobs("block", None, m, camera, depth, hsv, 2 * min_area)
+        out += _blobs("block", None, m, camera, depth, hsv, 2 * min_area, shape=False)
     if "peg" in kinds:
         out += _peg_ends(hsv, raw_height, camera, depth, min_area)
     return out
