@@ -24,7 +24,9 @@ SAME_HUE = 12  # an end seen now has the remembered end's colour within this hue
 SIBLING_REACH = 0.08  # the other end of the same object lies this close to an end's centre
 LIFTED_Z = 0.15  # the grasped object has been carried off the table once the hand is this high
 LOW_Z = 0.10  # below this, a hand carrying the object is at the receptacle's height
-MIN_SLIDE = 0.08  # the approach into the receptacle runs at least this far along it
+#: the approach into the receptacle runs at least this far along it: a slide into a tube runs several
+#: centimetres (about 9 on RoboMME's InsertPeg), a placement without one moves the hand a centimetre or two
+MIN_SLIDE = 0.04
 RECENT_FRAMES = 3
 
 
@@ -37,8 +39,8 @@ class InsertionModule(Module):
       video, and the place is what tells look-alikes apart; the colour tells the ends apart;
     * the side: the last stretch the demonstration's hand spends low while carrying the object
       (after lifting it) is the approach: it comes down away from the receptacle and slides in;
-      the side it came from is the sign of the y of the start of that stretch relative to its end
-      (+y = left);
+      the side it came from is the sign of the y of the earlier of that stretch's two farthest-apart
+      points relative to the later one (+y = left);
     * reads: a pick proposal is pointed at the remembered end, found again in the current view (its
       colour, near its place); an insertion proposal gets the remembered side.
     """
@@ -91,11 +93,15 @@ class InsertionModule(Module):
                                 evidence="the fingers closed where no end was seen")
 
     def _conclude_side(self):
-        last = self.low_path[-1]
-        start = max(self.low_path, key=lambda p: float(np.linalg.norm(p - last)))
-        slide = float(np.linalg.norm(start - last))
+        # the slide: the two points of the low stretch farthest apart, in the order the hand passed
+        # them (the hand may draw back a little at the end, so the last point need not be one)
+        path = np.asarray(self.low_path)
+        gaps = np.linalg.norm(path[:, None] - path[None], axis=-1)
+        a, b = sorted(np.unravel_index(int(np.argmax(gaps)), gaps.shape))
+        start, end = path[a], path[b]
+        slide = float(gaps[a, b])
         ok = slide >= MIN_SLIDE or "gates" in self.ctx.disabled
-        side = "left" if start[1] > last[1] else "right"
+        side = "left" if start[1] > end[1] else "right"
         self.ctx.entities.write("insertion_side", "inserted_from", gate=ok,
                                 evidence=f"the carried object slid {slide * 100:.0f} cm in from the {side}",
                                 status=VERIFIED, side=side)

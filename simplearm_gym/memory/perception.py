@@ -288,10 +288,12 @@ def _split_components(mask: np.ndarray, min_area: int, kernel: int, min_core: in
     return out, parts
 
 
-def _blobs(kind, color, mask, camera, depth, hsv, min_area, max_area=100000, split=False, height=None, shape=True):
+def _blobs(kind, color, mask, camera, depth, hsv, min_area, max_area=100000, split=False, height=None, shape=True,
+           compact=False):
     """One :class:`Blob` per connected component of ``mask``; with the ``height`` map, each blob also
     says whether something taller borders it (:attr:`Blob.occluded`).  ``shape=False`` leaves out
-    the footprint's width (``extent`` stays 0), for the kinds that are not told apart by shape."""
+    the footprint's width (``extent`` stays 0), for the kinds that are not told apart by shape;
+    ``compact`` keeps only components whose box is at most three times as long as wide."""
     labels, comps = (split_components if split else components)(mask, min_area)
     blobs = []
     d = depth[..., 0] if depth.ndim == 3 else depth
@@ -299,7 +301,7 @@ def _blobs(kind, color, mask, camera, depth, hsv, min_area, max_area=100000, spl
     (xlo, xhi), (ylo, yhi) = WORKSPACE
     for i, st, c in comps:
         x0, y0, w, h, area = (int(v) for v in st)
-        if area > max_area:
+        if area > max_area or compact and max(w, h) > 3 * min(w, h):
             continue
         sel = labels[y0:y0 + h, x0:x0 + w] == i
         pts = camera.origin + d[y0:y0 + h, x0:x0 + w][sel][:, None] * rays[y0:y0 + h, x0:x0 + w][sel]
@@ -441,10 +443,8 @@ def _detect(rgb, depth, camera, kinds, min_area, exclude) -> list[Blob]:
         m = grey & (height > CONTAINER_HEIGHT[0]) & (height < CONTAINER_HEIGHT[1])
         cont_mask = cv2.morphologyEx(m.astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))
     if "container" in kinds:
-        for b in _blobs("container", None, cont_mask > 0, camera, depth, hsv, 18 * min_area, shape=False):
-            y0, x0, y1, x1 = b.bbox
-            if max(y1 - y0, x1 - x0) <= 3 * min(y1 - y0, x1 - x0):  # compact, not an arm's edge
-                out.append(b)
+        # compact, not an arm's edge
+        out += _blobs("container", None, cont_mask > 0, camera, depth, hsv, 18 * min_area, shape=False, compact=True)
     if "button" in kinds:
         near_cont = cv2.dilate(cont_mask, np.ones((9, 9), np.uint8)) > 0
         m = grey & (height > 0.012) & (height < 0.04) & ~near_cont
