@@ -1,6 +1,7 @@
 """MemoryWrapper: it earns state from observations alone and rewrites what history determines."""
 import subprocess
 import sys
+import warnings
 from pathlib import Path
 
 import gymnasium as gym
@@ -138,11 +139,30 @@ def test_memory_code_imports_no_simulator_and_names_no_task():
 
 def test_empty_spec_passes_everything_through_and_says_so_once(env_factory):
     env = MemoryWrapper(env_factory("SwingXtimes", composer="current_view"))
-    obs, info = env.reset(seed=8, options={"instruction": "do something nice"})
+    with pytest.warns(UserWarning, match=r"'do something nice' was not understood \(no task family matched\)"):
+        obs, info = env.reset(seed=8, options={"instruction": "do something nice"})
     assert info["memory"]["subgoal"] == info["memory"]["proposal"]
     assert "not understood" in info["memory"]["note"]
-    obs, _, _, _, info = env.step(obs["subgoal"])
+    assert info["memory"]["spec"] == {"family": "", "summary": "none", "understood": False,
+                                      "missing": "no task family matched"}
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # said once for the episode, at reset
+        obs, _, _, _, info = env.step(obs["subgoal"])
     assert not info["memory"]["rewritten"] and "note" not in info["memory"]
+    assert not info["memory"]["spec"]["understood"]
+    obs, info = env.reset(seed=8)  # the task's own instruction: understood, nothing said
+    assert info["memory"]["spec"]["understood"] and info["memory"]["spec"]["missing"] == ""
+    assert info["memory"]["spec"]["summary"] != "none"
+
+
+def test_strict_raises_on_an_instruction_it_does_not_understand(env_factory):
+    from simplearm_gym.wrappers.memory import InstructionNotUnderstood
+
+    env = MemoryWrapper(env_factory("SwingXtimes", composer="current_view"), strict=True)
+    with pytest.raises(InstructionNotUnderstood, match="'do something nice' was not understood"):
+        env.reset(seed=8, options={"instruction": "do something nice"})
+    obs, info = env.reset(seed=8)
+    assert info["memory"]["spec"]["understood"]
 
 
 def test_bad_options_and_missing_keys_are_explained():

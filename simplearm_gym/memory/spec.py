@@ -86,10 +86,24 @@ class StateSpec:
     readers: tuple[Reader, ...] = ()
     uses_demonstration: bool = False
     notes: tuple[str, ...] = field(default=())
+    #: what the compiler could not make out of the instruction (no task family, a slot it could not
+    #: fill); empty when it understood the instruction
+    missing: tuple[str, ...] = field(default=())
 
     @property
     def empty(self) -> bool:
         return not (self.relations or self.counters or self.procedures)
+
+    @property
+    def understood(self) -> bool:
+        """The instruction compiled to a specification with nothing missing."""
+        return not self.empty and not self.missing
+
+    def problem(self) -> str:
+        """What was not understood, in words ('' when everything was)."""
+        if self.understood:
+            return ""
+        return "; ".join(self.missing) or "no task family matched"
 
     def to_dict(self) -> dict:
         return asdict(self)

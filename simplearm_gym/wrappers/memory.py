@@ -20,6 +20,10 @@ FRAME_KEYS = ("front_rgb", "front_depth", "wrist_rgb", "wrist_depth", "ee_pose",
 from .robomme import ForeignEnv, make_adapter
 
 
+class InstructionNotUnderstood(ValueError):
+    """The instruction compiled to no specification, or one with a slot left unfilled."""
+
+
 class MemoryWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
     """Rewrite the proposed subgoal in ``obs["subgoal"]`` when it depends on history.
 
@@ -45,6 +49,9 @@ class MemoryWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
         composer: a callable ``obs -> Subgoal | str`` for environments with no built-in composer.
         memory_vector: add ``obs["memory"]``, a fixed-size summary of the state for RL agents.
         record_episode: keep what the memory saw, for :meth:`save_episode` and offline replay.
+        strict: raise :class:`InstructionNotUnderstood` at ``reset`` when the instruction does not
+            compile to a full specification, instead of warning once for the episode and passing
+            every proposal through unchanged.
 
     Example:
         >>> import gymnasium as gym
@@ -59,7 +66,7 @@ class MemoryWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
 
     def __init__(self, env: gym.Env, *, disable=(), access: str = "structured",
                  compiler: Callable = compile_instruction, adapter=None, composer: Callable | None = None,
-                 memory_vector: bool = False, record_episode: bool = False):
+                 memory_vector: bool = False, record_episode: bool = False, strict: bool = False):
         gym.utils.RecordConstructorArgs.__init__(self, disable=tuple(disable), access=access,
                                                  memory_vector=memory_vector)
         self.adapter = make_adapter(adapter)
@@ -77,6 +84,7 @@ class MemoryWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
         self.composer = composer
         self.records: list[dict] = []
         self.record_episode = record_episode
+        self.strict = strict
         self.episode: list[dict] = []
         self._emitted: Subgoal | None = None
         self._warned_no_frames = False
@@ -125,6 +133,9 @@ class MemoryWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
         record["trace"] = self.memory.trace.since(self._trace_mark)
         self._trace_mark = len(self.memory.trace.events)
         info = dict(info)
+        spec = self.memory.spec
+        record["spec"] = {"family": spec.family, "summary": spec.summary(), "understood": spec.understood,
+                          "missing": spec.problem()}
         info["memory"] = record
         self.records.append({k: v for k, v in record.items() if k != "trace"})
         self._emitted = sg
@@ -136,6 +147,15 @@ class MemoryWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
         self.records = []
         self.episode = []
         self.memory.reset(obs, info.get("frames", []))
+        spec = self.memory.spec
+        if not spec.understood:
+            said = (f"the instruction {str(obs.get('instruction', ''))!r} was not understood "
+                    f"({spec.problem()})")
+            if self.strict:
+                raise InstructionNotUnderstood(f"MemoryWrapper(strict=True): {said}; the memory cannot "
+                                               f"tell which history to keep")
+            warnings.warn(f"MemoryWrapper: {said}: every proposal passes through unchanged this episode "
+                          f"(strict=True raises instead)", stacklevel=2)
         self._trace_mark = 0
         obs, info = self._apply(obs, info)
         self._last_obs = obs
