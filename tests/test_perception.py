@@ -163,3 +163,16 @@ def test_denoiser_keeps_the_choice_between_estimates():
     assert d(clean) is not clean  # the noisy estimate holds
     with pytest.raises(ValueError, match="every"):
         Denoiser(every=0)
+
+
+def test_hue_mask_is_a_window_on_the_hue_circle():
+    from simplearm_gym.memory.perception import hue_mask
+
+    h, s, v = np.meshgrid(np.arange(180), np.arange(0, 256, 15), np.arange(0, 256, 15), indexing="ij")
+    hsv = np.stack([h, s, v], -1).reshape(180, -1, 3).astype(np.uint8)
+    for centre, half, smin, vmin in ((0, 6, 190, 90), (175, 10, 120, 120), (5, 8, 100, 80), (120, 10, 190, 90)):
+        gap = np.abs(hsv[..., 0].astype(int) - centre)
+        want = (np.minimum(gap, 180 - gap) <= half) & (hsv[..., 1] >= smin) & (hsv[..., 2] >= vmin)
+        got = hue_mask(hsv, (centre, half, smin, vmin))
+        assert got.dtype == bool and np.array_equal(got, want), (centre, half)
+        assert np.array_equal(hue_mask(cv2.split(hsv), (centre, half, smin, vmin)), want)

@@ -8,6 +8,7 @@ the observation.  Colour thresholds were measured on our rendered scene with
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import cv2
 import numpy as np
@@ -205,18 +206,29 @@ def hsv_of(rgb: np.ndarray) -> np.ndarray:
     return cv2.cvtColor(np.ascontiguousarray(rgb), cv2.COLOR_RGB2HSV)
 
 
-def hue_mask(hsv: np.ndarray, spec) -> np.ndarray:
+def hue_mask(hsv, spec) -> np.ndarray:
     """Pixels whose hue lies within ``half`` of ``centre`` on the hue circle (OpenCV's 0-179), with
-    saturation and value at least ``smin`` and ``vmin``."""
+    saturation and value at least ``smin`` and ``vmin``.  ``hsv``: an HSV image, or its three planes
+    (``cv2.split``: split once, many masks are cheaper)."""
+    h, sat, val = cv2.split(np.ascontiguousarray(hsv)) if isinstance(hsv, np.ndarray) else hsv
     centre, half, smin, vmin = spec
-    lo, hi = centre - half, centre + half
-    hsv = np.ascontiguousarray(hsv)
-    mask = cv2.inRange(hsv, (max(lo, 0), smin, vmin), (min(hi, 179), 255, 255))
-    if lo < 0:  # the interval wraps past red
-        mask |= cv2.inRange(hsv, (180 + lo, smin, vmin), (179, 255, 255))
-    if hi > 179:
-        mask |= cv2.inRange(hsv, (0, smin, vmin), (hi - 180, 255, 255))
+    mask = cv2.LUT(h, _hue_table(int(centre), int(half)))
+    mask &= cv2.compare(sat, smin, cv2.CMP_GE)
+    mask &= cv2.compare(val, vmin, cv2.CMP_GE)
     return mask > 0
+
+
+@lru_cache(maxsize=None)
+def _hue_table(centre: int, half: int) -> np.ndarray:
+    """255 for the hues within ``half`` of ``centre`` on OpenCV's 0-179 hue circle, else 0."""
+    hues = np.arange(256)
+    lo, hi = centre - half, centre + half
+    inside = (hues >= max(lo, 0)) & (hues <= min(hi, 179))
+    if lo < 0:  # the interval wraps past red
+        inside |= (hues >= 180 + lo) & (hues <= 179)
+    if hi > 179:
+        inside |= hues <= hi - 180
+    return np.where(inside, 255, 0).astype(np.uint8)
 
 
 def components(mask: np.ndarray, min_area: int = 6):
@@ -395,6 +407,7 @@ def detect(rgb: np.ndarray, depth: np.ndarray, camera: Camera, kinds=("cube", "c
 
 def _detect(rgb, depth, camera, kinds, min_area, exclude) -> list[Blob]:
     hsv = hsv_of(rgb)
+    planes = cv2.split(hsv)  # the colour masks below threshold the planes: split once
     height = raw_height = camera.heights(depth)
     if exclude is not None and exclude[2] < 0.2:
         gripper = camera.project(exclude)
@@ -419,15 +432,15 @@ def _detect(rgb, depth, camera, kinds, min_area, exclude) -> list[Blob]:
         # over a lit target); saturated red is never the robot's grey, so no gripper exclusion.  Only
         # red and unsaturated pixels are closed over: the table between two red cubes side by side
         # does not join them into one wide, flat-looking thing
-        red = hue_mask(hsv, FLASH_RED) & (raw_height < CUBE_HEIGHT[1])
+        red = hue_mask(planes, FLASH_RED) & (raw_height < CUBE_HEIGHT[1])
         m = cv2.morphologyEx(red.astype(np.uint8), cv2.MORPH_CLOSE, np.ones((7, 7), np.uint8)) > 0
-        m &= red | (hsv[..., 1] <= GREY_MAX_SAT)
+        m &= red | (planes[1] <= GREY_MAX_SAT)
         discs = [b for b in _blobs("flash", "red", m & ~edges, camera, depth, hsv, FLASH_MIN_AREA, height=raw_height)
                  if b.flat and not hidden_by_fingers(b, exclude)]
         cube_band = (raw_height > CUBE_HEIGHT[0]) & (raw_height < CUBE_HEIGHT[1]) & ~edges
         for color, spec in CUBE_COLORS.items():
             # saturated colours are never the robot's grey fingers: no exclusion (a held cube is seen)
-            m = hue_mask(hsv, spec) & cube_band
+            m = hue_mask(planes, spec) & cube_band
             # a piece of a red disc is no cube, however tall the renderer makes the disc
             cubes += [b for b in _blobs("cube", color, m, camera, depth, hsv, min_area, height=raw_height)
                       if hidden_by_fingers(b, exclude)
@@ -437,7 +450,7 @@ def _detect(rgb, depth, camera, kinds, min_area, exclude) -> list[Blob]:
     if "flash" in kinds:
         out += [b for b in discs if not any(c.color == "red" and np.linalg.norm(c.position[:2] - b.position[:2]) < 0.03
                                             for c in cubes)]
-    grey = hsv[..., 1] <= GREY_MAX_SAT
+    grey = planes[1] <= GREY_MAX_SAT
     cont_mask = None
     if "container" in kinds or "button" in kinds:
         m = grey & (height > CONTAINER_HEIGHT[0]) & (height < CONTAINER_HEIGHT[1])
@@ -454,7 +467,7 @@ def _detect(rgb, depth, camera, kinds, min_area, exclude) -> list[Blob]:
     if "target" in kinds or "block" in kinds:
         low = (height < CUBE_HEIGHT[1]) & (height > -0.01)
         m = grey & (height <= FLAT_MAX) & (height > -0.01)
-        purple = hue_mask(hsv, TARGET_PURPLE) & low
+        purple = hue_mask(planes, TARGET_PURPLE) & low
         if purple.any():  # purple and white rings into one disc, however tall the renderer makes it
             ring = cv2.morphologyEx(purple.astype(np.uint8), cv2.MORPH_CLOSE, np.ones((3, 3), np.uint8)) > 0
             disc = cv2.morphologyEx(ring.astype(np.uint8), cv2.MORPH_CLOSE, np.ones((5, 5), np.uint8)) > 0
