@@ -100,3 +100,17 @@ def test_an_object_of_an_order_free_set_is_no_wrong_alternative(tmp_path):
     assert rr.wrong_alternative("ButtonUnmask", call, oracle, rng) == {"choice": "C", "point": [10, 5]}
     both_right = lambda c: rr.object_of(c, call) in ("container_0", "container_1")  # noqa: E731
     assert rr.wrong_alternative("ButtonUnmask", call, oracle, rng, also_right=both_right) is None
+
+
+def test_an_order_free_pick_is_right_while_the_oracle_still_takes_that_object(tmp_path):
+    first, second = {"choice": "C", "point": [10, 20]}, {"choice": "C", "point": [10, 5]}
+    calls = rr.load_recording(write_recording(tmp_path, commands=(first, second))).calls
+    free = rr.HistoryRule(order_free=("pick up the container",))
+    later = rr.taken_later(calls, free)
+    assert later[0] == {("pick up the container", "container_0"), ("pick up the container", "container_1")}
+    assert later[1] == {("pick up the container", "container_1")} and later[2] == set()
+    # at the first pick the other container is as right as the oracle's; not once the oracle took it
+    assert rr.is_right(second, first, calls[0], free, later[0])
+    assert not rr.is_right(second, first, calls[0], rr.HistoryRule(), rr.taken_later(calls, rr.HistoryRule())[0])
+    assert not rr.is_right(first, second, calls[1], free, later[1])
+    assert rr.is_right(second, second, calls[1], free, later[1])

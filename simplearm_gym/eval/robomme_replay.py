@@ -242,6 +242,30 @@ def action_of(command: dict | None, call: Call) -> str | None:
     return _choices(call).get(str((command or {}).get("choice", "")).lower(), {}).get("action")
 
 
+def taken_later(calls: list[Call], rule: HistoryRule) -> list[set]:
+    """For each decision k, the (action, object) pairs of the oracle's order-free commands from k on
+    (the oracle's command at decision k is ``calls[k + 1].command``, chosen from ``calls[k]``)."""
+    out, seen = [set() for _ in calls], set()
+    for j in range(len(calls) - 1, 0, -1):
+        action = action_of(calls[j].command, calls[j - 1])
+        if action in rule.order_free:
+            seen = seen | {(action, object_of(calls[j].command, calls[j - 1], action in rule.alike_by_color))}
+        out[j - 1] = seen
+    return out
+
+
+def is_right(command: dict | None, oracle: dict, call: Call, rule: HistoryRule, later: set) -> bool:
+    """Whether ``command`` does what the oracle's does at ``call``, or, for an order-free action,
+    takes an object the oracle itself takes later (``later``: :func:`taken_later`'s set)."""
+    action = action_of(oracle, call)
+    if same_command(command, oracle, call, action in rule.alike_by_color):
+        return True
+    if action not in rule.order_free or action_of(command, call) != action:
+        return False
+    name = object_of(command, call, action in rule.alike_by_color)
+    return name is not None and (action, name) in later
+
+
 def wrong_alternative(task: str, call: Call, oracle: dict, rng: np.random.Generator,
                       also_right: Callable[[dict], bool] | None = None) -> dict | None:
     """A command a memoryless composer might give instead of the oracle's, differing only in what
@@ -311,27 +335,10 @@ def replay(recording: Recording, proposer: str = "blind", seed: int = 0,
     calls = recording.calls
 
     rule = HISTORY_RULES.get(recording.task, HistoryRule())
-
-    def alike(command, k: int) -> bool:
-        return action_of(command, calls[k]) in rule.alike_by_color
-
-    def taken_later(k: int) -> set:
-        """(action, object) of the oracle's order-free commands from decision ``k`` on."""
-        out = set()
-        for j in range(k + 1, len(calls)):
-            action = action_of(calls[j].command, calls[j - 1])
-            if action in rule.order_free:
-                out.add((action, object_of(calls[j].command, calls[j - 1], action in rule.alike_by_color)))
-        return out
+    later = taken_later(calls, rule)
 
     def right(command, oracle, k) -> bool:
-        if same_command(command, oracle, calls[k], alike(oracle, k)):
-            return True
-        action = action_of(command, calls[k])
-        if action not in rule.order_free or action != action_of(oracle, calls[k]):
-            return False
-        name = object_of(command, calls[k], action in rule.alike_by_color)
-        return name is not None and (action, name) in taken_later(k)
+        return is_right(command, oracle, calls[k], rule, later[k])
 
     def compose(obs):
         k = state["k"]

@@ -179,8 +179,10 @@ def noise_sigma(rgb: np.ndarray) -> float:
 
 def denoise(rgb: np.ndarray) -> np.ndarray:
     """Smooth a noisy image before colour predicates; a clean render is returned unchanged."""
-    if noise_sigma(rgb) <= NOISE_SMOOTH_ABOVE:
-        return rgb
+    return _smooth(rgb) if noise_sigma(rgb) > NOISE_SMOOTH_ABOVE else rgb
+
+
+def _smooth(rgb: np.ndarray) -> np.ndarray:
     return cv2.GaussianBlur(np.ascontiguousarray(rgb), (5, 5), 0)
 
 
@@ -199,7 +201,7 @@ class Denoiser:
         if self.seen % self.every == 0:
             self.smooth = noise_sigma(rgb) > NOISE_SMOOTH_ABOVE
         self.seen += 1
-        return cv2.GaussianBlur(np.ascontiguousarray(rgb), (5, 5), 0) if self.smooth else rgb
+        return _smooth(rgb) if self.smooth else rgb
 
 
 def hsv_of(rgb: np.ndarray) -> np.ndarray:

@@ -133,9 +133,7 @@ class MemoryWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
         record["trace"] = self.memory.trace.since(self._trace_mark)
         self._trace_mark = len(self.memory.trace.events)
         info = dict(info)
-        spec = self.memory.spec
-        record["spec"] = {"family": spec.family, "summary": spec.summary(), "understood": spec.understood,
-                          "missing": spec.problem()}
+        record["spec"] = self._spec_info
         info["memory"] = record
         self.records.append({k: v for k, v in record.items() if k != "trace"})
         self._emitted = sg
@@ -148,6 +146,8 @@ class MemoryWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
         self.episode = []
         self.memory.reset(obs, info.get("frames", []))
         spec = self.memory.spec
+        self._spec_info = {"family": spec.family, "summary": spec.summary(), "understood": spec.understood,
+                           "missing": spec.problem()}
         if not spec.understood:
             said = (f"the instruction {str(obs.get('instruction', ''))!r} was not understood "
                     f"({spec.problem()})")
