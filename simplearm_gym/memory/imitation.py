@@ -25,7 +25,7 @@ SIBLING_REACH = 0.08  # the other end of the same object lies this close to an e
 LIFTED_Z = 0.15  # the grasped object has been carried off the table once the hand is this high
 LOW_Z = 0.10  # below this, a hand carrying the object is at the receptacle's height
 #: the approach into the receptacle runs at least this far along it: a slide into a tube runs several
-#: centimetres (about 9 on RoboMME's InsertPeg), a placement without one moves the hand a centimetre or two
+#: centimetres (about 9 in RoboMME's peg-insertion videos), a placement without one moves the hand a centimetre or two
 MIN_SLIDE = 0.04
 RECENT_FRAMES = 3
 
