@@ -67,6 +67,45 @@ CANONICAL = {
 }
 CANONICAL["VideoUnmaskSwap"] = CANONICAL["VideoUnmask"]
 
+#: the tasks' other phrasings of the same instruction (RoboMME's alternatives), by task and condition:
+#: read back by ``rewording_success.py``, which needs the values an episode's instruction was filled with
+ALTERNATES = {
+    "BinFill": {(): ("put {cubes:words} into the bin and press the button to stop",)},
+    "PickXtimes": {("n", ">1"): ("pick up the {color} cube and place it on the target, repeating this pick-and-place "
+                                 "action {n:word} times, then press the button to stop",)},
+    "SwingXtimes": {("n", "1"): ("pick up the {color} cube, move it to the right-side target and then put it down on "
+                                 "the left-side target, then press the button to stop",),
+                    ("n", ">1"): ("pick up the {color} cube, move it to the right-side target and then to the left-side "
+                                  "target, repeating this right-to-left swing motion {n:word} times, then put down the "
+                                  "cube and press the button to stop",)},
+    "StopCube": {(): ("press the button to stop the cube exactly at the target on its {k:ordinal} visit",)},
+    "VideoPlaceButton": {("when", w): (
+        "watch the video carefully, and place the {color} cube on the target where it was placed immediately " + w +
+        " the button was pressed",
+        "watch the video carefully, then place the {color} cube on the target where it was previously placed " + w +
+        " the button was pressed",
+        "watch the video carefully, then place the {color} cube on the target where it was " +
+        ("last placed before" if w == "before" else "first placed after") + " the button was pressed")
+        for w in ("before", "after")},
+    "VideoPlaceOrder": {(): ("watch the video carefully and place the {color} cube on the {k:ordinal} target where it "
+                             "was placed",)},
+    "VideoRepick": {("n", "1"): ("watch the video carefully, then pick up the same block that was previously picked up "
+                                 "again, finally put it down and press the button to stop",),
+                    ("n", ">1"): ("watch the video carefully, then repeatedly pick up and put down the same block that "
+                                  "was previously picked up for {n:word} times, finally put it down and press the "
+                                  "button to stop",
+                                  "watch the video carefully, identify the cube that was picked up, then pick up and "
+                                  "place down the same cube {n:times}, finally press the button to stop")},
+    "InsertPeg": {(): ("watch the video carefully, then grasp the same peg at the same end and insert it into the same "
+                       "side of the box as in the video",)},
+    "MoveCube": {(): ("watch the video carefully, then move the cube to the target in the same manner shown in the "
+                      "video",)},
+    "PatternLock": {(): ("watch the video carefully, then use the stick attached to the robot to retrace the same "
+                         "pattern shown in the video",)},
+    "RouteStick": {(): ("watch the video carefully, then use the stick attached to the robot to navigate around the "
+                        "sticks on the table, following the same path shown in the video",)},
+}
+
 #: the values each rewording is filled with (every set whose conditions its ``applies`` allows)
 VALUE_SETS = [
     dict(color="red", first="red", second="blue", n=1, k=1, picks=1, press_again=False, when="before",

@@ -280,7 +280,6 @@ class HandledModule(Module):
     def __init__(self, ctx, counter, relation):
         super().__init__(ctx)
         self.target = counter.target or 1
-        self.put_down_first = counter.then == "put_down_then_press"
         self.tracker = BlobTracker(gate=0.045, spawn=0.03, recover=0.06, camera=ctx.camera)
         self.buttons: list[np.ndarray] = []
         self.grip = GripWatch()

@@ -36,16 +36,15 @@ a progress counter per colour: how many cubes of each colour are already in the 
 """
 from __future__ import annotations
 
-import re
-
 import numpy as np
 
 from ..base import CurrentView, PlanStep, SimpleARMTask
 from ..events import HideObjects, set_actor_pose
-from ..language import number_word, ordinal, parse_count
+from ..language import number_word, ordinal
 from ..sampling import Footprint, sample_placements
 from ..scene import CUBE_HALF_SIZE, build_binfill_board, build_cube
 from ...control.subgoal import Subgoal
+from ...memory.language import read_instruction
 
 COLORS = ("red", "blue", "green")  # the instruction's fixed order
 POOL = 10  # cubes built per colour
@@ -182,7 +181,7 @@ class BinFillEnv(SimpleARMTask):
     # ---------------------------------------------------------------- memoryless composer
     @staticmethod
     def propose_from_view(instruction: str, view: CurrentView, rng: np.random.Generator) -> Subgoal:
-        asked = {c: parse_count(n) or 1 for n, c in re.findall(r"(\w+) (red|blue|green) cubes?", instruction)}
+        asked = read_instruction(instruction).color_counts
         boards, buttons = view.of_kind("board"), view.of_kind("button")
         if view.holding == "cube":
             if boards:

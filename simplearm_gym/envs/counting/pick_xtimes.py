@@ -25,16 +25,15 @@ none for this task (only that easy has a single cube, as here).
 """
 from __future__ import annotations
 
-import re
-
 import numpy as np
 
 from ..base import CurrentView, PlanStep, SimpleARMTask
 from ..events import set_actor_pose
-from ..language import number_word, ordinal, parse_count
+from ..language import number_word, ordinal
 from ..sampling import Footprint, sample_placements
 from ..scene import CUBE_HALF_SIZE, build_cube, build_target
 from ...control.subgoal import Subgoal
+from ...memory.language import read_instruction
 
 COLORS = ("red", "blue", "green")
 REPEATS = {"easy": (1, 3), "medium": (1, 3), "hard": (4, 5)}
@@ -115,10 +114,9 @@ class PickXtimesEnv(SimpleARMTask):
     # ---------------------------------------------------------------- memoryless composer
     @staticmethod
     def propose_from_view(instruction: str, view: CurrentView, rng: np.random.Generator) -> Subgoal:
-        m = re.search(r"pick up the (\w+) cube", instruction)
-        color = m.group(1) if m else None
-        m = re.search(r"(\w+) times", instruction)
-        n = (parse_count(m.group(1)) if m else 1) or 1
+        reading = read_instruction(instruction)
+        color = reading.colors[0] if reading.colors else None
+        n = reading.repetitions or 1
         guess = ordinal(int(rng.integers(1, n + 1)))  # which repetition this is: history, so a guess
         targets, buttons = view.of_kind("target"), view.of_kind("button")
         cubes = view.of_kind("cube", color)

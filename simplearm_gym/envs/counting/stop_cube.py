@@ -33,8 +33,6 @@ a progress counter of the cube's visits to the target, and the timing of the nex
 """
 from __future__ import annotations
 
-import re
-
 import numpy as np
 import sapien
 
@@ -42,6 +40,7 @@ from ..base import CurrentView, PlanStep, SimpleARMTask
 from ..events import set_actor_pose, smoothstep
 from ..language import ordinal
 from ..scene import build_cube, build_target
+from ...memory.language import read_instruction
 
 MOVE_INTERVALS = (60, 80, 120)
 STOP_VISITS = (2, 3, 4, 5)
@@ -180,6 +179,6 @@ class StopCubeEnv(SimpleARMTask):
             return Subgoal("move_to", "move to the top of the button at <> to prepare", (button.pixel,))
         on_target = bool(targets and cubes and np.hypot(*np.subtract(cubes[0].pixel, targets[0].pixel)) < NEAR_TARGET_PX)
         press = Subgoal("press", "press the button at <> to stop the cube on the target", (button.pixel,))
-        if on_target and re.search(r"\b(time|visit)\b", instruction):  # which visit this is: history
+        if on_target and read_instruction(instruction).ordinal is not None:  # which visit: history
             return [press, Subgoal("wait", "remain static")][int(rng.integers(2))]
         return Subgoal("wait", "remain static")

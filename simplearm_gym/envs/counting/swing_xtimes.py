@@ -23,16 +23,15 @@ a progress counter: how many right->left swings the held cube has made.
 """
 from __future__ import annotations
 
-import re
-
 import numpy as np
 
 from ..base import CurrentView, PlanStep, SimpleARMTask
 from ..events import Flash, set_actor_pose
-from ..language import number_word, ordinal, parse_count
+from ..language import number_word, ordinal
 from ..sampling import Footprint, sample_placements
 from ..scene import CUBE_HALF_SIZE, build_cube, build_target
 from ...control.subgoal import Subgoal
+from ...memory.language import read_instruction
 
 COLORS = ("red", "green", "blue")
 SWINGS = {"easy": (1, 3), "medium": (1, 2), "hard": (3, 3)}
@@ -148,10 +147,9 @@ class SwingXtimesEnv(SimpleARMTask):
     # ---------------------------------------------------------------- memoryless composer
     @staticmethod
     def propose_from_view(instruction: str, view: CurrentView, rng: np.random.Generator) -> Subgoal:
-        m = re.search(r"pick up the (\w+) cube", instruction)
-        color = m.group(1) if m else None
-        m = re.search(r"(\w+) times", instruction)
-        n = (parse_count(m.group(1)) if m else 1) or 1
+        reading = read_instruction(instruction)
+        color = reading.colors[0] if reading.colors else None
+        n = reading.repetitions or 1
         targets = sorted(view.of_kind("target"), key=lambda o: o.pixel[1])  # image left = robot's right
         buttons = view.of_kind("button")
         cubes = view.of_kind("cube", color)

@@ -28,8 +28,6 @@ entity-container binding formed live during the robot's first steps, plus progre
 """
 from __future__ import annotations
 
-import re
-
 import numpy as np
 
 from ..base import CurrentView, PlanStep
@@ -38,6 +36,7 @@ from ..sampling import Footprint
 from ...control.subgoal import Subgoal
 from .button_unmask_swap import guess_container_pick
 from .video_unmask import MAX_CONTAINERS, VideoUnmaskEnv
+from ...memory.language import read_instruction
 
 BUTTON_CLEARANCE = 0.045  # radius kept free around the button's centre
 
@@ -73,7 +72,7 @@ class ButtonUnmaskEnv(VideoUnmaskEnv):
     # ---------------------------------------------------------------- memoryless composer
     @staticmethod
     def propose_from_view(instruction: str, view: CurrentView, rng: np.random.Generator) -> Subgoal:
-        colors = re.findall(r"hiding the (\w+) cube", instruction)
+        colors = list(read_instruction(instruction).colors)
         if view.holding == "container":
             return Subgoal("put_down", "put down the container")
         options = [Subgoal("press", "press the button at <>", (b.pixel,)) for b in view.of_kind("button")[:1]]

@@ -28,8 +28,6 @@ progress (how many buttons are pressed already).
 """
 from __future__ import annotations
 
-import re
-
 import numpy as np
 
 from ..base import CurrentView, PlanStep, SimpleARMTask
@@ -38,6 +36,7 @@ from ..sampling import Footprint, sample_placements
 from ..scene import (CONTAINER_INNER_HALF, CONTAINER_REST_Z, CONTAINER_WALL, HIDDEN_CUBE_HALF_SIZE,
                      build_container, build_cube)
 from ...control.subgoal import Subgoal
+from ...memory.language import read_instruction
 
 CUBE_COLORS = ("red", "green", "blue")
 COUNTS = {"easy": dict(containers=3, swaps=(1, 2), picks=(1, 2)),
@@ -212,7 +211,7 @@ class ButtonUnmaskSwapEnv(SimpleARMTask):
     # ---------------------------------------------------------------- memoryless composer
     @staticmethod
     def propose_from_view(instruction: str, view: CurrentView, rng: np.random.Generator) -> Subgoal:
-        colors = re.findall(r"hiding the (\w+) cube", instruction)
+        colors = list(read_instruction(instruction).colors)
         if view.holding == "container":
             return Subgoal("put_down", "put down the container")
         buttons = sorted(view.of_kind("button"), key=lambda o: o.pixel[1])  # image left to right

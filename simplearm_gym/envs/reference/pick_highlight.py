@@ -32,8 +32,6 @@ carried along when a cube is picked and put back; a progress counter of highligh
 """
 from __future__ import annotations
 
-import re
-
 import numpy as np
 
 from ..base import CurrentView, PlanStep, SimpleARMTask
@@ -42,6 +40,7 @@ from ..language import ordinal
 from ..sampling import Footprint, sample_placements
 from ..scene import CUBE_HALF_SIZE, build_cube, build_disc
 from ...control.subgoal import Subgoal
+from ...memory.language import read_instruction
 
 COLORS = ("red", "blue", "green")
 N_CUBES = {"easy": 3, "medium": 4, "hard": 6}
@@ -162,7 +161,7 @@ class PickHighlightEnv(SimpleARMTask):
         pool = marked or cubes  # a highlight in view shows a target; which were picked is history
         if pool:
             cube = pool[int(rng.integers(len(pool)))]
-            many = re.search(r"all (?:highlighted )?cubes", instruction)
+            many = read_instruction(instruction).has_lemma("all", "every", "each")
             word = f"{ordinal(int(rng.integers(1, 4)))} " if many and rng.random() < 0.5 else ""
             options.append(Subgoal("pick", f"pick up the {word}highlighted cube at <>, which is {cube.color}",
                                    (cube.pixel,)))

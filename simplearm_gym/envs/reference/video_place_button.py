@@ -34,8 +34,6 @@ the button press fell in it, with the targets followed through the swap.
 """
 from __future__ import annotations
 
-import re
-
 import numpy as np
 
 from ..base import ROBOT_BASE, CurrentView, PlanStep, SimpleARMTask
@@ -43,6 +41,7 @@ from ..events import SwapObjects, set_actor_pose
 from ..sampling import Footprint, sample_placements
 from ..scene import CUBE_HALF_SIZE, build_cube, build_target
 from ...control.subgoal import Subgoal
+from ...memory.language import read_instruction
 
 COLORS = ("red", "blue", "green")
 MAX_TARGETS = 4
@@ -192,8 +191,8 @@ class PlacementVideoTask(SimpleARMTask):
     # ---------------------------------------------------------------- memoryless composer
     @staticmethod
     def propose_from_view(instruction: str, view: CurrentView, rng: np.random.Generator) -> Subgoal:
-        m = re.search(r"place the (red|green|blue) cube", instruction)
-        color = m.group(1) if m else None
+        colors = read_instruction(instruction).colors
+        color = colors[0] if colors else None
         targets = view.of_kind("target")
         if view.holding == "cube":
             if not targets:

@@ -1,0 +1,416 @@
+"""The instruction reader: one reading of an instruction's words, shared by everything that reads it.
+
+:func:`read_instruction` turns free text into a :class:`Reading`: the words, corrected for typing
+slips against a lexicon of the acts and objects of tabletop memory tasks, reduced to lemmas, tagged
+with concepts (``press``, ``container``, ``video``...), and the slots read off them (the cube colours
+in the order they are named, counts of repetitions, an ordinal, before/after an event, how many
+buttons).  The state-specification compiler (:mod:`.spec`) chooses a family by weighing the evidence
+of all of these, and the task composers take their colours and counts from the same reading, so a
+rewording that one of them understands is understood by all.
+
+Nothing here knows a task: the lexicon is a vocabulary of the domain (verbs of manipulation, kinds
+of objects, words that point back at a demonstration), not of any instruction template.
+
+    >>> r = read_instruction("Before you lift the cup concealing the blue block, push the button once.")
+    >>> r.colors, r.has("container"), r.has("press"), r.button_count
+    (('blue',), True, True, 1)
+"""
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+from functools import lru_cache
+
+COLORS = ("red", "green", "blue")
+NUMBER_WORDS = ("zero", "one", "two", "three", "four", "five", "six", "seven", "eight", "nine", "ten")
+ORDINAL_WORDS = ("zeroth", "first", "second", "third", "fourth", "fifth", "sixth", "seventh", "eighth", "ninth",
+                 "tenth")
+MULTIPLIERS = {"once": 1, "twice": 2, "thrice": 3}
+
+# ------------------------------------------------------------------------------------------ the lexicon
+#: concept -> lemmas (single words).  A lemma may carry several concepts.
+LEXICON: dict[str, tuple[str, ...]] = {
+    "press": ("press", "push", "hit", "tap", "click", "depress", "activate", "trigger", "punch", "smash"),
+    "button": ("button", "switch"),
+    "pick": ("pick", "lift", "grab", "take", "grasp", "raise", "collect", "get", "hold", "grip", "remove", "seize",
+             "retrieve", "fetch", "uncover", "reveal", "open"),
+    "place": ("place", "put", "set", "drop", "lay", "lower", "load", "transfer", "deposit", "move", "bring", "carry",
+              "stack", "land", "rest", "position", "return"),
+    "container": ("container", "cup", "bowl", "box", "cover", "lid", "mug", "vessel", "shell", "jar"),
+    "hide": ("hide", "conceal", "cover", "contain", "shield", "mask", "house", "keep"),
+    "under": ("under", "beneath", "underneath", "below", "inside", "within", "over"),
+    "bin": ("bin", "basket", "tray", "bucket", "hole", "fill", "trash"),
+    "cube": ("cube", "block", "brick", "box"),
+    "target": ("target", "goal", "marker", "pad", "spot", "disc", "disk", "circle", "mark", "zone"),
+    "video": ("video", "vid", "recording", "clip", "footage", "demonstration", "demo", "watch", "see", "show", "view",
+              "observe", "film", "replay", "record", "saw", "seen"),
+    "past": ("before", "previously", "earlier", "prior", "already", "formerly", "originally"),
+    "same": ("same", "identical", "exact", "very", "that", "matching", "equal"),
+    "again": ("again", "more", "anew", "back", "redo", "repeat", "retrace", "once", "re"),
+    "repeat": ("repeat", "repeatedly", "total", "altogether", "each", "every", "over", "cycle", "round", "loop"),
+    "stop": ("stop", "halt", "freeze", "finish", "end"),
+    "arrive": ("reach", "arrive", "arrival", "visit", "pass", "land", "hit", "touch", "cross", "show", "enter",
+               "come", "get"),
+    "time": ("time", "visit", "arrival", "pass", "occasion", "crossing", "landing", "go"),
+    "swing": ("swing", "sway", "oscillate", "shuttle", "alternate"),
+    "right": ("right", "rightmost"),
+    "left": ("left", "leftmost"),
+    "highlight": ("highlight", "light", "lit", "glow", "illuminate", "mark", "flash", "spotlight", "white"),
+    "stick": ("stick", "pole", "rod", "post", "pillar", "stake", "peg"),
+    "pattern": ("pattern", "trace", "retrace", "draw", "grid", "shape", "lock"),
+    "route": ("path", "route", "navigate", "around", "steer", "weave", "course", "trajectory", "wind", "circle"),
+    "peg": ("peg",),
+    "insert": ("insert", "slide", "plug", "fit", "stick", "push", "into"),
+    "end": ("end", "tip", "extremity"),
+    "side": ("side", "face", "opening", "slot", "hole"),
+    "manner": ("manner", "way", "method", "technique", "fashion", "style", "approach", "strategy", "mode",
+               "motion", "movement", "maneuver", "manoeuvre", "kind"),
+    "how_moved": ("push", "hook", "drag", "slide", "roll", "pick", "lift", "shove", "nudge", "pull"),
+    "before": ("before", "prior", "preceding", "precede", "ahead", "earlier"),
+    "after": ("after", "following", "follow", "next", "subsequent", "subsequently", "later", "since"),
+    "first": ("first", "begin", "start", "initially", "firstly"),
+    "last": ("last", "finally", "lastly", "eventually", "final", "finish"),
+    "both": ("both", "two", "pair", "each"),
+    "order": ("order", "sequence", "position", "number", "series", "succession"),
+}
+#: words of the instructions that carry no concept but must not be "corrected" into one
+FUNCTION_WORDS = frozenset("""
+a an the it its it's this that these those them they their there then than and or but nor so if
+when whenever while until till as at by for from in into onto on of off out up down to with without
+over under above across along through toward towards away about near next beside between behind
+is are was were be been being am do does did done doing have has had having will would should shall
+can could may might must need needs needed want wants like please you your yours yourself i me my we
+our us he she his her robot arm gripper hand table all any some every each one none many much more
+most few several other another which whichever what who whom whose where how why whole only just
+right exactly precisely carefully closely quickly slowly gently attention careful close look care
+also too very now here again ever still yet once twice thrice not no yes so such same own
+make sure let lets keep going job task goal aim used using use work figure out identify recall
+remember note notice count counting number times time step steps thing things way ways
+moves moving moved done do doing completed complete perform performed performing attached fixed
+mounted upright several earliest latest last first second third whether either lit lightly
+come came comes coming gone went go goes got gets getting seen saw shown shows showed showing
+forth back such re ever even though although because since unless whereas whether same both
+""".split())
+#: irregular forms -> lemma
+IRREGULAR = {
+    "hid": "hide", "hidden": "hide", "took": "take", "taken": "take", "got": "get", "gotten": "get",
+    "went": "go", "gone": "go", "saw": "see", "seen": "see", "shown": "show", "held": "hold", "drew": "draw",
+    "drawn": "draw", "came": "come", "lit": "light", "brought": "bring", "laid": "lay", "lain": "lie",
+    "did": "do", "done": "do", "made": "make", "put": "put", "set": "set", "hit": "hit", "cut": "cut",
+    "left": "left", "wound": "wind", "ran": "run", "gave": "give", "given": "give", "kept": "keep",
+    "stuck": "stick", "swung": "swing", "fed": "feed", "was": "be", "were": "be", "is": "be", "are": "be",
+    "been": "be", "has": "have", "had": "have", "ones": "one", "boxes": "box", "lying": "lie",
+    "anywhere": "anywhere", "its": "its", "this": "this", "thus": "thus", "press": "press", "pass": "pass",
+    "across": "across", "previously": "previously", "repeatedly": "repeatedly", "lastly": "lastly",
+    "finally": "finally", "firstly": "firstly", "initially": "initially", "subsequently": "subsequently",
+    "placements": "placement", "arrivals": "arrival", "visits": "visit", "swings": "swing", "times": "time",
+}
+_TOKEN = re.compile(r"\d+(?:st|nd|rd|th)\b|\d+|[a-z]+(?:'[a-z]+)?|[,;:.?!()]")
+_ORDINAL_DIGITS = re.compile(r"(\d+)(?:st|nd|rd|th)")
+_BOUNDARY = frozenset(",;:.?!()")
+
+
+def _inflections(lemma: str) -> set[str]:
+    """Regular English forms of a lemma (verb and noun endings)."""
+    forms = {lemma, lemma + "s", lemma + "es", lemma + "ed", lemma + "d", lemma + "ing"}
+    if lemma.endswith("e"):
+        forms |= {lemma[:-1] + "ing", lemma + "d"}
+    if lemma.endswith("y") and len(lemma) > 2 and lemma[-2] not in "aeiou":
+        forms |= {lemma[:-1] + "ies", lemma[:-1] + "ied"}
+    if re.fullmatch(r".*[^aeiou][aeiou][bdgklmnprt]", lemma):  # stop -> stopped, drop -> dropping
+        forms |= {lemma + lemma[-1] + "ed", lemma + lemma[-1] + "ing"}
+    if lemma.endswith(("ch", "sh", "x", "s")):
+        forms.add(lemma + "es")
+    forms.add(lemma + "ly")
+    return forms
+
+
+@lru_cache(maxsize=1)
+def _tables():
+    """(form -> lemma, lemma -> concepts, vocabulary of known forms)."""
+    concepts: dict[str, set[str]] = {}
+    for concept, lemmas in LEXICON.items():
+        for lemma in lemmas:
+            concepts.setdefault(lemma, set()).add(concept)
+    concepts.update({c: concepts.get(c, set()) | {"color"} for c in COLORS})
+    form_to_lemma: dict[str, str] = {}
+    extra = set(FUNCTION_WORDS) | set(NUMBER_WORDS) | set(ORDINAL_WORDS) | set(MULTIPLIERS) | set(COLORS)
+    extra |= {"placement", "hook", "rigid", "table", "object", "objects", "item", "side", "sides", "which"}
+    for lemma in concepts:  # a lemma of the lexicon is its own lemma, before any inflection of another
+        form_to_lemma[lemma] = lemma
+    for lemma in sorted(concepts):
+        for form in sorted(_inflections(lemma)):
+            form_to_lemma.setdefault(form, lemma)
+    for word in sorted(extra):  # then the other words, unless they are a lexicon word's inflection
+        form_to_lemma.setdefault(word, word)
+    for word in sorted(extra):
+        for form in sorted(_inflections(word)):
+            form_to_lemma.setdefault(form, word)
+    form_to_lemma.update(IRREGULAR)
+    return form_to_lemma, {k: frozenset(v) for k, v in concepts.items()}, frozenset(form_to_lemma)
+
+
+def _damerau_one(a: str, b: str) -> bool:
+    """True when ``a`` becomes ``b`` by one insertion, deletion, substitution or swap of neighbours."""
+    if a == b or abs(len(a) - len(b)) > 1:
+        return False
+    if len(a) == len(b):
+        diff = [i for i in range(len(a)) if a[i] != b[i]]
+        return len(diff) == 1 or (len(diff) == 2 and diff[1] == diff[0] + 1 and a[diff[0]] == b[diff[1]]
+                                  and a[diff[1]] == b[diff[0]])
+    short, long_ = (a, b) if len(a) < len(b) else (b, a)
+    i = 0
+    while i < len(short) and short[i] == long_[i]:
+        i += 1
+    return short[i:] == long_[i + 1:]
+
+
+@lru_cache(maxsize=4096)
+def correct(word: str) -> str:
+    """The known form a typing slip stands for (one edit away, a unique best match), else the word."""
+    form_to_lemma, _, vocabulary = _tables()
+    if word in vocabulary or not word.isalpha() or len(word) < 3:
+        return word
+    near = [v for v in vocabulary if v[0] == word[0] or len(word) >= 5]
+    near = [v for v in near if _damerau_one(word, v)]
+    if len(word) <= 4:  # short words are often other real words: only a swap of neighbours ("teh", "sied")
+        near = [v for v in near if len(v) == len(word) and sorted(v) == sorted(word)]
+    if not near:
+        return word
+    # prefer words of the lexicon's concepts, then the shortest lemma distance, then alphabetical order
+    _, concepts, _ = _tables()
+    near.sort(key=lambda v: (form_to_lemma[v] not in concepts, v not in FUNCTION_WORDS, len(v) != len(word), v))
+    return near[0]
+
+
+@dataclass(frozen=True)
+class Token:
+    text: str  # as written (lower case)
+    form: str  # after typo correction
+    lemma: str
+    concepts: frozenset
+    index: int
+    clause: int  # which clause (split at , ; : . ? ! and at "then") the token is in
+
+
+@dataclass(frozen=True)
+class Number:
+    """A number in the text: what it counts, read from the words around it."""
+
+    value: int
+    index: int
+    kind: str  # cardinal | ordinal | multiplier (once, twice, N times)
+    counts: str = ""  # the noun or role it attaches to: time, color, button, target, ...
+
+
+@dataclass(frozen=True)
+class Reading:
+    """What the instruction says, in slots; see :func:`read_instruction`."""
+
+    text: str
+    tokens: tuple[Token, ...] = ()
+    numbers: tuple[Number, ...] = ()
+    corrections: tuple[tuple[str, str], ...] = ()  # (as written, read as)
+    lemmas: frozenset = field(default=frozenset())
+    concepts: frozenset = field(default=frozenset())
+
+    # -- evidence -------------------------------------------------------------------------------------
+    def has(self, *concepts: str) -> bool:
+        """Whether every one of ``concepts`` occurs."""
+        return all(c in self.concepts for c in concepts)
+
+    def any(self, *concepts: str) -> bool:
+        return any(c in self.concepts for c in concepts)
+
+    def has_lemma(self, *lemmas: str) -> bool:
+        return any(lemma in self.lemmas for lemma in lemmas)
+
+    def phrase(self, *lemmas: str) -> bool:
+        """Whether the lemmas occur in a row."""
+        seq = [t.lemma for t in self.tokens]
+        n = len(lemmas)
+        return any(tuple(seq[i:i + n]) == lemmas for i in range(len(seq) - n + 1))
+
+    def positions(self, concept: str) -> list[int]:
+        return [t.index for t in self.tokens if concept in t.concepts]
+
+    # -- slots ------------------------------------------------------------------------------------------
+    @property
+    def colors(self) -> tuple[str, ...]:
+        """The cube colours named, in order of first mention."""
+        return tuple(dict.fromkeys(t.lemma for t in self.tokens if t.lemma in COLORS))
+
+    @property
+    def color_counts(self) -> dict[str, int]:
+        """Counts given with a colour ("two red cubes", "2 red", "red: 3"), summed per colour."""
+        out: dict[str, int] = {}
+        for n in self.numbers:
+            if n.kind == "cardinal" and n.counts in COLORS:
+                out[n.counts] = out.get(n.counts, 0) + n.value
+        return out
+
+    @property
+    def repetitions(self) -> int | None:
+        """How many times an act is to be done ("three times", "twice", "four swings", "a single time")."""
+        for n in self.numbers:
+            if n.kind == "multiplier" or (n.kind == "cardinal" and n.counts in ("time", "placement", "swing",
+                                                                                 "repetition", "cycle", "round")):
+                return n.value
+        return None
+
+    @property
+    def ordinal(self) -> int | None:
+        """The k of "the k-th time / visit / target / arrival" ("third", "3rd", "visit number 3")."""
+        for n in self.numbers:
+            if n.kind == "ordinal" and n.counts:
+                return n.value
+        return None
+
+    @property
+    def button_count(self) -> int:
+        """How many buttons are to be pressed: 0 (no button), 1, or 2 ("both", "two buttons")."""
+        mentions = [t for t in self.tokens if "button" in t.concepts]
+        if not mentions:
+            return 0
+        plural = any(t.form.endswith("s") for t in mentions)
+        for n in self.numbers:
+            if n.counts == "button":
+                return n.value
+        if plural or any(self.tokens[t.index - k].lemma in ("both", "two", "pair")
+                         for t in mentions for k in (1, 2, 3) if t.index - k >= 0):
+            return 2
+        return 1
+
+    def first_index(self, concept: str) -> int | None:
+        p = self.positions(concept)
+        return p[0] if p else None
+
+
+# ------------------------------------------------------------------------------------------ reading
+def _tokenize(text: str) -> list[str]:
+    t = text.lower().replace("’", "'").replace("‘", "'")
+    t = re.sub(r"(?<![a-z0-9])(?:x\s?(\d+)|(\d+)\s?x)(?![a-z0-9])", lambda m: f" {m.group(1) or m.group(2)} times ", t)
+    t = re.sub(r"\s*(?:->|→|=>)\s*", " move to ", t)  # terse notes: "red cube -> target"
+    t = re.sub(r"(?<=[a-z])-(?=[a-z])", " ", t)  # right-side, back-and-forth, pick-and-place
+    return _TOKEN.findall(t)
+
+
+def _lemma(form: str) -> str:
+    form_to_lemma, _, _ = _tables()
+    if form in form_to_lemma:
+        return form_to_lemma[form]
+    if form.endswith("'s"):
+        return _lemma(form[:-2])
+    for suffix, repl in (("ies", "y"), ("ied", "y"), ("ing", ""), ("ing", "e"), ("ed", ""), ("ed", "e"),
+                         ("es", ""), ("s", "")):
+        if form.endswith(suffix) and form[: -len(suffix)] + repl in form_to_lemma:
+            return form_to_lemma[form[: -len(suffix)] + repl]
+    return form
+
+
+#: words that open a clause after a conjunction ("once the ...", "once you ...")
+_SUBJECTS = frozenset("the a an you it they we i both all every each that this there its your some".split())
+#: the nouns a number may count, by lemma
+_COUNTED = {"time": "time", "visit": "time", "arrival": "time", "pass": "time", "placement": "placement",
+            "swing": "swing", "repetition": "repetition", "cycle": "cycle", "round": "round",
+            "button": "button", "target": "target", "one": "one", "cube": "cube", "block": "cube"}
+
+
+def _numbers(tokens: list[Token]) -> list[Number]:
+    out: list[Number] = []
+    lemmas = [t.lemma for t in tokens]
+
+    def after(i, skip=("of", "the", "those", "these", "them", "more", "single", "just", "in", "total")):
+        """The first lemma after ``i`` that is not a filler word."""
+        j = i + 1
+        while j < len(tokens) and lemmas[j] in skip:
+            j += 1
+        return (lemmas[j], j) if j < len(tokens) else ("", j)
+
+    for i, tok in enumerate(tokens):
+        w = tok.form
+        prev = lemmas[i - 1] if i else ""
+        if w in MULTIPLIERS:
+            nxt_form = tokens[i + 1].form if i + 1 < len(tokens) else ""
+            if w == "once" and (i == 0 or tokens[i - 1].form in _BOUNDARY or nxt_form in _SUBJECTS):
+                continue  # "once the cube is placed, ...": a conjunction, not a count
+            out.append(Number(MULTIPLIERS[w], i, "multiplier", "time"))
+            continue
+        value = int(w) if w.isdigit() else (NUMBER_WORDS.index(w) if w in NUMBER_WORDS else None)
+        if w == "a" and after(i, ("single", "just"))[0] in ("time", "swing"):  # "a single time"
+            value = 1
+        if value is not None:
+            nxt, j = after(i)
+            if nxt == "time" or (w == "one" and nxt in ("after", "by", "at")):
+                pass  # "3 times", "one after another": handled below
+            elif prev in ("number", "position", "arrival", "visit", "hit", "hits", "reach", "reaches", "pass", "step",
+                          "stop", "target", "spot", "no"):
+                out.append(Number(value, i, "ordinal", "time" if prev in ("arrival", "visit", "hit", "hits", "reach",
+                                                                          "reaches", "pass") else "order"))
+                continue
+            elif prev in ("count", "repetition", "repeat", "total") or (i >= 2 and lemmas[i - 2] in ("count", "repetition")):
+                out.append(Number(value, i, "multiplier", "time"))  # "repetition count = 3", "repeats: 3"
+                continue
+            if nxt not in COLORS and nxt not in _COUNTED:  # "three right-to-left swings": past the modifiers
+                k = j
+                while k < min(len(tokens), j + 6) and tokens[k].form not in _BOUNDARY:
+                    if lemmas[k] in _COUNTED and lemmas[k] not in ("one", "target", "cube"):
+                        nxt, j = lemmas[k], k
+                        break
+                    k += 1
+            if w == "a" and lemmas[i + 1] not in ("single",):
+                continue
+            if nxt in COLORS:  # "two red cubes", "2 red"
+                out.append(Number(value, i, "cardinal", nxt))
+            elif nxt in _COUNTED and not (nxt == "one" and w == "one"):
+                kind = "multiplier" if _COUNTED[nxt] == "time" and prev not in ("number",) else "cardinal"
+                out.append(Number(value, i, kind, _COUNTED[nxt]))
+            elif prev in ("number", "position", "arrival", "visit", "hit", "hits", "reach", "reaches", "pass"):
+                out.append(Number(value, i, "ordinal", "time" if prev != "position" else "order"))
+            elif value and w != "one":
+                out.append(Number(value, i, "cardinal", ""))
+            continue
+        m = _ORDINAL_DIGITS.fullmatch(w)
+        k = int(m.group(1)) if m else (ORDINAL_WORDS.index(w) if w in ORDINAL_WORDS else None)
+        if k is None:
+            continue
+        nxt, j = after(i, ("of", "the", "those", "these", "them", "one", "in", "order", "its"))
+        if nxt in ("time", "visit", "arrival", "pass", "target", "goal", "spot", "location", "place", "placement",
+                   "marker", "pad", "stop", "step", "position"):
+            out.append(Number(k, i, "ordinal", _COUNTED.get(nxt, "target")))
+        elif lemmas[i + 1:i + 2] in (["one"], ["of"]) or (i + 1 < len(tokens) and tokens[i + 1].form in _BOUNDARY):
+            # "the third one", "the 2nd of those", "the third." -- unless it sequences an act ("... first,")
+            if prev in ("the", "its") and k != 1 or lemmas[i + 1:i + 2] in (["one"], ["of"]):
+                out.append(Number(k, i, "ordinal", "target"))
+        elif prev in ("place", "put", "set", "be", "drop", "come", "land") or (
+                prev == "on" and i >= 2 and lemmas[i - 2] in ("place", "put", "set", "be")):
+            out.append(Number(k, i, "ordinal", "order"))  # "where it was placed third"
+    return out
+
+
+@lru_cache(maxsize=512)
+def read_instruction(text) -> Reading:
+    """Read an instruction into a :class:`Reading`; never raises (anything but text reads as empty)."""
+    if not isinstance(text, str):
+        return Reading(text="")
+    words = _tokenize(text)
+    form_to_lemma, concepts, _ = _tables()
+    tokens: list[Token] = []
+    corrections = []
+    clause = 0
+    for i, w in enumerate(words):
+        if w in _BOUNDARY:
+            clause += 1
+            tokens.append(Token(w, w, w, frozenset(), i, clause))
+            continue
+        form = correct(w)
+        if form != w:
+            corrections.append((w, form))
+        if form == "then":
+            clause += 1
+        lemma = _lemma(form)
+        tokens.append(Token(w, form, lemma, concepts.get(lemma, frozenset()), i, clause))
+    numbers = _numbers(tokens)
+    return Reading(text=text, tokens=tuple(tokens), numbers=tuple(numbers), corrections=tuple(corrections),
+                   lemmas=frozenset(t.lemma for t in tokens),
+                   concepts=frozenset(c for t in tokens for c in t.concepts))

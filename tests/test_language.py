@@ -1,0 +1,71 @@
+"""The instruction reader (no simulator): typing slips, lemmas, counts, ordinals, buttons, and that
+every composer takes its slots from it rather than parsing the instruction itself."""
+import re
+from pathlib import Path
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from simplearm_gym.memory.language import correct, read_instruction
+
+
+@pytest.mark.parametrize("slip,word", [("buton", "button"), ("teh", "the"), ("frist", "first"), ("vidoe", "video"),
+                                       ("contianer", "container"), ("hidng", "hiding"), ("rigth", "right")])
+def test_typing_slips_are_read_as_the_word_meant(slip, word):
+    assert correct(slip) == word
+
+
+@pytest.mark.parametrize("word", ["forth", "button", "the", "video", "placed", "xylophone", "3rd"])
+def test_known_and_unrelated_words_are_left_alone(word):
+    assert correct(word) == word
+
+
+@pytest.mark.parametrize("text,n", [
+    ("pick it up three times", 3), ("pick it up 4 times", 4), ("do it twice", 2), ("place it once", 1),
+    ("complete three right-to-left swings", 3), ("until there have been five placements in total", 5),
+    ("a single time", 1), ("pick up the cube", None),
+    ("once the cube is on the target, press the button", None),  # "once" as a conjunction counts nothing
+])
+def test_repetition_counts(text, n):
+    assert read_instruction(text).repetitions == n
+
+
+@pytest.mark.parametrize("text,k", [
+    ("for the third time", 3), ("on its 2nd visit", 2), ("at visit number 4", 4), ("the fifth target", 5),
+    ("on the 3rd of those targets", 3), ("first press the button", None), ("press the button first,", None),
+])
+def test_ordinals(text, k):
+    assert read_instruction(text).ordinal == k
+
+
+def test_counts_per_colour_in_words_digits_and_short_lists():
+    assert read_instruction("put two red cubes and one blue cube in the bin").color_counts == {"red": 2, "blue": 1}
+    assert read_instruction("2 red, 1 green in the bin").color_counts == {"red": 2, "green": 1}
+
+
+@pytest.mark.parametrize("text,n", [("press the button", 1), ("press both buttons", 2), ("hit the two buttons", 2),
+                                    ("press each of the two buttons", 2), ("pick up the cup", 0)])
+def test_button_counts(text, n):
+    assert read_instruction(text).button_count == n
+
+
+def test_colours_come_in_the_order_named_and_lemmas_cover_inflections():
+    r = read_instruction("Lift the cups that are hiding the green cube, then the RED one")
+    assert r.colors == ("green", "red")
+    assert {"lift", "cup", "hide"} <= r.lemmas
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.one_of(st.text(), st.none(), st.integers()))
+def test_reading_never_raises(text):
+    read_instruction(text)
+
+
+def test_no_composer_parses_the_instruction_itself():
+    """Every task composer takes colours and counts from read_instruction, so a rewording the
+    compiler understands is understood by the composer too."""
+    envs = Path(__file__).resolve().parents[1] / "simplearm_gym" / "envs"
+    for path in envs.glob("*/*.py"):
+        source = path.read_text()
+        assert not re.search(r"re\.\w+\([^\n]*instruction", source), path.name
