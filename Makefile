@@ -4,7 +4,7 @@ PY := $(VENV)/bin/python
 TASK ?= ButtonUnmaskSwap
 EPISODE ?= 3
 
-.PHONY: setup demo test test-slow bench sweep eval clean
+.PHONY: setup demo test test-slow lint bench sweep eval clean
 
 setup:
 	bash scripts/setup.sh
@@ -14,6 +14,9 @@ demo: setup
 
 test: setup
 	$(PY) -m pytest -q
+
+lint: setup
+	$(VENV)/bin/ruff check .
 
 test-slow: setup
 	$(PY) -m pytest -q -m slow

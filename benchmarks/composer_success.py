@@ -9,7 +9,8 @@ writes one JSON line per episode to --out; a run given the same --out resumes wh
 The oracle and the memoryless composer run with ``frame_interval=0`` (only decision frames are
 rendered): their outcome does not depend on the frames in between (tested), and rendering is most
 of an episode's cost.  (``simplearm eval`` is the full protocol with seeds, baselines and a report;
-this script keeps the composer names of the earlier results files.)  ``--noise gauss5 gauss10 bright+20 bright-20`` repeats the sweep with perturbed images (the memory
+this script keeps the composer names of the earlier results files.)
+``--noise gauss5 gauss10 bright+20 bright-20`` repeats the sweep with perturbed images (the memory
 sees them; the built-in composers and the simulator do not).
 """
 from __future__ import annotations
@@ -85,7 +86,7 @@ def expand_tasks(names):
     try:
         return expand(names)
     except ValueError as e:
-        raise SystemExit(f"--tasks: {e}")
+        raise SystemExit(f"--tasks: {e}") from e
 
 
 def main():
@@ -137,7 +138,8 @@ def main():
                 statuses[r["status"]] = statuses.get(r["status"], 0) + 1
         scored = [r["memory_accurate"] for r in rs if r.get("memory_accurate") is not None]
         acc = f"{sum(scored)}/{len(scored)}" if scored else "-"
-        print(f"| {t} | {c} | {n} | {k}/{len(rs)} = {100 * k / max(1, len(rs)):.0f}% | [{100 * lo:.0f}, {100 * hi:.0f}] | {acc} | "
+        print(f"| {t} | {c} | {n} | {k}/{len(rs)} = {100 * k / max(1, len(rs)):.0f}% | "
+              f"[{100 * lo:.0f}, {100 * hi:.0f}] | {acc} | "
               f"{sum(r['decisions'] for r in rs) / max(1, len(rs)):.1f} | "
               f"{sum(r['seconds'] for r in rs) / max(1, len(rs)):.1f} | {statuses or '-'} |")
 

@@ -75,9 +75,9 @@ ALTERNATES = {
                                  "action {n:word} times, then press the button to stop",)},
     "SwingXtimes": {("n", "1"): ("pick up the {color} cube, move it to the right-side target and then put it down on "
                                  "the left-side target, then press the button to stop",),
-                    ("n", ">1"): ("pick up the {color} cube, move it to the right-side target and then to the left-side "
-                                  "target, repeating this right-to-left swing motion {n:word} times, then put down the "
-                                  "cube and press the button to stop",)},
+                    ("n", ">1"): ("pick up the {color} cube, move it to the right-side target and then to the "
+                                  "left-side target, repeating this right-to-left swing motion {n:word} times, "
+                                  "then put down the cube and press the button to stop",)},
     "StopCube": {(): ("press the button to stop the cube exactly at the target on its {k:ordinal} visit",)},
     "VideoPlaceButton": {("when", w): (
         "watch the video carefully, and place the {color} cube on the target where it was placed immediately " + w +

@@ -73,7 +73,8 @@ def slot_values(task: str, instruction: str) -> dict | None:
         values = dict(ra.VALUE_SETS[0])
         for (name, spec), text in zip(slots, m.groups()):
             if name == "cubes":
-                values[name] = tuple((c, _number(n, "word")) for n, c in re.findall(r"(\w+) (red|green|blue) cubes?", text))
+                values[name] = tuple((c, _number(n, "word"))
+                                     for n, c in re.findall(r"(\w+) (red|green|blue) cubes?", text))
             elif name in ("n", "k"):
                 values[name] = _number(text, spec)
             else:

@@ -65,7 +65,8 @@ def main():
     for t in a.tasks:
         by = {r["executor"]: r for r in rows if r["task"] == t}
         if "fast" in by and "motion_planning" in by:
-            print(f"{t}: motion planning / fast episode time = {by['motion_planning']['episode'] / by['fast']['episode']:.1f}x")
+            print(f"{t}: motion planning / fast episode time = "
+                  f"{by['motion_planning']['episode'] / by['fast']['episode']:.1f}x")
 
 
 if __name__ == "__main__":

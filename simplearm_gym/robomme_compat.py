@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import os
 import sys
+from pathlib import Path
 
 # the .pth hook loads this file at every interpreter start: the other imports wait for install()
 

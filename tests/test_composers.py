@@ -9,7 +9,7 @@ import pytest
 from simplearm_gym.control.composers import CurrentViewComposer
 from simplearm_gym.envs.registration import task_class
 
-from .conftest import TASKS, run_episode, tiered
+from .conftest import run_episode, tiered
 
 
 @pytest.mark.parametrize("task", tiered())

@@ -171,7 +171,8 @@ def core_scenario(gym_env: bool) -> dict:
     first = {"subgoal": obs["subgoal"], "rewritten": info["memory"]["rewritten"],
              "proposal": info["memory"]["proposal"], "verb": int(obs["subgoal_verb"]),
              "point": [int(v) for v in obs["subgoal_point"]], "instruction": obs["instruction"],
-             "depth_dtype": str(obs["front_depth"].dtype), "demonstration": [f["demonstration"] for f in info["frames"]]}
+             "depth_dtype": str(obs["front_depth"].dtype),
+             "demonstration": [f["demonstration"] for f in info["frames"]]}
     obs, reward, terminated, truncated, info = env.step(obs["subgoal"])
     second = {"subgoal": obs["subgoal"], "rewritten": info["memory"]["rewritten"],
               "state": {k: info["memory"]["state"][k] for k in ("buttons_pressed", "target", "binding")}}
@@ -208,7 +209,8 @@ def test_core_imports_and_rewrites_without_the_simulator(gym_env):
     assert r["attempts"] == [] and r["leaked"] == [], r  # nothing of the simulator stack was even looked for
     assert {"simplearm_gym.memory.agent", "simplearm_gym.memory.spec", "simplearm_gym.memory.windows",
             "simplearm_gym.wrappers.memory", "simplearm_gym.wrappers.robomme", "simplearm_gym.wrappers.baselines",
-            "simplearm_gym.eval.report", "simplearm_gym.eval.robomme", "simplearm_gym.eval.accuracy"} <= set(r["modules"])
+            "simplearm_gym.eval.report", "simplearm_gym.eval.robomme",
+            "simplearm_gym.eval.accuracy"} <= set(r["modules"])
     assert r["tasks"] == 16 and r["registered"] == 16  # the ids are registered; making one needs [sim]
     assert r["family"] == "unmask" and r["counter"] == ["button_press", 1]
     assert r["relation"] == ["hidden_under", ["blue"]]

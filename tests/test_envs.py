@@ -5,7 +5,7 @@ from gymnasium.utils.env_checker import check_env
 
 from simplearm_gym.envs.splits import episodes
 
-from .conftest import TASKS, run_episode, tiered
+from .conftest import tiered
 
 OBS_KEYS = {"front_rgb", "front_depth", "wrist_rgb", "wrist_depth", "front_intrinsic", "front_extrinsic",
             "wrist_intrinsic", "wrist_extrinsic", "ee_pose", "joint_pos", "gripper", "instruction", "subgoal",
@@ -16,6 +16,28 @@ OBS_KEYS = {"front_rgb", "front_depth", "wrist_rgb", "wrist_depth", "front_intri
 def test_check_env_passes_in_subgoal_mode(env_factory, task):
     env = env_factory(task, composer="current_view", frame_interval=0)  # spaces and API, not frames
     check_env(env.unwrapped, skip_render_check=True)
+
+
+def test_check_env_passes_with_the_memory_wrapper(env_factory):
+    from simplearm_gym import MemoryWrapper
+
+    check_env(MemoryWrapper(env_factory("ButtonUnmask", composer="current_view", frame_interval=0)),
+              skip_render_check=True)
+
+
+def test_the_reward_is_sparse_and_is_success_is_reported(env_factory):
+    """1.0 on the step that ends in success, 0.0 on every other; ``info["is_success"]`` as SB3 reads it."""
+    env = env_factory("ButtonUnmask", composer="oracle")
+    obs, info = env.reset(seed=3)
+    assert info["is_success"] is False
+    rewards = []
+    while True:
+        obs, reward, terminated, truncated, info = env.step(obs["subgoal"])
+        rewards.append(reward)
+        if terminated or truncated:
+            break
+    assert info["status"] == "success" and info["is_success"] is True
+    assert rewards[-1] == 1.0 and set(rewards[:-1]) <= {0.0}
 
 
 @pytest.mark.parametrize("task", tiered())

@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import json
-import math
 import os
 import signal
 import subprocess
@@ -242,7 +241,8 @@ def test_report_tables_and_figures(tmp_path):
     assert "| suite | task | required state | nomem | recent16 | memory | oracle |" in md
     m = report.matched(rows, "nomem")["Counting"]
     ours = {(r["seed"], r["episode"]): r["success"] for r in cell}
-    base = {(r["seed"], r["episode"]): r["success"] for r in rows if r["task"] == "SwingXtimes" and r["agent"] == "nomem"}
+    base = {(r["seed"], r["episode"]): r["success"]
+            for r in rows if r["task"] == "SwingXtimes" and r["agent"] == "nomem"}
     assert m["ours_only"] == sum(ours[e] and not base[e] for e in ours)
     assert m["baseline_only"] == sum(base[e] and not ours[e] for e in ours)
     assert m["lo"] <= m["diff"] <= m["hi"]
@@ -250,19 +250,24 @@ def test_report_tables_and_figures(tmp_path):
     ablation = md.split("## Ablations")[1].split("## Figures")[0]
     swing = next(line for line in ablation.splitlines() if line.startswith("| SwingXtimes"))
     lock = next(line for line in ablation.splitlines() if line.startswith("| PatternLock"))
-    assert swing.split("|")[3].strip().endswith(report.PREDICTED) and not swing.split("|")[4].strip().endswith(report.PREDICTED)
-    assert lock.split("|")[4].strip().endswith(report.PREDICTED) and not lock.split("|")[3].strip().endswith(report.PREDICTED)
+    assert (swing.split("|")[3].strip().endswith(report.PREDICTED)
+            and not swing.split("|")[4].strip().endswith(report.PREDICTED))
+    assert (lock.split("|")[4].strip().endswith(report.PREDICTED)
+            and not lock.split("|")[3].strip().endswith(report.PREDICTED))
     for png in ("success_by_suite.png", "ablation_matrix.png", "paired_differences.png"):
         data = (tmp_path / "out" / png).read_bytes()
         assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 5000
     per_seed = md.split("## Per seed")[1].split("##")[0]
-    mem = [np.mean([np.mean([r["success"] for r in rows if r["agent"] == "memory" and r["seed"] == s and r["task"] == t])
+    mem = [np.mean([np.mean([r["success"] for r in rows
+                             if r["agent"] == "memory" and r["seed"] == s and r["task"] == t])
                     for t in ("SwingXtimes", "PatternLock")]) for s in (7, 11, 23)]
     mean, sd = mean_std(mem)
-    assert f"| memory | {100 * mem[0]:.1f} | {100 * mem[1]:.1f} | {100 * mem[2]:.1f} | {100 * mean:.1f} ± {100 * sd:.1f} |" in per_seed
+    assert (f"| memory | {100 * mem[0]:.1f} | {100 * mem[1]:.1f} | {100 * mem[2]:.1f} | "
+            f"{100 * mean:.1f} ± {100 * sd:.1f} |") in per_seed
     # a seed that holds fewer of an agent's tasks is marked and left out of its mean and sd
     partial = [r for r in rows if not (r["agent"] == "memory" and r["seed"] == 23 and r["task"] == "SwingXtimes")]
-    lone = np.mean([r["success"] for r in rows if r["agent"] == "memory" and r["seed"] == 23 and r["task"] == "PatternLock"])
+    lone = np.mean([r["success"] for r in rows
+                    if r["agent"] == "memory" and r["seed"] == 23 and r["task"] == "PatternLock"])
     mean, sd = mean_std(mem[:2])
     assert (f"| memory | {100 * mem[0]:.1f} | {100 * mem[1]:.1f} | {100 * lone:.1f} (1/2 tasks) | "
             f"{100 * mean:.1f} ± {100 * sd:.1f} |") in report.seed_table(partial, ["memory"])
@@ -278,7 +283,8 @@ def test_cli_errors_name_what_is_accepted(tmp_path):
     missing = run("report", str(tmp_path / "none.jsonl"), "--out", str(tmp_path))
     assert missing.returncode != 0 and "no such results file" in missing.stderr
     assert "--agent" in run("record", "--help").stdout
-    absent = run("eval", "--agents", "nomem", "--skip-done", str(tmp_path / "gone.jsonl"), "--out", str(tmp_path / "x.jsonl"))
+    absent = run("eval", "--agents", "nomem", "--skip-done", str(tmp_path / "gone.jsonl"),
+                 "--out", str(tmp_path / "x.jsonl"))
     assert absent.returncode != 0 and "--skip-done: no such results file" in absent.stderr
 
 

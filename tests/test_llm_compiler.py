@@ -23,7 +23,8 @@ def test_two_agreeing_readings_are_adopted():
 
 
 def test_three_different_readings_give_the_empty_spec():
-    third = json.dumps({"procedures": [{"kind": "grid_route"}], "readers": [{"field": "waypoint", "record": "procedure"}]})
+    third = json.dumps({"procedures": [{"kind": "grid_route"}],
+                        "readers": [{"field": "waypoint", "record": "procedure"}]})
     assert LanguageModelCompiler(scripted(UNMASK, OTHER, third))("anything") == EMPTY_SPEC
 
 

@@ -107,8 +107,10 @@ def test_rewordings_compile_to_the_same_family(text, family):
 
 
 def test_counts_as_digits_or_words_agree():
-    a = compile_instruction("pick up the red cube and place it on the target, repeating this action 3 times, then press the button to stop")
-    b = compile_instruction("pick up the red cube and place it on the target, repeating this action three times, then press the button to stop")
+    a = compile_instruction("pick up the red cube and place it on the target, repeating this action 3 times, "
+                            "then press the button to stop")
+    b = compile_instruction("pick up the red cube and place it on the target, repeating this action three times, "
+                            "then press the button to stop")
     assert a == b
 
 

@@ -235,10 +235,10 @@ class FastExecutor(Executor):
         T = np.eye(4)
         T[:3, :3], T[:3, 3] = quat2mat(tcp[3:]), tcp[:3]
         p = best.entity.pose
-        O = np.eye(4)
-        O[:3, :3] = quat2mat(p.q[0].cpu().numpy().astype(np.float64))
-        O[:3, 3] = p.p[0].cpu().numpy()
-        self.grasp_offset = np.linalg.inv(T) @ O
+        obj_pose = np.eye(4)
+        obj_pose[:3, :3] = quat2mat(p.q[0].cpu().numpy().astype(np.float64))
+        obj_pose[:3, 3] = p.p[0].cpu().numpy()
+        self.grasp_offset = np.linalg.inv(T) @ obj_pose
         task.kinematic_grasp = best
         self.set_fingers(0.02 if best.kind != "peg" else 0.01)
 

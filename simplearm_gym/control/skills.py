@@ -124,8 +124,9 @@ class SkillLibrary:
 
     def resolve(self, point, frame: dict, kinds, radius: float = 0.05):
         """The object of one of ``kinds`` that the pixel designates: the one the pixel lies on, else,
-        among those visible in the frame, the one nearest to the camera ray through the pixel (the depth at the pixel may belong to
-        the arm in front of the object, and a cube hidden under a container cannot be meant)."""
+        among those visible in the frame, the one nearest to the camera ray through the pixel (the depth
+        at the pixel may belong to the arm in front of the object, and a cube hidden under a container
+        cannot be meant)."""
         world = self.locate(point, frame)
         K, E = frame["front_intrinsic"].astype(np.float64), frame["front_extrinsic"].astype(np.float64)
         R, t = E[:3, :3], E[:3, 3]

@@ -3,7 +3,9 @@
 It owns one ManiSkill task (:class:`~simplearm_gym.envs.base.SimpleARMTask`), an executor and a
 composer, and speaks the observation and info format the memory reads: numpy arrays of fixed shape, the
 instruction and proposed subgoal as text plus structured fields, every frame seen since the last
-step in ``info["frames"]``, ``info["status"]``, and the oracle's values only in ``info["oracle"]``.
+step in ``info["frames"]``, ``info["status"]`` (and ``info["is_success"]``, as Stable-Baselines3's
+callbacks read it), and the oracle's values only in ``info["oracle"]``.  The reward is sparse: 1.0 on
+the step that ends the episode in success, 0.0 otherwise.
 """
 from __future__ import annotations
 
@@ -153,7 +155,8 @@ class SimpleARMEnv(gym.Env):
         options = dict(options or {})
         unknown = set(options) - {"instruction", "episode", "difficulty"}
         if unknown:
-            raise ValueError(f"reset options {sorted(unknown)} not known; accepted: 'instruction', 'episode', 'difficulty'")
+            raise ValueError(f"reset options {sorted(unknown)} not known; "
+                             "accepted: 'instruction', 'episode', 'difficulty'")
         instruction = options.get("instruction")
         if "instruction" in options and (not isinstance(instruction, str) or not instruction.strip()):
             raise ValueError(f"options['instruction'] must be a non-empty string; got {instruction!r}")
@@ -164,7 +167,8 @@ class SimpleARMEnv(gym.Env):
             eps = episodes(name, self.split)
             k = options["episode"]
             if not isinstance(k, (int, np.integer)) or not 0 <= k < len(eps):
-                raise ValueError(f"options['episode'] must be an int in 0..{len(eps) - 1} for split {self.split!r}; got {k!r}")
+                raise ValueError(f"options['episode'] must be an int in 0..{len(eps) - 1} for split {self.split!r}; "
+                                 f"got {k!r}")
             ep_seed, difficulty = eps[k].seed, eps[k].difficulty
         else:
             ep_seed = int(seed) if seed is not None else int(self.np_random.integers(2**31 - 1))
@@ -246,7 +250,8 @@ class SimpleARMEnv(gym.Env):
         obs = self._observe()
         info = self._info()
         info["execution_error"] = error
-        return obs, 0.0, bool(terminated), truncated, info
+        reward = float(terminated and self._status == "success")  # sparse: 1.0 on the step that succeeds
+        return obs, reward, bool(terminated), truncated, info
 
     def _observe(self) -> dict:
         frame = self._last_frame
@@ -271,6 +276,7 @@ class SimpleARMEnv(gym.Env):
         frame = self._last_frame
         return {
             "status": self._status,
+            "is_success": self._status == "success",
             "frames": [self._public_frame(f) for f in self._frames],
             "elapsed_steps": self.task.clock,
             "decisions": self._decisions,

@@ -92,7 +92,8 @@ def _bin_fill(record: dict, state: dict, oracle: dict):
     """At a pick or the press: the tally per colour is the bin's."""
     if "tally" not in state or oracle["subgoal_verb"] not in ("pick", "press", "wait"):
         return None
-    return all(state["tally"].get(c, 0) == oracle["tally"].get(c, 0) for c in set(state["tally"]) | set(oracle["quota"]))
+    return all(state["tally"].get(c, 0) == oracle["tally"].get(c, 0)
+               for c in set(state["tally"]) | set(oracle["quota"]))
 
 
 @comparator("StopCube")

@@ -37,7 +37,8 @@ def add_eval_arguments(ap: argparse.ArgumentParser) -> None:
     ap.add_argument("--episodes", type=int, default=50, help="episodes per task, from --first-episode on")
     ap.add_argument("--first-episode", type=int, default=0)
     ap.add_argument("--executor", default="fast", choices=["fast", "motion_planning"])
-    ap.add_argument("--noise", nargs="+", default=["clean"], help="image perturbations: clean, gauss<sigma>, bright<+-%%>")
+    ap.add_argument("--noise", nargs="+", default=["clean"],
+                    help="image perturbations: clean, gauss<sigma>, bright<+-%%>")
     ap.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="local worker processes (or Ray CPUs)")
     ap.add_argument("--ray-address", default=None,
                     help="run the episodes as Ray tasks: 'auto' (a running cluster), HOST:PORT, or 'local' "
@@ -73,7 +74,7 @@ def run_eval(args) -> int:
                             seeds=tuple(args.seeds), episodes=args.episodes, split=args.split,
                             executor=args.executor, first_episode=args.first_episode, noise=tuple(args.noise))
     except ValueError as e:
-        raise SystemExit(f"simplearm eval: {e}")
+        raise SystemExit(f"simplearm eval: {e}") from e
     n = len(protocol.jobs())
     missing = [p for p in args.skip_done if not os.path.isfile(p)]
     if missing:
@@ -91,7 +92,8 @@ def run_eval(args) -> int:
     elsewhere = {row_key(r) for r in other} & {j.key for j in left}
     unused = set() if args.run_unused_ablations else unused_ablation_keys(
         [j for j in left if j.key not in elsewhere], rows + other)
-    print(f"{len(rows)}/{n} episodes recorded in {args.out}" + (f", {len(elsewhere)} in --skip-done files" if elsewhere else "")
+    print(f"{len(rows)}/{n} episodes recorded in {args.out}"
+          + (f", {len(elsewhere)} in --skip-done files" if elsewhere else "")
           + (f", {len(unused)} unused-mechanism ablations not run" if unused else "")
           + f" ({time.time() - t0:.0f} s this run)")
     from .report import success_table

@@ -29,7 +29,8 @@ SCALE = 2  # the front view is drawn at twice its resolution
 LANE = 80  # 512 + 80 is a multiple of 16, as video codecs want
 PANEL_W = 256
 HOLD = 12  # video frames a decision stays on screen
-AMBER, RED, GREEN, CYAN, WHITE, YELLOW = (255, 176, 0), (230, 40, 40), (40, 220, 80), (0, 200, 255), (245, 245, 245), (255, 235, 60)
+AMBER, RED, GREEN, CYAN, WHITE, YELLOW = ((255, 176, 0), (230, 40, 40), (40, 220, 80), (0, 200, 255), (245, 245, 245),
+                                          (255, 235, 60))
 COLOR_RGB = {"red": (230, 40, 40), "green": (40, 200, 60), "blue": (60, 110, 255)}
 
 
@@ -58,7 +59,8 @@ def memory_entities(state: dict) -> list[tuple[str, tuple, tuple]]:
             xy = tracks[str(track)]
             out.append((f"{color} under", (xy[0], xy[1], 0.04), COLOR_RGB.get(color, CYAN)))
     for m in state.get("marks") or []:
-        out.append(("marked" + (" (done)" if m.get("picked") else ""), (*m["xy"], 0.02), COLOR_RGB.get(m.get("color"), CYAN)))
+        out.append(("marked" + (" (done)" if m.get("picked") else ""), (*m["xy"], 0.02),
+                    COLOR_RGB.get(m.get("color"), CYAN)))
     if state.get("handled_xy") is not None:
         out.append(("handled in video", (*state["handled_xy"], 0.02), CYAN))
     for i, xy in enumerate(state.get("sequence_xy") or []):
@@ -79,13 +81,16 @@ def state_lines(state: dict) -> list[str]:
             tgt = state.get("target")
             lines.append(f"{label}: {state[key]}" + (f" / {tgt}" if tgt is not None and key != "marks_picked" else ""))
     if "tally" in state:
-        lines.append("bin: " + ", ".join(f"{c} {n}/{state.get('quota', {}).get(c, '?')}" for c, n in state["tally"].items()))
+        lines.append("bin: " + ", ".join(f"{c} {n}/{state.get('quota', {}).get(c, '?')}"
+                                         for c, n in state["tally"].items()))
     if state.get("route"):
         at = state.get("route_index", 0)
         lines.append(f"route: {at} of {len(state['route'])} steps done")
-        lines += [f"{'>' if i == at else ' '} {i + 1}. {str(m).replace('route_', '')}" for i, m in enumerate(state["route"])]
+        lines += [f"{'>' if i == at else ' '} {i + 1}. {str(m).replace('route_', '')}"
+                  for i, m in enumerate(state["route"])]
     if state.get("binding"):
-        lines.append("bound: " + ", ".join(f"{c}->{'?' if t is None else '#' + str(t)}" for c, t in state["binding"].items()))
+        lines.append("bound: " + ", ".join(f"{c}->{'?' if t is None else '#' + str(t)}"
+                                           for c, t in state["binding"].items()))
         lines.append(f"containers lifted: {state.get('picks_done', 0)}")
     if state.get("manner"):
         lines.append(f"manner: {state['manner']}")
@@ -220,7 +225,8 @@ def record_episode(task: str, *, agent: str = "memory", episode: int = 3, split:
             events = _events_from_trace(trace)  # once per decision, not per video frame
             state = rec.get("state") or state
             rewrites += bool(rec.get("rewritten"))
-            caption = [f"decision {k + 1}: proposal: {proposal.text()}", f"memory: {_operation(rec) if spec.uses_memory else 'none (' + agent + ')'}",
+            caption = [f"decision {k + 1}: proposal: {proposal.text()}",
+                       f"memory: {_operation(rec) if spec.uses_memory else 'none (' + agent + ')'}",
                        f"executing: {final.text()}"]
             still = overlay.draw(frames[-1] if frames else obs, state=state, events=events,
                                  caption=caption, decision={"proposal": proposal, "subgoal": final}, agent=agent)
@@ -228,7 +234,8 @@ def record_episode(task: str, *, agent: str = "memory", episode: int = 3, split:
                 put(still)
             obs, _, terminated, truncated, info = env.step(obs["subgoal"])
             frames = list(info["frames"])
-            run_caption = [f"decision {k + 1}: executing: {final.text()}", f"memory: {_operation(rec) if spec.uses_memory else 'none'}",
+            run_caption = [f"decision {k + 1}: executing: {final.text()}",
+                           f"memory: {_operation(rec) if spec.uses_memory else 'none'}",
                            f"status: {info['status']}"]
             for f in frames:
                 put(overlay.draw(f, state=state, events=events, caption=run_caption, agent=agent))
@@ -250,7 +257,8 @@ def main(argv=None) -> int:
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--task", default="ButtonUnmaskSwap")
     ap.add_argument("--episode", type=int, default=3)
-    ap.add_argument("--agent", default="memory", help="any agent of simplearm eval (memory, nomem, recent16, oracle, ...)")
+    ap.add_argument("--agent", default="memory",
+                    help="any agent of simplearm eval (memory, nomem, recent16, oracle, ...)")
     ap.add_argument("--split", default="test", choices=["train", "val", "test"])
     ap.add_argument("--seed", type=int, default=7, help="policy seed")
     ap.add_argument("--executor", default="fast", choices=["fast", "motion_planning"])
@@ -261,7 +269,7 @@ def main(argv=None) -> int:
         path, outcome = record_episode(a.task, agent=a.agent, episode=a.episode, split=a.split, seed=a.seed,
                                        executor=a.executor, out=a.out, fps=a.fps)
     except ValueError as e:
-        raise SystemExit(f"simplearm record: {e}")
+        raise SystemExit(f"simplearm record: {e}") from e
     print(f"{path}: {outcome['status']} after {outcome['decisions']} decisions, {outcome['rewrites']} rewrites")
     return 0
 

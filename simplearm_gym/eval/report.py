@@ -122,7 +122,8 @@ def main_table(rows, agents) -> str:
     suite_rates = defaultdict(lambda: defaultdict(list))
     for t in tasks:
         s = suite_of[t]
-        lines.append(f"| {s} | {t} | {required[t]} | " + " | ".join(_cell(cells.get((t, a), [])) for a in agents) + " |")
+        lines.append(f"| {s} | {t} | {required[t]} | "
+                     + " | ".join(_cell(cells.get((t, a), [])) for a in agents) + " |")
         for a in agents:
             if cells.get((t, a)):
                 suite_rates[s][a].append(_rate(cells[(t, a)]))
@@ -400,7 +401,8 @@ def figure_paired_differences(rows, agents, path: Path) -> Path | None:
             if s not in m:
                 continue
             v = m[s]
-            ax.errorbar(100 * v["diff"], y, xerr=[[100 * max(0.0, v["diff"] - v["lo"])], [100 * max(0.0, v["hi"] - v["diff"])]],
+            ax.errorbar(100 * v["diff"], y,
+                        xerr=[[100 * max(0.0, v["diff"] - v["lo"])], [100 * max(0.0, v["hi"] - v["diff"])]],
                         fmt="o" if s != "all" else "D", color=f"C{list(data).index(b)}", capsize=3)
             ticks.append(y)
             labels.append(f"{b} · {s}")
@@ -495,7 +497,7 @@ def main(argv=None) -> int:
     try:
         path = write_report(a.results, a.out, command=a.command)
     except ValueError as e:
-        raise SystemExit(f"simplearm report: {e}")
+        raise SystemExit(f"simplearm report: {e}") from e
     print(f"wrote {path}")
     return 0
 

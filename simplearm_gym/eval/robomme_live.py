@@ -532,7 +532,7 @@ def run_eval(args) -> int:
                                    seeds=tuple(args.seeds), episodes=args.episodes, split=args.split,
                                    first_episode=args.first_episode, max_decisions=args.max_decisions)
     except ValueError as e:
-        raise SystemExit(f"simplearm eval: {e}")
+        raise SystemExit(f"simplearm eval: {e}") from e
     missing = [p for p in args.skip_done if not os.path.isfile(p)]
     if missing:
         raise SystemExit(f"simplearm eval: --skip-done: no such results file: {', '.join(missing)}")

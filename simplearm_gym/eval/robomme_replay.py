@@ -101,7 +101,8 @@ def load_recording(folder: str | Path) -> Recording:
             info["elapsed_steps"] = line["sim_elapsed_steps"]
         cands = {str(lbl).lower(): [tuple(map(int, p)) for p in pts]
                  for lbl, pts in (line.get("candidates") or {}).items()}
-        names = {str(lbl).lower(): list(v) for lbl, v in ((line.get("oracle") or {}).get("candidate_names") or {}).items()}
+        names = {str(lbl).lower(): list(v)
+                 for lbl, v in ((line.get("oracle") or {}).get("candidate_names") or {}).items()}
         rec.calls.append(Call(obs, info, line.get("command"), cands, names, bool(line.get("terminated")),
                               bool(line.get("truncated"))))
         rec.status = str(line.get("info", {}).get("status", rec.status))

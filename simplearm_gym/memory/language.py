@@ -348,7 +348,8 @@ def _numbers(tokens: list[Token]) -> list[Number]:
                 out.append(Number(value, i, "ordinal", "time" if prev in ("arrival", "visit", "hit", "hits", "reach",
                                                                           "reaches", "pass") else "order"))
                 continue
-            elif prev in ("count", "repetition", "repeat", "total") or (i >= 2 and lemmas[i - 2] in ("count", "repetition")):
+            elif (prev in ("count", "repetition", "repeat", "total")
+                  or (i >= 2 and lemmas[i - 2] in ("count", "repetition"))):
                 out.append(Number(value, i, "multiplier", "time"))  # "repetition count = 3", "repeats: 3"
                 continue
             if nxt not in COLORS and nxt not in _COUNTED:  # "three right-to-left swings": past the modifiers

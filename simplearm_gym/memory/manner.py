@@ -60,7 +60,8 @@ class MannerModule(Module):
         event = self.grip.update(frame)
         if event == "grasp":  # a candidate: the fingers pass through an object's width as they shut, too
             on_cube = nearest(self.recent_cubes or cubes, hand, "cube", 0.035) is not None or (
-                self.last_cube is not None and float(np.linalg.norm(self.last_cube - hand[:2])) < 0.035)  # hidden by the hand
+                self.last_cube is not None
+                and float(np.linalg.norm(self.last_cube - hand[:2])) < 0.035)  # hidden by the hand
             self.grasp = (hand[2], on_cube)
         elif event == "release":
             self.grasp = None
@@ -73,8 +74,8 @@ class MannerModule(Module):
         if width < CLOSED_EMPTY and hand[2] < 0.06:
             self.closed_low = True
         if cubes:
-            cube = min(cubes, key=lambda b: np.linalg.norm(b.position[:2] - (self.last_cube if self.last_cube is not None
-                                                                             else b.position[:2])))
+            cube = min(cubes, key=lambda b: np.linalg.norm(
+                b.position[:2] - (self.last_cube if self.last_cube is not None else b.position[:2])))
             if self.first_cube is None:
                 self.first_cube = cube.position[:2].copy()
             self.last_cube = cube.position[:2].copy()

@@ -211,7 +211,8 @@ class BindingModule(Module):
         return self.pick_subgoal(view)
 
     def state(self):
-        return {"binding": {c: (self.ctx.entities.get(f"cube:{c}").bearer if self.ctx.entities.get(f"cube:{c}") else None)
+        return {"binding": {c: (self.ctx.entities.get(f"cube:{c}").bearer
+                                if self.ctx.entities.get(f"cube:{c}") else None)
                             for c in self.colors},
                 "tracks": {i: t for i, t in self.tracks.items()}, "picks_done": self.picks_done}
 
@@ -234,7 +235,8 @@ class PressModule(Module):
 
     def frame(self, frame, blobs):
         for b in blobs:
-            if b.kind == "button" and b.area >= 40 and all(np.linalg.norm(b.position[:2] - k) > 0.04 for k in self.buttons):
+            if b.kind == "button" and b.area >= 40 and all(np.linalg.norm(b.position[:2] - k) > 0.04
+                                                           for k in self.buttons):
                 self.ctx.entities.write(f"button:{len(self.buttons)}", "button", gate=True, evidence="grey cap seen",
                                         status=VERIFIED, position=b.position)
                 self.buttons.append(b.position[:2].copy())
@@ -365,12 +367,14 @@ class SwingModule(Module):
                 return self._move("left", view)
             if self.swings < self.target:
                 return self._move("right", view)
-            return Subgoal("put_down", f"put the {self.color} cube on the table" if self.color else "put the cube on the table")
+            return Subgoal("put_down",
+                           f"put the {self.color} cube on the table" if self.color else "put the cube on the table")
         if self.swings >= self.target and self.put_down:
             if proposal.verb == "press":
                 return proposal
             if self.buttons:
-                return Subgoal("press", "press the button at <>", (self.ctx.camera.project(np.r_[self.buttons[0], 0.03]),))
+                return Subgoal("press", "press the button at <>",
+                               (self.ctx.camera.project(np.r_[self.buttons[0], 0.03]),))
             self.ctx.trace.log("abstain", module=self.name, reason="no button seen yet")
             return None
         if proposal.verb in ("press", "wait"):  # too early: the cube must be swung first
@@ -581,7 +585,8 @@ class DepositModule(Module):
                 color, xy = hidden
                 k = ORD[min(self.ctx.progress.count(f"deposit_{color}") + 1, 10)]
                 self.ctx.trace.log("recovery", module=self.name, reason=f"a {color} cube hidden by the arm")
-                return Subgoal("pick", f"pick up the {k} {color} cube at <>", (self.ctx.camera.project(np.r_[xy, 0.02]),))
+                return Subgoal("pick", f"pick up the {k} {color} cube at <>",
+                               (self.ctx.camera.project(np.r_[xy, 0.02]),))
             return Subgoal("wait", "remain static")  # not on the table (yet): cubes may appear later
         pick = cubes[0]
         k = ORD[min(self.ctx.progress.count(f"deposit_{pick.color}") + 1, 10)]

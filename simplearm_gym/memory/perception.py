@@ -33,8 +33,8 @@ PEG_HUE_SPLIT = 30  # the two ends of a peg differ by about 90 in hue; pixels th
 #: Heights (metres above the table) that separate the kinds of objects.
 FLAT_MAX = 0.012  # targets, flashes and highlight discs lie flat
 CUBE_HEIGHT = (0.008, 0.06)
-CONTAINER_HEIGHT = (0.042, 0.09)
-BLOCK_HEIGHT = (0.012, 0.05)  # anything low that stands off the table, whatever its colour  # the container's roof and handle; a button's cap tops out at 0.033
+CONTAINER_HEIGHT = (0.042, 0.09)  # the container's roof and handle; a button's cap tops out at 0.033
+BLOCK_HEIGHT = (0.012, 0.05)  # anything low that stands off the table, whatever its colour
 #: Flat or standing, whatever the renderer's sizes: an object whose top stands lower than this
 #: fraction of its width lies flat (a disc, a ring, a lit target: ours are 5 mm tall and 5 cm wide,
 #: RoboMME's red flash discs 2 cm tall and 4 cm wide), a cube stands as tall as it is wide.
@@ -483,7 +483,8 @@ def _detect(rgb, depth, camera, kinds, min_area, exclude) -> list[Blob]:
     if "block" in kinds:
         m = (height > BLOCK_HEIGHT[0]) & (height < BLOCK_HEIGHT[1])
         if targets:  # a lit or raised target disc is no block, and a block on it stays a block of its own
-            m &= ~(cv2.dilate(target_mask.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0) | (height > max(b.top for b in targets) + 0.004)
+            m &= (~(cv2.dilate(target_mask.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0)
+                  | (height > max(b.top for b in targets) + 0.004))
         m = cv2.morphologyEx(m.astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8)) > 0
         out += _blobs("block", None, m, camera, depth, hsv, 2 * min_area, shape=False)
     if "peg" in kinds:

@@ -113,7 +113,8 @@ class BlobTracker:
         if self.held is not None and hand is not None:
             self.xy[self.held] = hand[:2].copy()
         for k, b in enumerate(blobs):
-            if k in used_b or k in shared or any(np.linalg.norm(b.position[:2] - p) < self.spawn for p in self.xy.values()):
+            if k in used_b or k in shared or any(np.linalg.norm(b.position[:2] - p) < self.spawn
+                                                 for p in self.xy.values()):
                 continue
             i = self._next
             self.xy[i], self.vel[i] = b.position[:2].copy(), np.zeros(2)
@@ -262,7 +263,8 @@ class MarkModule(Module):
         return Subgoal("pick", f"pick up the {word}highlighted cube at <>, which is {m['color']}", (px,))
 
     def state(self):
-        return {"marks": [{"color": self.marks[k]["color"], "xy": self.marks[k]["xy"], "picked": self.marks[k]["picked"]}
+        return {"marks": [{"color": self.marks[k]["color"], "xy": self.marks[k]["xy"],
+                           "picked": self.marks[k]["picked"]}
                           for k in self.verified()],
                 "marks_picked": sum(self.marks[k]["picked"] for k in self.verified()),
                 "highlight_phase": self.phase}
@@ -335,7 +337,8 @@ class HandledModule(Module):
         xy = self.tracker.xy[self.handled]
         px = _ground(self.ctx, view, xy, "cube", self.tracker.color[self.handled])
         if px is None:
-            self.ctx.trace.log("abstain", module=self.name, reason="the demonstrated cube is not where it was followed to")
+            self.ctx.trace.log("abstain", module=self.name,
+                               reason="the demonstrated cube is not where it was followed to")
             return None
         return Subgoal("pick", f"pick up the correct cube at <> for the {ORD[min(self.cycles + 1, 10)]} time", (px,))
 

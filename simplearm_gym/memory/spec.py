@@ -181,7 +181,8 @@ def _picked_before(r: Reading) -> bool:
             window = [x.lemma for x in toks[i + 1:i + 7]]
             if any(b in ("be", "get", "have", "video", "robot", "see", "saw", "being") or "past" in x.concepts
                    for b, x in zip(before, toks[max(0, i - 4):i])) or \
-                    any(w in ("video", "before", "previously", "earlier", "there", "clip", "recording", "in") for w in window):
+                    any(w in ("video", "before", "previously", "earlier", "there", "clip", "recording", "in")
+                        for w in window):
                 return True
         if t.lemma in ("pick", "lift", "grab", "take", "grasp", "handle") and t.form != t.lemma and \
                 i + 1 < len(toks) and toks[i + 1].lemma in ("cube", "block", "one", "object"):
@@ -214,26 +215,29 @@ def family_scores(r: Reading) -> dict[str, float]:
         "placement_sequence": 3.0 * (r.ordinal is not None) + 1.0 * L(*_PLACE) + 1.0 * r.has("target")
                               + 1.0 * _demo_cue(r) - 3.0 * r.has("button") - 3.0 * L(*_CONTAINERS)
                               - 2.0 * L(*_ARRIVE[:6]) * (not L(*_PLACE[:5])),
-        "placement_button": -9.0 * (not r.has("button")) + 1.0 * r.has("button") + 3.0 * bool(_anchor(r)) + 1.0 * L(*_PLACE)
-                            + 1.0 * r.has("target") + 1.5 * _demo_cue(r) - 3.0 * L(*_CONTAINERS)
+        "placement_button": -9.0 * (not r.has("button")) + 1.0 * r.has("button") + 3.0 * bool(_anchor(r))
+                            + 1.0 * L(*_PLACE) + 1.0 * r.has("target") + 1.5 * _demo_cue(r) - 3.0 * L(*_CONTAINERS)
                             - 2.0 * L(*_HIGHLIGHT) - 2.0 * (r.repetitions is not None) - 3.0 * swing_words
                             - 2.0 * right_left - 2.0 * stops_cube,
         "repick": 1.0 * L(*_PICK) + 0.5 * r.has("cube") + 1.5 * (L("same") or r.phrase("that", "cube")
                                                               or r.phrase("that", "block"))
-                  + 2.0 * (_picked_before(r) or _demo_object(r)) + 1.0 * _demo_cue(r) - 2.0 * r.has("target") - 3.0 * L(*_CONTAINERS)
-                  - 3.0 * L(*_HIGHLIGHT) - 3.0 * r.has("bin") - 3.0 * L("peg") - 2.0 * (n_sticks > 0),
+                  + 2.0 * (_picked_before(r) or _demo_object(r)) + 1.0 * _demo_cue(r) - 2.0 * r.has("target")
+                  - 3.0 * L(*_CONTAINERS) - 3.0 * L(*_HIGHLIGHT) - 3.0 * r.has("bin") - 3.0 * L("peg")
+                  - 2.0 * (n_sticks > 0),
         "highlight": 4.0 * L(*_HIGHLIGHT) + 1.0 * L(*_PICK) + 0.5 * r.has("button") - 2.0 * L(*_CONTAINERS),
-        "unmask": -3.0 * bool(r.color_counts) - 2.0 * _filled_into(r) + 3.0 * L(*_CONTAINERS) + 1.5 * (L("box") and r.any("hide", "under")) + 1.5 * r.any("hide", "under")
+        "unmask": -3.0 * bool(r.color_counts) - 2.0 * _filled_into(r) + 3.0 * L(*_CONTAINERS)
+                  + 1.5 * (L("box") and r.any("hide", "under")) + 1.5 * r.any("hide", "under")
                   + 1.0 * bool(r.colors) + 0.5 * L(*_PICK) - 3.0 * L("peg") - 2.0 * L(*_HIGHLIGHT)
                   - 2.0 * r.has("bin") * (not L(*_CONTAINERS)),
         "stop_cube": 1.5 * L("stop") + 1.5 * stops_cube + 1.5 * (L(*_ARRIVE[:9]) or r.phrase("get", "there")
-                                                                or r.phrase("get", "to")) + 2.0 * (r.ordinal is not None or _arrival_count(r) is not None)
+                                                                or r.phrase("get", "to"))
+                     + 2.0 * (r.ordinal is not None or _arrival_count(r) is not None)
                      + 0.5 * r.has("target") + 0.5 * r.has("cube") - 3.0 * L(*_PICK) - 3.0 * _asks(r, _PLACE[:13])
                      - 2.0 * right_left,
         "bin_fill": 3.0 * r.has("bin") + 2.5 * bool(r.color_counts) + 1.5 * _filled_into(r) + 0.5 * L(*_PLACE)
                     - 2.0 * r.has("target") - 1.0 * L(*_CONTAINERS),
-        "swing": 3.0 * swing_words * (right_left or L(*_PICK)) + 2.0 * right_left + 1.0 * r.has("target") + 0.5 * L(*_PICK)
-                 - 2.0 * L(*_ARRIVE[:4]) * (not L(*_PICK)),
+        "swing": 3.0 * swing_words * (right_left or L(*_PICK)) + 2.0 * right_left + 1.0 * r.has("target")
+                 + 0.5 * L(*_PICK) - 2.0 * L(*_ARRIVE[:4]) * (not L(*_PICK)),
         "pick_times": 1.0 * L(*_PICK) + 1.0 * L(*_PLACE) + 1.5 * r.has("target") + 0.5 * r.has("cube")
                       + 1.0 * (r.repetitions is not None) - 3.0 * right_left - 2.0 * _demo_cue(r) - 2.0 * swing_words
                       - 3.0 * L(*_CONTAINERS) - 3.0 * L(*_HIGHLIGHT) - 3.0 * r.has("bin") - 3.0 * stops_cube,
@@ -400,7 +404,8 @@ def _repick(r):
     n = r.repetitions
     if n is None and r.any("again"):
         n = 1  # "pick it up again", "one more time"
-    return StateSpec("repick", relations=(EntityRelation("handled_in_demo", source="demonstration", track_motion=True),),
+    return StateSpec("repick",
+                     relations=(EntityRelation("handled_in_demo", source="demonstration", track_motion=True),),
                      counters=(ProgressCounter("repick", target=n, then="press_button"),),
                      readers=(Reader("object", "relation"), Reader("stop", "counter")), uses_demonstration=True,
                      missing=() if n is not None else ("how many times to pick the cube up",))

@@ -46,7 +46,7 @@ def train_main(args) -> int:
     try:
         agents, tasks = _expand_agents(args.agents), _expand_tasks(args.tasks)
     except ValueError as e:
-        raise SystemExit(f"simplearm rl train: {e}")
+        raise SystemExit(f"simplearm rl train: {e}") from e
     if args.steps < 1 or args.envs < 1 or args.jobs < 1 or args.eval_episodes < 1:
         raise SystemExit("simplearm rl train: --steps, --envs, --jobs and --eval-episodes must be positive integers")
     from .wrappers import IMAGE_SIZES
@@ -60,7 +60,8 @@ def train_main(args) -> int:
                          "leave them out or drop --image-size")
     kw = {"steps": args.steps, "out": args.out, "envs": args.envs, "eval_episodes": args.eval_episodes,
           "executor": args.executor, "image_size": args.image_size}
-    jobs = [(t, a, s, kw) for s in args.seeds for t in tasks for a in agents]  # every agent on a seed before the next seed
+    # every agent on a seed before the next seed
+    jobs = [(t, a, s, kw) for s in args.seeds for t in tasks for a in agents]
     print(f"{len(tasks)} tasks x {len(agents)} agents x {len(args.seeds)} seeds = {len(jobs)} runs of {args.steps} "
           f"environment steps ({args.envs} envs each, {args.jobs} at a time) -> {args.out}")
     t0 = time.time()
@@ -86,7 +87,7 @@ def report_main(args) -> int:
     try:
         path = write_report(args.results, args.out)
     except ValueError as e:
-        raise SystemExit(f"simplearm rl report: {e}")
+        raise SystemExit(f"simplearm rl report: {e}") from e
     print(f"wrote {path}")
     return 0
 

@@ -227,7 +227,8 @@ def _learn(task: str, agent: RLAgent, seed: int, *, steps: int, envs: int, execu
         model = algo(agent.policy, vec, seed=seed, verbose=0, tensorboard_log=tb,
                      policy_kwargs={"net_arch": NET_ARCH}, **HYPERPARAMETERS)
     rollouts = steps // (HYPERPARAMETERS["n_steps"] * envs)
-    callbacks = CallbackList([_rollout_checkpoint_callback(folder / "checkpoints", max(1, rollouts // CHECKPOINTS_PER_RUN)),
+    callbacks = CallbackList([_rollout_checkpoint_callback(folder / "checkpoints",
+                                                           max(1, rollouts // CHECKPOINTS_PER_RUN)),
                               _success_curve_callback(folder / "curve.csv", keep_until=done_steps)])
     t0 = time.time()
     try:

@@ -13,11 +13,11 @@ from ..memory.agent import VECTOR_SIZE, SimpleARMMemory, memory_vector
 from ..memory.episode import save_episode
 from ..memory.spec import compile_instruction
 from ..subgoal import VERB_IDS, Subgoal, coerce_subgoal, parse_subgoal
+from .robomme import ForeignEnv, make_adapter
 
 #: Observation keys copied into the frame the memory reads when an environment gives no ``info["frames"]``.
 FRAME_KEYS = ("front_rgb", "front_depth", "wrist_rgb", "wrist_depth", "ee_pose", "joint_pos", "gripper",
               "wrist_extrinsic")
-from .robomme import ForeignEnv, make_adapter
 
 
 class InstructionNotUnderstood(ValueError):
@@ -133,7 +133,7 @@ class MemoryWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
         record["trace"] = self.memory.trace.since(self._trace_mark)
         self._trace_mark = len(self.memory.trace.events)
         info = dict(info)
-        record["spec"] = self._spec_info
+        record["spec"] = dict(self._spec_info)  # a new object per call: callers keep what they get
         info["memory"] = record
         self.records.append({k: v for k, v in record.items() if k != "trace"})
         self._emitted = sg

@@ -24,7 +24,6 @@ simulator or relies on gymnasium 1.x behaviour of the environment, which on Robo
 from __future__ import annotations
 
 import re
-import warnings
 from typing import Any, Mapping
 
 import gymnasium as gym
@@ -192,7 +191,8 @@ class RoboMMEAdapter:
     # ------------------------------------------------------------------ observations
     def _intrinsics(self, obs: dict, info: dict) -> tuple[np.ndarray, np.ndarray]:
         front = _matrix(obs, INTRINSIC_KEYS, (3, 3), "front camera intrinsic") \
-            if any(k in obs for k in INTRINSIC_KEYS) else _matrix(info, INTRINSIC_KEYS, (3, 3), "front camera intrinsic")
+            if any(k in obs for k in INTRINSIC_KEYS) \
+            else _matrix(info, INTRINSIC_KEYS, (3, 3), "front camera intrinsic")
         if front is None:
             front = self.intrinsic
         if front is None:

@@ -177,7 +177,8 @@ class StopCubeEnv(SimpleARMTask):
             np.hypot(*np.subtract(view.tcp_floor_pixel, button.pixel)) < 10
         if not over:
             return Subgoal("move_to", "move to the top of the button at <> to prepare", (button.pixel,))
-        on_target = bool(targets and cubes and np.hypot(*np.subtract(cubes[0].pixel, targets[0].pixel)) < NEAR_TARGET_PX)
+        on_target = bool(targets and cubes
+                         and np.hypot(*np.subtract(cubes[0].pixel, targets[0].pixel)) < NEAR_TARGET_PX)
         press = Subgoal("press", "press the button at <> to stop the cube on the target", (button.pixel,))
         if on_target and read_instruction(instruction).ordinal is not None:  # which visit: history
             return [press, Subgoal("wait", "remain static")][int(rng.integers(2))]

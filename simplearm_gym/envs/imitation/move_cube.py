@@ -66,7 +66,8 @@ class MoveCubeEnv(SimpleARMTask):
         self.layouts = [self._draw_layout(rng), self._draw_layout(rng)]
         self._lay_out(self.layouts[0])
         templates = ["watch the video carefully, then move the cube to the target in the same manner as before",
-                     "watch the video carefully, then move the cube to the target in the same manner shown in the video"]
+                     "watch the video carefully, then move the cube to the target in the same manner "
+                     "shown in the video"]
         self.instruction = templates[int(rng.integers(2))]
         self.params = dict(manner=self.manner)
 
@@ -102,7 +103,8 @@ class MoveCubeEnv(SimpleARMTask):
         steps = {
             "peg_push": [("pick", "Pick up the peg at <>", ("peg_tail",)),
                          ("hook", "Hook the cube at <> to the target at <> with the peg", ("cube", "goal"))],
-            "gripper_push": [("push", "Close the gripper and push the cube at <> to the target at <>", ("cube", "goal"))],
+            "gripper_push": [("push", "Close the gripper and push the cube at <> to the target at <>",
+                              ("cube", "goal"))],
             "grasp_putdown": [("pick", "Pick up the cube at <>", ("cube",)),
                               ("place", "place the cube onto the target at <>", ("goal",))],
         }[self.manner]
@@ -166,7 +168,8 @@ class MoveCubeEnv(SimpleARMTask):
         if view.holding == "cube" and goals:
             return Subgoal("place", "place the cube onto the target at <>", (goals[0].pixel,))
         if view.holding == "peg" and cubes and goals:
-            return Subgoal("hook", "Hook the cube at <> to the target at <> with the peg", (cubes[0].pixel, goals[0].pixel))
+            return Subgoal("hook", "Hook the cube at <> to the target at <> with the peg",
+                           (cubes[0].pixel, goals[0].pixel))
         options = []  # the manner is history: each is a fair guess from the view
         if pegs:
             options.append(Subgoal("pick", "Pick up the peg at <>", (pegs[0].pixel,)))

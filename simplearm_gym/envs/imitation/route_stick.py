@@ -122,7 +122,8 @@ class RouteStickEnv(SimpleARMTask):
 
     def build_scene(self):
         for k in range(N_TARGETS):
-            self.add_object(f"target_{k}", "target", build_target(self.scene, f"target_{k}", TARGET_RADIUS, 0.005, "grey"))
+            self.add_object(f"target_{k}", "target",
+                            build_target(self.scene, f"target_{k}", TARGET_RADIUS, 0.005, "grey"))
             self.add_object(f"flash_{k}", "marker",
                             build_target(self.scene, f"flash_{k}", TARGET_RADIUS, 0.005, "flash_red"))
         for k in range(N_TARGETS - 1):

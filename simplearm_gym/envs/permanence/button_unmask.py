@@ -55,7 +55,8 @@ class ButtonUnmaskEnv(VideoUnmaskEnv):
         set_actor_pose(self.objects["button"].entity, [xy[0], xy[1], 0.0])
         self._button_xy = xy
         super().initialize_task(rng, difficulty)
-        second = f", finally pick up another container hiding the {self.pick_colors[1]} cube" if self.n_picks == 2 else ""
+        second = (f", finally pick up another container hiding the {self.pick_colors[1]} cube"
+                  if self.n_picks == 2 else "")
         self.instruction = (f"first press the button, then pick up the container hiding the {self.pick_colors[0]} "
                             f"cube{second}")
 

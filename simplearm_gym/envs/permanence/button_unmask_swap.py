@@ -78,7 +78,8 @@ class ButtonUnmaskSwapEnv(SimpleARMTask):
             set_actor_pose(self.objects[f"button_{side}"].entity, [xy[0], xy[1], 0.0])
         self._place_containers(rng, lambda: self._layout(rng, n))
         self._assign_cubes(rng)
-        second = f", finally pick up another container hiding the {self.pick_colors[1]} cube" if self.n_picks == 2 else ""
+        second = (f", finally pick up another container hiding the {self.pick_colors[1]} cube"
+                  if self.n_picks == 2 else "")
         self.instruction = (f"first press both buttons on the table, then pick up the container hiding the "
                             f"{self.pick_colors[0]} cube{second}")
         self.params = dict(n_containers=n, n_swaps=self.n_swaps, n_picks=self.n_picks,

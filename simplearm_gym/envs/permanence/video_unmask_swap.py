@@ -78,7 +78,8 @@ class VideoUnmaskSwapEnv(ButtonUnmaskSwapEnv):
         return [tuple(rot @ np.asarray(p)) for p in points]
 
     def video_instruction(self) -> str:
-        second = f", finally pick up another container hiding the {self.pick_colors[1]} cube" if self.n_picks == 2 else ""
+        second = (f", finally pick up another container hiding the {self.pick_colors[1]} cube"
+                  if self.n_picks == 2 else "")
         return f"watch the video carefully, then pick up the container hiding the {self.pick_colors[0]} cube{second}"
 
     def build_events(self):

@@ -49,7 +49,8 @@ MAX_CUBES = 6
 HIGHLIGHT_START, HIGHLIGHT_END = 10, 100
 HIGHLIGHT_RADIUS = 0.05
 ON_DISC_PX = 14  # a cube whose pixel lies this close to a disc's stands on it
-TEMPLATES = ("first press the button, then pick up all cubes that have been highlighteted with white areas on the table",
+TEMPLATES = ("first press the button, then pick up all cubes that have been highlighteted with white areas "
+             "on the table",
              "first press the button, then pick up all highlighted cubes, finally press the button again to stop")
 
 

@@ -215,7 +215,8 @@ class VideoPlaceButtonEnv(PlacementVideoTask):
         self.when = "before" if rng.random() < 0.5 else "after"
         c, w = self.color, self.when
         last = "last placed before" if w == "before" else "first placed after"
-        templates = [f"watch the video carefully, then place the {c} cube on the target right {w} the button was pressed",
+        templates = [f"watch the video carefully, then place the {c} cube on the target right "
+                     f"{w} the button was pressed",
                      f"watch the video carefully, and place the {c} cube on the target where it was placed "
                      f"immediately {w} the button was pressed",
                      f"watch the video carefully, then place the {c} cube on the target where it was previously "

@@ -48,7 +48,8 @@ class VideoPlaceOrderEnv(PlacementVideoTask):
         self.asked = int(rng.integers(1, n + 1))
         self.press_slot = int(rng.integers(0, n))  # the press comes after placement press_slot + 1
         c, k = self.color, ordinal(self.asked)
-        templates = [f"watch the video carefully, then place the {c} cube on the {k} target it was previously placed on",
+        templates = [f"watch the video carefully, then place the {c} cube on the {k} target "
+                     "it was previously placed on",
                      f"watch the video carefully and place the {c} cube on the {k} target where it was placed"]
         self.instruction = templates[int(rng.integers(len(templates)))]
         self.params = dict(color=c, sequence_length=n, asked=self.asked, press_after=self.press_slot + 1,

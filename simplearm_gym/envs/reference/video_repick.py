@@ -198,7 +198,8 @@ class VideoRepickEnv(SimpleARMTask):
         options = []
         if cubes:  # which cube the video picked, and which repetition this is: history
             cube = cubes[int(rng.integers(len(cubes)))]
-            options.append(Subgoal("pick", f"pick up the correct cube at <> for the {ordinal(int(rng.integers(1, 4)))} time",
+            options.append(Subgoal("pick",
+                                   f"pick up the correct cube at <> for the {ordinal(int(rng.integers(1, 4)))} time",
                                    (cube.pixel,)))
         if buttons:
             options.append(Subgoal("press", "press the button at <> to finish", (buttons[0].pixel,)))
