@@ -4,7 +4,7 @@ PY := $(VENV)/bin/python
 TASK ?= ButtonUnmaskSwap
 EPISODE ?= 3
 
-.PHONY: setup demo test test-slow lint bench sweep eval clean
+.PHONY: setup demo test test-fast test-slow lint bench sweep eval clean
 
 setup:
 	bash scripts/setup.sh
@@ -14,6 +14,10 @@ demo: setup
 
 test: setup
 	$(PY) -m pytest -q
+
+# the tests that need no simulator: the memory, the instruction reader, the RoboMME bridge (about a minute)
+test-fast: setup
+	$(PY) -m pytest -q -m "not slow and not sim"
 
 lint: setup
 	$(VENV)/bin/ruff check .

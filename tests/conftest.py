@@ -45,3 +45,15 @@ def run_episode(env, **reset_kwargs):
         proposals.append(obs["subgoal"])
         done = term or trunc
     return infos, proposals
+
+
+#: test modules that need no simulator (``make test-fast`` runs them alone); every test elsewhere,
+#: and any test marked ``sim`` here, is marked ``sim``
+SIMULATOR_FREE = {"test_language", "test_spec", "test_rewordings", "test_subgoal", "test_llm_compiler",
+                  "test_eval_accuracy", "test_robomme_live", "test_robomme_replay", "test_robomme_adapter"}
+
+
+def pytest_collection_modifyitems(config, items):
+    for item in items:
+        if item.module.__name__.rsplit(".", 1)[-1] not in SIMULATOR_FREE:
+            item.add_marker(pytest.mark.sim)

@@ -110,6 +110,7 @@ def native_run():
     return env.episode, rewritten, info["status"]
 
 
+@pytest.mark.sim
 def test_memory_on_robomme_format_makes_the_native_decisions(native_run):
     episode, rewritten, status = native_run
     assert status == "success"

@@ -59,7 +59,7 @@ LEXICON: dict[str, tuple[str, ...]] = {
     "stick": ("stick", "pole", "rod", "post", "pillar", "stake", "peg"),
     "pattern": ("pattern", "trace", "retrace", "draw", "grid", "shape", "lock"),
     "route": ("path", "route", "navigate", "around", "steer", "weave", "course", "trajectory", "wind", "circle"),
-    "peg": ("peg",),
+    "peg": ("peg", "pin", "dowel"),
     "insert": ("insert", "slide", "plug", "fit", "stick", "push", "into"),
     "end": ("end", "tip", "extremity"),
     "side": ("side", "face", "opening", "slot", "hole"),
@@ -344,7 +344,7 @@ def _numbers(tokens: list[Token]) -> list[Number]:
             if nxt == "time" or (w == "one" and nxt in ("after", "by", "at")):
                 pass  # "3 times", "one after another": handled below
             elif prev in ("number", "position", "arrival", "visit", "hit", "hits", "reach", "reaches", "pass", "step",
-                          "stop", "target", "spot", "no"):
+                          "stop", "target", "spot", "no", "placement", "location"):
                 out.append(Number(value, i, "ordinal", "time" if prev in ("arrival", "visit", "hit", "hits", "reach",
                                                                           "reaches", "pass") else "order"))
                 continue

@@ -204,13 +204,13 @@ def family_scores(r: Reading) -> dict[str, float]:
         "stick_route": 2.0 * L(*_ROUTE) + 1.0 * (n_sticks > 0) + 1.0 * (n_sticks > 1 or any(
             t.form in ("sticks", "poles", "rods") for t in r.tokens)) + 0.5 * _demo_cue(r)
                        - 3.0 * L(*_PATTERN_NOUNS),
-        "insertion": 3.0 * L("peg") + 1.5 * L("insert", "plug") + 1.0 * L("side") + 1.0 * L("end")
+        "insertion": 3.0 * r.has("peg") + 1.5 * L("insert", "plug") + 1.0 * L("side") + 1.0 * L("end")
                      - 1.5 * (L(*_MANNER) and not L("insert", "side")),
         "manner": 3.0 * L(*_MANNER) + 2.0 * (manner_verbs >= 2) + 1.0 * r.phrase("as", "the", "arm", "do")
                   + 1.0 * (r.phrase("the", "arm", "do") or r.phrase("just", "as")) + 1.5 * L(*_COPY)
                   + 2.0 * _as_it_was(r) + 0.5 * L("cube") + 0.5 * L("target")
                   + 0.5 * _demo_cue(r) - 3.0 * r.has("button") - 3.0 * right_left
-                  - 3.0 * (L("peg") and L("side", "end", "insert"))
+                  - 3.0 * (r.has("peg") and L("side", "end", "insert"))
                   - 2.0 * L(*_ROUTE) - 1.0 * (n_sticks > 0),
         "placement_sequence": 3.0 * (r.ordinal is not None) + 1.0 * L(*_PLACE) + 1.0 * r.has("target")
                               + 1.0 * _demo_cue(r) - 3.0 * r.has("button") - 3.0 * L(*_CONTAINERS)
@@ -222,12 +222,12 @@ def family_scores(r: Reading) -> dict[str, float]:
         "repick": 1.0 * L(*_PICK) + 0.5 * r.has("cube") + 1.5 * (L("same") or r.phrase("that", "cube")
                                                               or r.phrase("that", "block"))
                   + 2.0 * (_picked_before(r) or _demo_object(r)) + 1.0 * _demo_cue(r) - 2.0 * r.has("target")
-                  - 3.0 * L(*_CONTAINERS) - 3.0 * L(*_HIGHLIGHT) - 3.0 * r.has("bin") - 3.0 * L("peg")
+                  - 3.0 * L(*_CONTAINERS) - 3.0 * L(*_HIGHLIGHT) - 3.0 * r.has("bin") - 3.0 * r.has("peg")
                   - 2.0 * (n_sticks > 0),
         "highlight": 4.0 * L(*_HIGHLIGHT) + 1.0 * L(*_PICK) + 0.5 * r.has("button") - 2.0 * L(*_CONTAINERS),
         "unmask": -3.0 * bool(r.color_counts) - 2.0 * _filled_into(r) + 3.0 * L(*_CONTAINERS)
                   + 1.5 * (L("box") and r.any("hide", "under")) + 1.5 * r.any("hide", "under")
-                  + 1.0 * bool(r.colors) + 0.5 * L(*_PICK) - 3.0 * L("peg") - 2.0 * L(*_HIGHLIGHT)
+                  + 1.0 * bool(r.colors) + 0.5 * L(*_PICK) - 3.0 * r.has("peg") - 2.0 * L(*_HIGHLIGHT)
                   - 2.0 * r.has("bin") * (not L(*_CONTAINERS)),
         "stop_cube": 1.5 * L("stop") + 1.5 * stops_cube + 1.5 * (L(*_ARRIVE[:9]) or r.phrase("get", "there")
                                                                 or r.phrase("get", "to"))
@@ -328,7 +328,7 @@ def _as_it_was(r: Reading) -> bool:
     """ "as it was moved", "the way it got there", "as the arm did": the same act, compared."""
     toks = r.tokens
     for i, t in enumerate(toks):
-        if t.lemma in ("as", "way", "how"):
+        if t.lemma in ("as", "way", "how", "like"):
             for x in toks[i + 1:i + 5]:
                 if x.form in ",;:.?!()":
                     break

@@ -154,8 +154,9 @@ class MemoryWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
             if self.strict:
                 raise InstructionNotUnderstood(f"MemoryWrapper(strict=True): {said}; the memory cannot "
                                                f"tell which history to keep")
-            warnings.warn(f"MemoryWrapper: {said}: every proposal passes through unchanged this episode "
-                          f"(strict=True raises instead)", stacklevel=2)
+            consequence = ("every proposal passes through unchanged this episode" if spec.empty else
+                           f"the memory keeps {spec.summary()} without it, and may rewrite less or wrongly")
+            warnings.warn(f"MemoryWrapper: {said}: {consequence} (strict=True raises instead)", stacklevel=2)
         self._trace_mark = 0
         obs, info = self._apply(obs, info)
         self._last_obs = obs
