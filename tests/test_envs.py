@@ -114,7 +114,7 @@ def test_malformed_action_raises_and_names_the_field(env_factory):
 
 
 def test_actions_as_text_dict_or_subgoal_run_the_same(env_factory):
-    from simplearm_gym.control.subgoal import parse_subgoal
+    from simplearm_gym.subgoal import parse_subgoal
 
     env = env_factory("ButtonUnmaskSwap", composer="oracle")
     outcomes = []

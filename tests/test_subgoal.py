@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from simplearm_gym.control.subgoal import VERBS, Subgoal, coerce_subgoal, from_verb_point, infer_verb, parse_subgoal
+from simplearm_gym.subgoal import VERBS, Subgoal, coerce_subgoal, from_verb_point, infer_verb, parse_subgoal
 
 TEXTS = [
     ("pick up the container at <143, 97> that hides the red cube", "pick"),

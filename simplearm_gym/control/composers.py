@@ -14,7 +14,7 @@ from typing import Callable
 
 import numpy as np
 
-from .subgoal import Subgoal, parse_subgoal
+from ..subgoal import Subgoal, parse_subgoal
 
 COMPOSERS = ("current_view", "oracle")
 

@@ -18,10 +18,10 @@ import torch
 from transforms3d.euler import euler2quat, quat2euler
 from transforms3d.quaternions import mat2quat, quat2mat
 
-from ..envs.events import set_actor_pose
+from ..actors import set_actor_pose
 
 from .skills import Grip, Idle, Move, SkillError, SkillLibrary, Until
-from .subgoal import Subgoal
+from ..subgoal import Subgoal
 
 EXECUTORS = ("fast", "motion_planning")
 DROP_STEPS = 4  # a cube let go in the air reaches the table in this many steps (fast executor)

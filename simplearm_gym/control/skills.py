@@ -15,7 +15,7 @@ import numpy as np
 from transforms3d.euler import quat2euler
 from transforms3d.quaternions import quat2mat, qmult
 
-from .subgoal import Subgoal
+from ..subgoal import Subgoal
 
 DOWN = np.array([0.0, 1.0, 0.0, 0.0])  # TCP z axis pointing down
 CARRY_Z = 0.15
@@ -165,7 +165,7 @@ class SkillLibrary:
         seg = frame["_segmentation"]
         y, x = min(max(int(point[0]), 0), seg.shape[0] - 1), min(max(int(point[1]), 0), seg.shape[1] - 1)
         for obj in objects:
-            if seg[y, x] in self.task._seg_index.get(obj.name, ()):
+            if seg[y, x] in self.task.segment_ids(obj.name):
                 return obj
         return None
 
@@ -235,7 +235,7 @@ class SkillLibrary:
         seg = frame["_segmentation"]
         y, x = min(max(int(point[0]), 0), seg.shape[0] - 1), min(max(int(point[1]), 0), seg.shape[1] - 1)
         for end in ("head", "tail"):
-            if seg[y, x] in self.task._seg_index.get(f"{peg.name}_{end}", ()):
+            if seg[y, x] in self.task.segment_ids(f"{peg.name}_{end}"):
                 return end
         K, E = frame["front_intrinsic"].astype(np.float64), frame["front_extrinsic"].astype(np.float64)
         origin = -E[:3, :3].T @ E[:3, 3]

@@ -209,7 +209,7 @@ class SimpleARMTask(BaseEnv):
         """A demonstration subgoal, grounded when it starts on the named objects' oracle pixels
         (a ``demonstration()`` item)."""
         def run(executor):
-            from ..control.subgoal import Subgoal
+            from ..subgoal import Subgoal
 
             frame = self.capture()
             executor.execute(Subgoal(verb, phrase, tuple(self.ground_point(n, frame) for n in names)), frame)
@@ -463,6 +463,11 @@ class SimpleARMTask(BaseEnv):
                                if getattr(ent, "articulation", None) is self.agent.robot}
         return index
 
+    def segment_ids(self, name: str) -> tuple[int, ...]:
+        """The segmentation ids of an object (or of a link, ``"<peg>_<end>"``): what executors match
+        the pixel under a subgoal's point against."""
+        return tuple(self._seg_index.get(name, ()))
+
     def pixels_of(self, name: str, segmentation: np.ndarray) -> np.ndarray:
         ids = self._seg_index.get(name, [])
         return np.argwhere(np.isin(segmentation, ids)) if ids else np.zeros((0, 2), int)
@@ -551,7 +556,7 @@ class SimpleARMTask(BaseEnv):
         return self.plan[self.stage] if self.stage < len(self.plan) else None
 
     def oracle_subgoal(self, frame: dict):
-        from ..control.subgoal import POINT_VERBS, Subgoal  # control depends on envs, not the reverse, at import
+        from ..subgoal import POINT_VERBS, Subgoal
 
         step = self.current_plan_step()
         if step is None:

@@ -19,7 +19,7 @@ from gymnasium import spaces
 
 from ..control.composers import make_composer
 from ..control.executors import EXECUTORS, make_executor
-from ..control.subgoal import VERBS, Subgoal, coerce_subgoal
+from ..subgoal import VERBS, Subgoal, coerce_subgoal
 from .base import FRONT_RESOLUTION, SimpleARMTask
 from .splits import DIFFICULTIES, SPLIT_SIZES, difficulty_for_seed, episodes
 

@@ -10,27 +10,13 @@ from dataclasses import dataclass, field
 from typing import Callable, Sequence
 
 import numpy as np
-import sapien
-import torch
+
+from ..actors import set_actor_pose
 
 
 def smoothstep(a: float) -> float:
     a = min(max(a, 0.0), 1.0)
     return a * a * (3 - 2 * a)
-
-
-def set_actor_pose(actor, p, q=None) -> None:
-    """Teleport an actor (or articulation root) and zero its velocities."""
-    pose = sapien.Pose(p=np.asarray(p, dtype=np.float32),
-                       q=np.asarray(q if q is not None else [1, 0, 0, 0], dtype=np.float32))
-    actor.set_pose(pose)
-    if hasattr(actor, "set_linear_velocity") and not _is_kinematic(actor):
-        actor.set_linear_velocity(torch.zeros(3))
-        actor.set_angular_velocity(torch.zeros(3))
-
-
-def _is_kinematic(actor) -> bool:
-    return getattr(actor, "px_body_type", "dynamic") != "dynamic"
 
 
 def actor_pq(actor) -> tuple[np.ndarray, np.ndarray]:

@@ -43,7 +43,7 @@ from ..events import HideObjects, set_actor_pose
 from ..language import number_word, ordinal
 from ..sampling import Footprint, sample_placements
 from ..scene import CUBE_HALF_SIZE, build_binfill_board, build_cube
-from ...control.subgoal import Subgoal
+from ...subgoal import Subgoal
 from ...memory.language import read_instruction
 
 COLORS = ("red", "blue", "green")  # the instruction's fixed order

@@ -32,7 +32,7 @@ from ..events import set_actor_pose
 from ..language import number_word, ordinal
 from ..sampling import Footprint, sample_placements
 from ..scene import CUBE_HALF_SIZE, build_cube, build_target
-from ...control.subgoal import Subgoal
+from ...subgoal import Subgoal
 from ...memory.language import read_instruction
 
 COLORS = ("red", "blue", "green")

@@ -167,7 +167,7 @@ class StopCubeEnv(SimpleARMTask):
     # ---------------------------------------------------------------- memoryless composer
     @staticmethod
     def propose_from_view(instruction: str, view: CurrentView, rng: np.random.Generator):
-        from ...control.subgoal import Subgoal
+        from ...subgoal import Subgoal
 
         buttons, targets, cubes = view.of_kind("button"), view.of_kind("target"), view.of_kind("cube")
         if not buttons:

@@ -59,7 +59,7 @@ from ..events import actor_pq, set_actor_pose
 from ..sampling import Footprint, sample_placements
 from ..scene import build_box_with_hole, build_peg
 from ...control.skills import INSERT_OUT
-from ...control.subgoal import Subgoal
+from ...subgoal import Subgoal
 
 N_PEGS = 3
 PEG_LINK_LENGTH = 0.05

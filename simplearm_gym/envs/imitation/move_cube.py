@@ -38,7 +38,7 @@ from ..base import CurrentView, PlanStep, SimpleARMTask
 from ..events import set_actor_pose
 from ..sampling import Footprint, sample_placements
 from ..scene import CUBE_HALF_SIZE, build_cube, build_peg, build_target
-from ...control.subgoal import Subgoal
+from ...subgoal import Subgoal
 
 MANNERS = ("peg_push", "gripper_push", "grasp_putdown")
 PEG_LINK = 0.10

@@ -27,7 +27,7 @@ from ..base import CurrentView, PlanStep, SimpleARMTask
 from ..events import Flash, Trail, set_actor_pose
 from ..scene import build_sphere_marker, build_target
 from ...control.skills import STICK_Z
-from ...control.subgoal import Subgoal
+from ...subgoal import Subgoal
 
 GRID = {"easy": 3, "medium": 4, "hard": 5}
 NODES = {"easy": (2, 4), "medium": (3, 5), "hard": (4, 8)}

@@ -56,7 +56,7 @@ from ..base import CurrentView, PlanStep, SimpleARMTask
 from ..events import Flash, Trail, set_actor_pose
 from ..scene import build_sphere_marker, build_stick_obstacle, build_target
 from ...control.skills import STICK_Z
-from ...control.subgoal import DEFAULT_PHRASES, Subgoal
+from ...subgoal import DEFAULT_PHRASES, Subgoal
 
 N_SLOTS = 9
 N_TARGETS = 5

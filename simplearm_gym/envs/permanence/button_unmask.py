@@ -33,7 +33,7 @@ import numpy as np
 from ..base import CurrentView, PlanStep
 from ..events import set_actor_pose
 from ..sampling import Footprint
-from ...control.subgoal import Subgoal
+from ...subgoal import Subgoal
 from .button_unmask_swap import guess_container_pick
 from .video_unmask import MAX_CONTAINERS, VideoUnmaskEnv
 from ...memory.language import read_instruction

@@ -35,7 +35,7 @@ from ..events import HideObjects, SwapObjects, set_actor_pose
 from ..sampling import Footprint, sample_placements
 from ..scene import (CONTAINER_INNER_HALF, CONTAINER_REST_Z, CONTAINER_WALL, HIDDEN_CUBE_HALF_SIZE,
                      build_container, build_cube)
-from ...control.subgoal import Subgoal
+from ...subgoal import Subgoal
 from ...memory.language import read_instruction
 
 CUBE_COLORS = ("red", "green", "blue")

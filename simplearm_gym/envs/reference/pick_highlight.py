@@ -39,7 +39,7 @@ from ..events import HighlightObject
 from ..language import ordinal
 from ..sampling import Footprint, sample_placements
 from ..scene import CUBE_HALF_SIZE, build_cube, build_disc
-from ...control.subgoal import Subgoal
+from ...subgoal import Subgoal
 from ...memory.language import read_instruction
 
 COLORS = ("red", "blue", "green")

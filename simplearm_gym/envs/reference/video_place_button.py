@@ -40,7 +40,7 @@ from ..base import ROBOT_BASE, CurrentView, PlanStep, SimpleARMTask
 from ..events import SwapObjects, set_actor_pose
 from ..sampling import Footprint, sample_placements
 from ..scene import CUBE_HALF_SIZE, build_cube, build_target
-from ...control.subgoal import Subgoal
+from ...subgoal import Subgoal
 from ...memory.language import read_instruction
 
 COLORS = ("red", "blue", "green")

@@ -43,7 +43,7 @@ from ..events import SwapObjects
 from ..language import number_word, ordinal
 from ..sampling import Footprint, sample_placements
 from ..scene import CUBE_HALF_SIZE, build_cube
-from ...control.subgoal import Subgoal
+from ...subgoal import Subgoal
 
 COLORS = ("red", "blue", "green")
 PER_COLOR = 5
