@@ -52,3 +52,11 @@ def test_cli_lists_tasks_and_documents_demo():
     out = subprocess.run([sys.executable, "-m", "simplearm_gym.cli", "demo", "--help"], capture_output=True,
                          text=True, timeout=120)
     assert "--executor" in out.stdout and "--agents" in out.stdout
+
+
+def test_every_task_class_agrees_with_the_task_table():
+    from simplearm_gym.envs.registration import TASK_TABLE, task_class
+
+    for info in TASK_TABLE:
+        cls = task_class(info.name)
+        assert (cls.__name__, cls.task_name, cls.suite) == (info.cls, info.name, info.suite)

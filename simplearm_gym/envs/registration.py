@@ -11,32 +11,69 @@ from __future__ import annotations
 
 import importlib
 import importlib.util
+from dataclasses import dataclass
 
-#: Tasks implemented so far, by suite, with the module and class of each.
-TASK_MODULES = {
-    "VideoUnmask": ("simplearm_gym.envs.permanence.video_unmask", "VideoUnmaskEnv"),
-    "VideoUnmaskSwap": ("simplearm_gym.envs.permanence.video_unmask_swap", "VideoUnmaskSwapEnv"),
-    "ButtonUnmask": ("simplearm_gym.envs.permanence.button_unmask", "ButtonUnmaskEnv"),
-    "ButtonUnmaskSwap": ("simplearm_gym.envs.permanence.button_unmask_swap", "ButtonUnmaskSwapEnv"),
-    "BinFill": ("simplearm_gym.envs.counting.bin_fill", "BinFillEnv"),
-    "PickXtimes": ("simplearm_gym.envs.counting.pick_xtimes", "PickXtimesEnv"),
-    "SwingXtimes": ("simplearm_gym.envs.counting.swing_xtimes", "SwingXtimesEnv"),
-    "StopCube": ("simplearm_gym.envs.counting.stop_cube", "StopCubeEnv"),
-    "PickHighlight": ("simplearm_gym.envs.reference.pick_highlight", "PickHighlightEnv"),
-    "VideoRepick": ("simplearm_gym.envs.reference.video_repick", "VideoRepickEnv"),
-    "VideoPlaceButton": ("simplearm_gym.envs.reference.video_place_button", "VideoPlaceButtonEnv"),
-    "VideoPlaceOrder": ("simplearm_gym.envs.reference.video_place_order", "VideoPlaceOrderEnv"),
-    "MoveCube": ("simplearm_gym.envs.imitation.move_cube", "MoveCubeEnv"),
-    "InsertPeg": ("simplearm_gym.envs.imitation.insert_peg", "InsertPegEnv"),
-    "PatternLock": ("simplearm_gym.envs.imitation.pattern_lock", "PatternLockEnv"),
-    "RouteStick": ("simplearm_gym.envs.imitation.route_stick", "RouteStickEnv"),
-}
-SUITES = {
-    "Counting": ("BinFill", "PickXtimes", "SwingXtimes", "StopCube"),
-    "Permanence": ("VideoUnmask", "VideoUnmaskSwap", "ButtonUnmask", "ButtonUnmaskSwap"),
-    "Reference": ("PickHighlight", "VideoRepick", "VideoPlaceButton", "VideoPlaceOrder"),
-    "Imitation": ("MoveCube", "InsertPeg", "PatternLock", "RouteStick"),
-}
+@dataclass(frozen=True)
+class TaskInfo:
+    """One task: its name, suite, place in the seed order, and where its class lives."""
+
+    name: str
+    suite: str
+    seed_index: int  # 1-based place in the seed order (RoboMME's task list): fixes its episodes' seeds
+    module: str
+    cls: str
+
+
+#: Every task, once: the one table that names, suites, seed order and classes come from.
+#: Append-only: a new task takes the next ``seed_index``, so that no existing task's episodes change.
+TASK_TABLE = (
+    TaskInfo("VideoUnmask", "Permanence", 6, "simplearm_gym.envs.permanence.video_unmask", "VideoUnmaskEnv"),
+    TaskInfo("VideoUnmaskSwap", "Permanence", 5, "simplearm_gym.envs.permanence.video_unmask_swap",
+             "VideoUnmaskSwapEnv"),
+    TaskInfo("ButtonUnmask", "Permanence", 8, "simplearm_gym.envs.permanence.button_unmask", "ButtonUnmaskEnv"),
+    TaskInfo("ButtonUnmaskSwap", "Permanence", 7, "simplearm_gym.envs.permanence.button_unmask_swap",
+             "ButtonUnmaskSwapEnv"),
+    TaskInfo("BinFill", "Counting", 4, "simplearm_gym.envs.counting.bin_fill", "BinFillEnv"),
+    TaskInfo("PickXtimes", "Counting", 1, "simplearm_gym.envs.counting.pick_xtimes", "PickXtimesEnv"),
+    TaskInfo("SwingXtimes", "Counting", 3, "simplearm_gym.envs.counting.swing_xtimes", "SwingXtimesEnv"),
+    TaskInfo("StopCube", "Counting", 2, "simplearm_gym.envs.counting.stop_cube", "StopCubeEnv"),
+    TaskInfo("PickHighlight", "Reference", 12, "simplearm_gym.envs.reference.pick_highlight", "PickHighlightEnv"),
+    TaskInfo("VideoRepick", "Reference", 9, "simplearm_gym.envs.reference.video_repick", "VideoRepickEnv"),
+    TaskInfo("VideoPlaceButton", "Reference", 10, "simplearm_gym.envs.reference.video_place_button",
+             "VideoPlaceButtonEnv"),
+    TaskInfo("VideoPlaceOrder", "Reference", 11, "simplearm_gym.envs.reference.video_place_order",
+             "VideoPlaceOrderEnv"),
+    TaskInfo("MoveCube", "Imitation", 14, "simplearm_gym.envs.imitation.move_cube", "MoveCubeEnv"),
+    TaskInfo("InsertPeg", "Imitation", 13, "simplearm_gym.envs.imitation.insert_peg", "InsertPegEnv"),
+    TaskInfo("PatternLock", "Imitation", 15, "simplearm_gym.envs.imitation.pattern_lock", "PatternLockEnv"),
+    TaskInfo("RouteStick", "Imitation", 16, "simplearm_gym.envs.imitation.route_stick", "RouteStickEnv"),
+)
+SUITE_ORDER = ("Counting", "Permanence", "Reference", "Imitation")
+#: derived from the table: task -> (module, class); suite -> tasks; the seed order
+TASK_MODULES = {t.name: (t.module, t.cls) for t in TASK_TABLE}
+SUITES = {suite: tuple(t.name for t in TASK_TABLE if t.suite == suite) for suite in SUITE_ORDER}
+SEED_ORDER = tuple(t.name for t in sorted(TASK_TABLE, key=lambda t: t.seed_index))
+
+
+def expand_tasks(names) -> list[str]:
+    """Task names, with suite names and ``all`` expanded, in suite order and without repeats."""
+    out: list[str] = []
+    for name in names:
+        if name == "all":
+            group = [t for suite in SUITES.values() for t in suite]
+        elif name in SUITES:
+            group = list(SUITES[name])
+        elif name in TASK_MODULES:
+            group = [name]
+        else:
+            raise ValueError(f"task {name!r} is not a task or a suite; accepted: 'all', {', '.join(SUITES)}, "
+                             f"{', '.join(TASK_MODULES)}")
+        out += [t for t in group if t not in out]
+    return out
+
+
+def suite_of(task: str) -> str:
+    return next((s for s, names in SUITES.items() if task in names), "")
 
 
 #: What the tasks import (``simplearm-gym[sim]``); the memory core imports none of them.

@@ -7,9 +7,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-SEED_ORDER = ("PickXtimes", "StopCube", "SwingXtimes", "BinFill", "VideoUnmaskSwap", "VideoUnmask",
-              "ButtonUnmaskSwap", "ButtonUnmask", "VideoRepick", "VideoPlaceButton", "VideoPlaceOrder",
-              "PickHighlight", "InsertPeg", "MoveCube", "PatternLock", "RouteStick")
+from .registration import SEED_ORDER  # noqa: F401 - the task table's seed order
+
 SPLIT_SIZES = {"train": 100, "val": 50, "test": 50}
 DIFFICULTY_CYCLE = ("easy", "easy", "medium", "hard")
 DIFFICULTIES = ("easy", "medium", "hard")

@@ -14,6 +14,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from .agents import parse_agent
+from ..envs.registration import expand_tasks, suite_of  # noqa: F401 - the protocol's task names
 
 DEFAULT_SEEDS = (7, 11, 23)  # the paper's policy seeds
 
@@ -36,31 +37,6 @@ class Job:
 def row_key(row: dict) -> tuple:
     return (row["task"], row["agent"], row["seed"], row["split"], row["executor"], row["episode"],
             row.get("noise", "clean"))
-
-
-def expand_tasks(names) -> list[str]:
-    """Task names, with suite names and ``all`` expanded, in suite order and without repeats."""
-    from ..envs.registration import SUITES, TASK_MODULES
-
-    out: list[str] = []
-    for name in names:
-        if name == "all":
-            group = [t for suite in SUITES.values() for t in suite if t in TASK_MODULES]
-        elif name in SUITES:
-            group = [t for t in SUITES[name] if t in TASK_MODULES]
-        elif name in TASK_MODULES:
-            group = [name]
-        else:
-            raise ValueError(f"task {name!r} is not a task or a suite; accepted: 'all', {', '.join(SUITES)}, "
-                             f"{', '.join(TASK_MODULES)}")
-        out += [t for t in group if t not in out]
-    return out
-
-
-def suite_of(task: str) -> str:
-    from ..envs.registration import SUITES
-
-    return next((s for s, names in SUITES.items() if task in names), "")
 
 
 @dataclass(frozen=True)

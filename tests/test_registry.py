@@ -1,0 +1,32 @@
+"""The one table of tasks (no simulator): names, suites and seed order come from it, append-only."""
+import pytest
+
+from simplearm_gym.envs import registration as reg
+from simplearm_gym.envs.splits import SEED_ORDER, split_base
+
+#: the seed order of the first sixteen tasks: fixed forever (every published episode depends on it)
+FIRST_SIXTEEN = ("PickXtimes", "StopCube", "SwingXtimes", "BinFill", "VideoUnmaskSwap", "VideoUnmask",
+                 "ButtonUnmaskSwap", "ButtonUnmask", "VideoRepick", "VideoPlaceButton", "VideoPlaceOrder",
+                 "PickHighlight", "InsertPeg", "MoveCube", "PatternLock", "RouteStick")
+
+
+def test_the_seed_order_is_append_only():
+    assert SEED_ORDER[:16] == FIRST_SIXTEEN
+    assert sorted(t.seed_index for t in reg.TASK_TABLE) == list(range(1, len(reg.TASK_TABLE) + 1))
+    assert split_base("PickXtimes", "val") == 1010000 and split_base("RouteStick", "test") == 660000
+
+
+def test_names_suites_and_modules_all_come_from_the_table():
+    names = [t.name for t in reg.TASK_TABLE]
+    assert len(set(names)) == len(names)
+    assert set(reg.TASK_MODULES) == set(names) == set(SEED_ORDER)
+    assert sorted(t for s in reg.SUITES.values() for t in s) == sorted(names)
+    assert set(t.suite for t in reg.TASK_TABLE) <= set(reg.SUITE_ORDER)
+    assert all(reg.suite_of(t.name) == t.suite for t in reg.TASK_TABLE)
+
+
+def test_expand_tasks_takes_suites_and_all_and_names_what_it_accepts():
+    assert reg.expand_tasks(["Counting", "BinFill"]) == list(reg.SUITES["Counting"])
+    assert len(reg.expand_tasks(["all"])) == len(reg.TASK_TABLE)
+    with pytest.raises(ValueError, match="accepted: 'all', Counting"):
+        reg.expand_tasks(["Nope"])
