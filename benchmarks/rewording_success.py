@@ -94,7 +94,7 @@ def choose_rewording(task: str, values: dict, half: str, episode: int, entries: 
 def _compiled(text: str) -> dict:
     from simplearm_gym.memory.spec import compile_instruction
 
-    return compile_instruction(text).to_dict()
+    return json.loads(json.dumps(compile_instruction(text).to_dict()))  # as a row holds it (lists, not tuples)
 
 
 def _still_valid(row: dict) -> bool:
