@@ -366,21 +366,13 @@ class RoboMMEJob(Job):
 
 def expand_tasks(names) -> list[str]:
     """RoboMME task names, with suite names (ours, the same sixteen tasks) and ``all`` expanded."""
-    from ..envs.registration import SUITES  # plain data, no simulator
+    from ..envs import registration  # plain data, no simulator
 
-    out: list[str] = []
-    for name in names:
-        if name == "all":
-            group = [t for suite in SUITES.values() for t in suite]
-        elif name in SUITES:
-            group = list(SUITES[name])
-        elif name in ROBOMME_TASKS:
-            group = [name]
-        else:
-            raise ValueError(f"task {name!r} is not a RoboMME task or suite; accepted: 'all', {', '.join(SUITES)}, "
-                             f"{', '.join(ROBOMME_TASKS)}")
-        out += [t for t in group if t not in out]
-    return out
+    unknown = [n for n in names if n != "all" and n not in registration.SUITES and n not in ROBOMME_TASKS]
+    if unknown:
+        raise ValueError(f"task {unknown[0]!r} is not a RoboMME task or suite; accepted: 'all', "
+                         f"{', '.join(registration.SUITES)}, {', '.join(ROBOMME_TASKS)}")
+    return registration.expand_tasks(names)
 
 
 @dataclass(frozen=True)
