@@ -15,7 +15,7 @@ from ..subgoal import Subgoal
 from .modules import BindingModule, DepositModule, Module, PickPlaceModule, PressModule, RouteModule, \
     StickRouteModule, SwingModule, VisitModule
 from .imitation import InsertionModule
-from .perception import Camera, Denoiser, detect
+from .perception import Camera, Denoiser, Detector
 from .manner import MannerModule
 from .reference import HandledModule, MarkModule, PlacementModule
 from .spec import StateSpec, compile_instruction
@@ -63,6 +63,7 @@ class SimpleARMMemory:
         self.spec = self.compiler(str(obs["instruction"]))
         self._camera = Camera(obs["front_intrinsic"], obs["front_extrinsic"])
         self._denoise = Denoiser()
+        self._detect = Detector()
         self.trace.log("specify", spec=self.spec.to_dict(), empty=self.spec.empty)
         self._fresh_state(self.trace)
         self.kinds = tuple(sorted({k for m in self.modules for k in m.kinds}))
@@ -134,8 +135,8 @@ class SimpleARMMemory:
     def _perceive(self, frame: dict) -> tuple[dict, list]:
         """The frame with its image denoised, and what the perception tools detect in it."""
         frame = {**frame, "front_rgb": self._denoise(frame["front_rgb"])}
-        blobs = detect(frame["front_rgb"], frame["front_depth"], self._camera, kinds=self.kinds,
-                       exclude=np.asarray(frame["ee_pose"], dtype=np.float64)[:3])
+        blobs = self._detect(frame["front_rgb"], frame["front_depth"], self._camera, kinds=self.kinds,
+                             exclude=np.asarray(frame["ee_pose"], dtype=np.float64)[:3])
         return frame, blobs
 
     def _feed(self, frame: dict, blobs: list) -> None:
@@ -166,8 +167,8 @@ class SimpleARMMemory:
             return proposal, record
         obs = {**obs, "front_rgb": self._denoise(obs["front_rgb"])}
         self.ctx.current = obs
-        view = detect(obs["front_rgb"], obs["front_depth"], self.ctx.camera, kinds=self.kinds,
-                      exclude=np.asarray(obs["ee_pose"], dtype=np.float64)[:3])
+        view = self._detect(obs["front_rgb"], obs["front_depth"], self.ctx.camera, kinds=self.kinds,
+                            exclude=np.asarray(obs["ee_pose"], dtype=np.float64)[:3])
         for m in self.modules:
             if hasattr(m, "note_proposal"):
                 m.note_proposal(proposal)

@@ -7,7 +7,7 @@ the observation.  Colour thresholds were measured on our rendered scene with
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import lru_cache
 
 import cv2
@@ -147,7 +147,8 @@ class Blob:
     extent: float = 0.0  # its horizontal size (metres, the larger side of its pixels' footprint); measured
     # for the kinds told apart by shape (cube, flash, target), 0 for the others
     middle: float = 0.0  # the median height of its pixels (metres)
-    occluded: bool = False  # something taller borders it in the image: its top may be hidden
+    occluded: bool = False  # something taller borders it in the image: its top may be hidden (measured
+    # only for a blob beside the fingers, where it matters)
 
     @property
     def flat(self) -> bool:
@@ -303,11 +304,13 @@ def _split_components(mask: np.ndarray, min_area: int, kernel: int, min_core: in
 
 
 def _blobs(kind, color, mask, camera, depth, hsv, min_area, max_area=100000, split=False, height=None, shape=True,
-           compact=False):
-    """One :class:`Blob` per connected component of ``mask``; with the ``height`` map, each blob also
-    says whether something taller borders it (:attr:`Blob.occluded`).  ``shape=False`` leaves out
-    the footprint's width (``extent`` stays 0), for the kinds that are not told apart by shape;
-    ``compact`` keeps only components whose box is at most three times as long as wide."""
+           compact=False, hand=None, memo: "_Memo | None" = None, slot: str = ""):
+    """One :class:`Blob` per connected component of ``mask``.  With the ``height`` map and the hand's
+    world ``xyz``, a blob beside the fingers also says whether something taller borders it
+    (:attr:`Blob.occluded`).  ``shape=False`` leaves out the footprint's width (``extent`` stays 0), for
+    the kinds that are not told apart by shape; ``compact`` keeps only components whose box is at most
+    three times as long as wide.  With ``memo``, a component whose pixels and surroundings did not change
+    since the previous frame keeps that frame's measurements (``slot`` names this call's mask)."""
     labels, comps = (split_components if split else components)(mask, min_area)
     blobs = []
     d = depth[..., 0] if depth.ndim == 3 else depth
@@ -318,24 +321,120 @@ def _blobs(kind, color, mask, camera, depth, hsv, min_area, max_area=100000, spl
         if area > max_area or compact and max(w, h) > 3 * min(w, h):
             continue
         sel = labels[y0:y0 + h, x0:x0 + w] == i
-        pts = camera.origin + d[y0:y0 + h, x0:x0 + w][sel][:, None] * rays[y0:y0 + h, x0:x0 + w][sel]
-        pos, top = _percentiles(pts, (50, 90))
-        if not (xlo <= pos[0] <= xhi and ylo <= pos[1] <= yhi):
+        key = (x0, y0, w, h, area)
+        known = memo.recall(slot, key, sel) if memo is not None else None
+        if known is not None:
+            blob = known[0]
+        else:
+            blob = _measure(kind, color, sel, (y0, x0, h, w, area), c, camera.origin, d, rays, hsv, shape,
+                            (xlo, xhi, ylo, yhi))
+            if memo is not None:
+                memo.keep(slot, key, sel, blob)
+        if blob is None:
             continue
-        anchor = np.array(cv2.mean(hsv[y0:y0 + h, x0:x0 + w], mask=sel.view(np.uint8))[:3])
-        extent = 0.0
-        if shape:
-            # the footprint measured along its own minimum-area rectangle: a cube turned 45 degrees is as
-            # wide as a square one, not as wide as its diagonal
-            angle = np.deg2rad(cv2.minAreaRect((pts[:, :2] * 1000).astype(np.float32))[2])
-            axes = np.array([[np.cos(angle), np.sin(angle)], [-np.sin(angle), np.cos(angle)]])
-            low, high = _percentiles((pts[:, :2] - pos[:2]) @ axes.T, (5, 95))
-            extent = float(np.max(high - low))
-        middle, top = float(pos[2]), float(top[2])
-        occluded = shape and height is not None and _overtopped(labels, i, (y0, x0, h, w), height, top)
-        blobs.append(Blob(kind, color, (float(c[1]), float(c[0])), (y0, x0, y0 + h, x0 + w), area,
-                          pos.astype(np.float64), anchor, top, extent, middle, occluded))
+        # the caller's own copy (detect() moves it into the image's frame); the centroid as labelled now,
+        # which rounds in its last digit with where the mask's other pixels lie
+        blob = replace(blob, centroid=(float(c[1]), float(c[0])))
+        if shape and height is not None and hand is not None and _beside_fingers(blob, hand):
+            blob = replace(blob, occluded=_overtopped(labels, i, (y0, x0, h, w), height, blob.top))
+        blobs.append(blob)
     return blobs
+
+
+def _measure(kind, color, sel, box, centroid, origin, d, rays, hsv, shape, workspace) -> "Blob | None":
+    """The :class:`Blob` of one component (``sel``: its pixels within its ``box``), or None when it lies
+    outside the workspace."""
+    y0, x0, h, w, area = box
+    xlo, xhi, ylo, yhi = workspace
+    pts = origin + d[y0:y0 + h, x0:x0 + w][sel][:, None] * rays[y0:y0 + h, x0:x0 + w][sel]
+    pos, top = _percentiles(pts, (50, 90))
+    if not (xlo <= pos[0] <= xhi and ylo <= pos[1] <= yhi):
+        return None
+    anchor = np.array(cv2.mean(hsv[y0:y0 + h, x0:x0 + w], mask=sel.view(np.uint8))[:3])
+    extent = 0.0
+    if shape:
+        # the footprint measured along its own minimum-area rectangle: a cube turned 45 degrees is as
+        # wide as a square one, not as wide as its diagonal
+        angle = np.deg2rad(cv2.minAreaRect((pts[:, :2] * 1000).astype(np.float32))[2])
+        axes = np.array([[np.cos(angle), np.sin(angle)], [-np.sin(angle), np.cos(angle)]])
+        low, high = _percentiles((pts[:, :2] - pos[:2]) @ axes.T, (5, 95))
+        extent = float(np.max(high - low))
+    return Blob(kind, color, (float(centroid[1]), float(centroid[0])), (y0, x0, y0 + h, x0 + w), area,
+                pos.astype(np.float64), anchor, float(top[2]), extent, float(pos[2]), False)
+
+
+class _Memo:
+    """What :class:`Detector` carries from one frame to the next: each mask's measured components,
+    and the previous frame's image, depth and height map to tell whether anything under them changed."""
+
+    PAD = 2  # a component's measurements read its pixels and, for occlusion, a ring this wide around it
+
+    def __init__(self, old: dict, last: tuple | None, now: tuple):
+        self.old, self.new, self.last, self.now = old, {}, last, now
+        self.reused = self.measured = 0
+
+    def recall(self, slot: str, key: tuple, sel: np.ndarray):
+        """``(blob,)`` measured on the previous frame for this component, if nothing under it changed."""
+        if self.last is None:
+            return None
+        entry = self.old.get(slot, {}).get(key)
+        if entry is None or not np.array_equal(entry[0], sel):
+            return None
+        x0, y0, w, h, _ = key
+        box = (slice(max(0, y0 - self.PAD), y0 + h + self.PAD), slice(max(0, x0 - self.PAD), x0 + w + self.PAD))
+        if not all(np.array_equal(before[box], after[box]) for before, after in zip(self.last, self.now)):
+            return None
+        self.new.setdefault(slot, {})[key] = entry
+        self.reused += 1
+        return (entry[1],)
+
+    def keep(self, slot: str, key: tuple, sel: np.ndarray, blob) -> None:
+        self.new.setdefault(slot, {})[key] = (sel, blob)
+        self.measured += 1
+
+
+class Detector:
+    """:func:`detect` over the frames of one episode, measuring again only what changed.
+
+    Most of a frame's objects stand still while the arm moves: a component whose pixels are the
+    same as on the previous call, with nothing changed in the image, the depth or the gripper's
+    exclusion under it or just around it, keeps the measurements it had (its position, top, width
+    and colour are functions of those pixels alone).  The blobs are those :func:`detect` returns on
+    the same frame, field for field.  One instance per episode; ``reset`` forgets.
+    """
+
+    def __init__(self):
+        self.reset()
+
+    def reset(self) -> None:
+        self._last = None  # (camera matrices, (rgb, depth, height)) of the previous call, cropped
+        self._blobs: dict = {}
+        self.reused = self.measured = 0
+
+    def __call__(self, rgb, depth, camera: "Camera", kinds=("cube", "container", "target", "flash"),
+                 min_area: int = 8, exclude=None) -> list["Blob"]:
+        return detect(rgb, depth, camera, kinds, min_area, exclude, _detector=self)
+
+    def _begin(self, camera: "Camera", rgb, depth, height) -> _Memo:
+        now = (np.array(rgb), np.array(depth), np.array(height))  # copies: a caller may reuse its buffers
+        last = None
+        if self._last is not None and self._last[1][0].shape == rgb.shape and self._last[1][1].shape == depth.shape \
+                and np.array_equal(self._last[0][0], camera.K) and np.array_equal(self._last[0][1], camera.E):
+            last = self._last[1]
+        self._last = ((camera.K, camera.E), now)
+        return _Memo(self._blobs, last, now)
+
+    def _end(self, memo: _Memo) -> None:
+        self._blobs = memo.new
+        self.reused += memo.reused
+        self.measured += memo.measured
+
+
+def _beside_fingers(blob: "Blob", hand) -> bool:
+    """Whether the fingers stand close enough beside ``blob``, at its level, to hide its top (where
+    :attr:`Blob.occluded` matters: :func:`hidden_by_fingers`)."""
+    return (hand[2] < blob.top + FINGERS_ABOVE
+            and float(np.linalg.norm(blob.position[:2] - np.asarray(hand)[:2])) < FINGERS_NEAR)
 
 
 def _percentiles(values: np.ndarray, qs) -> list[np.ndarray]:
@@ -379,7 +478,7 @@ def depth_edges(depth: np.ndarray, jump: float = DEPTH_EDGE) -> np.ndarray:
 
 
 def detect(rgb: np.ndarray, depth: np.ndarray, camera: Camera, kinds=("cube", "container", "target", "flash"),
-           min_area: int = 8, exclude: np.ndarray | None = None) -> list[Blob]:
+           min_area: int = 8, exclude: np.ndarray | None = None, _detector: "Detector | None" = None) -> list[Blob]:
     """Object proposals of the current front view.
 
     * ``cube``: saturated red/green/blue pixels standing off the table;
@@ -394,20 +493,22 @@ def detect(rgb: np.ndarray, depth: np.ndarray, camera: Camera, kinds=("cube", "c
 
     ``exclude`` is a world xyz (the gripper, from proprioception): no grey object within 6 cm of it
     horizontally and above 2 cm is proposed, so that the robot's own fingers are not taken for objects
-    (saturated cubes are proposed wherever they are, in the gripper too).
+    (saturated cubes are proposed wherever they are, in the gripper too).  Over an episode's frames,
+    :class:`Detector` gives the same blobs for less.
     """
     y0, y1, x0, x1 = camera.roi(rgb.shape)
     if (y0, y1, x0, x1) == (0, rgb.shape[0], 0, rgb.shape[1]):
-        return _detect(rgb, depth, camera, kinds, min_area, exclude)
+        return _detect(rgb, depth, camera, kinds, min_area, exclude, _detector)
     # only the rows and columns that can show the workspace are looked at; pixels back in the image's frame
-    blobs = _detect(rgb[y0:y1, x0:x1], depth[y0:y1, x0:x1], camera.cropped(y0, x0), kinds, min_area, exclude)
+    blobs = _detect(rgb[y0:y1, x0:x1], depth[y0:y1, x0:x1], camera.cropped(y0, x0), kinds, min_area, exclude,
+                    _detector)
     for b in blobs:
         b.centroid = (b.centroid[0] + y0, b.centroid[1] + x0)
         b.bbox = (b.bbox[0] + y0, b.bbox[1] + x0, b.bbox[2] + y0, b.bbox[3] + x0)
     return blobs
 
 
-def _detect(rgb, depth, camera, kinds, min_area, exclude) -> list[Blob]:
+def _detect(rgb, depth, camera, kinds, min_area, exclude, detector=None) -> list[Blob]:
     hsv = hsv_of(rgb)
     planes = cv2.split(hsv)  # the colour masks below threshold the planes: split once
     height = raw_height = camera.heights(depth)
@@ -424,6 +525,8 @@ def _detect(rgb, depth, camera, kinds, min_area, exclude) -> list[Blob]:
                 height = height.copy()
                 box = height[ya:yb, xa:xb]
                 box[near & (box > 0.02)] = 1.0
+    memo = detector._begin(camera, rgb, depth, height) if detector is not None else None
+    measure = dict(hand=exclude, memo=memo)
     out: list[Blob] = []
     cubes: list[Blob] = []
     discs: list[Blob] = []
@@ -437,14 +540,16 @@ def _detect(rgb, depth, camera, kinds, min_area, exclude) -> list[Blob]:
         red = hue_mask(planes, FLASH_RED) & (raw_height < CUBE_HEIGHT[1])
         m = cv2.morphologyEx(red.astype(np.uint8), cv2.MORPH_CLOSE, np.ones((7, 7), np.uint8)) > 0
         m &= red | (planes[1] <= GREY_MAX_SAT)
-        discs = [b for b in _blobs("flash", "red", m & ~edges, camera, depth, hsv, FLASH_MIN_AREA, height=raw_height)
+        discs = [b for b in _blobs("flash", "red", m & ~edges, camera, depth, hsv, FLASH_MIN_AREA, height=raw_height,
+                                  slot="flash", **measure)
                  if b.flat and not hidden_by_fingers(b, exclude)]
         cube_band = (raw_height > CUBE_HEIGHT[0]) & (raw_height < CUBE_HEIGHT[1]) & ~edges
         for color, spec in CUBE_COLORS.items():
             # saturated colours are never the robot's grey fingers: no exclusion (a held cube is seen)
             m = hue_mask(planes, spec) & cube_band
             # a piece of a red disc is no cube, however tall the renderer makes the disc
-            cubes += [b for b in _blobs("cube", color, m, camera, depth, hsv, min_area, height=raw_height)
+            cubes += [b for b in _blobs("cube", color, m, camera, depth, hsv, min_area, height=raw_height,
+                                     slot=f"cube:{color}", **measure)
                       if hidden_by_fingers(b, exclude)
                       or not b.flat and not (color == "red" and _part_of_disc(b, discs))]
     if "cube" in kinds:
@@ -459,12 +564,13 @@ def _detect(rgb, depth, camera, kinds, min_area, exclude) -> list[Blob]:
         cont_mask = cv2.morphologyEx(m.astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))
     if "container" in kinds:
         # compact, not an arm's edge
-        out += _blobs("container", None, cont_mask > 0, camera, depth, hsv, 18 * min_area, shape=False, compact=True)
+        out += _blobs("container", None, cont_mask > 0, camera, depth, hsv, 18 * min_area, shape=False, compact=True,
+                      slot="container", **measure)
     if "button" in kinds:
         near_cont = cv2.dilate(cont_mask, np.ones((9, 9), np.uint8)) > 0
         m = grey & (height > 0.012) & (height < 0.04) & ~near_cont
         m = cv2.morphologyEx(m.astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8)) > 0
-        out += _blobs("button", None, m, camera, depth, hsv, 2 * min_area, shape=False)
+        out += _blobs("button", None, m, camera, depth, hsv, 2 * min_area, shape=False, slot="button", **measure)
     targets: list[Blob] = []
     if "target" in kinds or "block" in kinds:
         low = (height < CUBE_HEIGHT[1]) & (height > -0.01)
@@ -475,7 +581,8 @@ def _detect(rgb, depth, camera, kinds, min_area, exclude) -> list[Blob]:
             disc = cv2.morphologyEx(ring.astype(np.uint8), cv2.MORPH_CLOSE, np.ones((5, 5), np.uint8)) > 0
             m |= disc & (grey | ring)
         m = cv2.morphologyEx(m.astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8)) > 0
-        targets = [b for b in _blobs("target", None, m, camera, depth, hsv, 2 * min_area, split=True)
+        targets = [b for b in _blobs("target", None, m, camera, depth, hsv, 2 * min_area, split=True, slot="target",
+                                  **measure)
                    if b.flat or b.top <= FLAT_MAX]
         target_mask = m
     if "target" in kinds:
@@ -486,9 +593,11 @@ def _detect(rgb, depth, camera, kinds, min_area, exclude) -> list[Blob]:
             m &= (~(cv2.dilate(target_mask.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0)
                   | (height > max(b.top for b in targets) + 0.004))
         m = cv2.morphologyEx(m.astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8)) > 0
-        out += _blobs("block", None, m, camera, depth, hsv, 2 * min_area, shape=False)
+        out += _blobs("block", None, m, camera, depth, hsv, 2 * min_area, shape=False, slot="block", **measure)
     if "peg" in kinds:
-        out += _peg_ends(hsv, raw_height, camera, depth, min_area)
+        out += _peg_ends(hsv, raw_height, camera, depth, min_area, measure)
+    if detector is not None:
+        detector._end(memo)
     return out
 
 
@@ -518,7 +627,7 @@ def hue_distance(a: float, b: float) -> float:
     return min(d, 180.0 - d)
 
 
-def _peg_ends(hsv, height, camera, depth, min_area) -> list[Blob]:
+def _peg_ends(hsv, height, camera, depth, min_area, measure) -> list[Blob]:
     h, s = hsv[..., 0], hsv[..., 1]
     m = (h >= PEG_HUES[0]) & (h <= PEG_HUES[1]) & (s >= PEG_MIN_SAT)
     m &= (height > PEG_HEIGHT[0]) & (height < PEG_HEIGHT[1])
@@ -528,8 +637,8 @@ def _peg_ends(hsv, height, camera, depth, min_area) -> list[Blob]:
     dist = np.abs(h.astype(np.int16) - commonest) % 180
     same = np.minimum(dist, 180 - dist) <= PEG_HUE_SPLIT
     out = []
-    for part in (m & same, m & ~same):
-        out += _blobs("peg", None, part, camera, depth, hsv, min_area)
+    for n, part in enumerate((m & same, m & ~same)):
+        out += _blobs("peg", None, part, camera, depth, hsv, min_area, slot=f"peg:{n}", **measure)
     return out
 
 
