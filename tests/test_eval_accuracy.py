@@ -50,7 +50,7 @@ def test_counting_comparators_score_tally_cycles_and_timing():
 
 
 def test_count_and_route_comparators():
-    swing = {"read": True, "subgoal": "x", "state": {"swings": 2, "visits": ["right", "left"] * 2}}
+    swing = {"read": True, "subgoal": "x", "state": {"swings": 2, "sides_reached": ["right", "left"] * 2}}
     oracle = {"subgoal_verb": "move_to", "swings_done": 2, "zone_entries": 4}
     assert score_read("SwingXtimes", swing, oracle) is True
     assert score_read("SwingXtimes", swing, {**oracle, "swings_done": 1}) is False

@@ -307,7 +307,7 @@ def test_disabling_the_mechanism_a_task_reads_loses_the_episode(env_factory):
     base = env_factory("PatternLock", composer="current_view")
     assert _play(MemoryWrapper(base), 1)["status"] == "success"
     info = _play(MemoryWrapper(base, disable=("route",)), 1)
-    assert info["status"] == "fail" and "route" not in info["memory"]["modules"]
+    assert info["status"] == "fail" and "grid_route" not in info["memory"]["modules"]
     assert _play(MemoryWrapper(base, disable=("count", "binding")), 1)["status"] == "success"  # not read here
 
 

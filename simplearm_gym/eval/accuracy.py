@@ -59,7 +59,7 @@ def _unmask(record: dict, state: dict, oracle: dict):
 def _swing_xtimes(record: dict, state: dict, oracle: dict):
     if "swings" not in state or oracle["subgoal_verb"] not in ("move_to", "put_down"):
         return None
-    return state["swings"] == oracle["swings_done"] and len(state.get("visits", [])) == oracle["zone_entries"]
+    return state["swings"] == oracle["swings_done"] and len(state.get("sides_reached", [])) == oracle["zone_entries"]
 
 
 @comparator("PatternLock")

@@ -12,12 +12,9 @@ from typing import Callable
 import numpy as np
 
 from ..subgoal import Subgoal
-from .modules import BindingModule, DepositModule, Module, PickPlaceModule, PressModule, RouteModule, \
-    StickRouteModule, SwingModule, VisitModule
-from .imitation import InsertionModule
+from .modules import Module
 from .perception import Camera, Denoiser, Detector
-from .manner import MannerModule
-from .reference import HandledModule, MarkModule, PlacementModule
+from .registry import VECTOR_LAYOUT, build_modules
 from .spec import StateSpec, compile_instruction
 from .stores import EntityStore, ProgressStore, Trace, TrajectoryStore, _plain
 
@@ -86,45 +83,7 @@ class SimpleARMMemory:
         return tuple(x for x in MECHANISMS if x in used)
 
     def _build_modules(self, spec: StateSpec) -> list[Module]:
-        mods: list[Module] = []
-        binding = None
-        relations = [] if "binding" in self.disabled else list(spec.relations)
-        for rel in relations:
-            if rel.relation == "hidden_under":
-                binding = BindingModule(self.ctx, rel, spec.counters)
-        for c in spec.counters:
-            if "count" in self.disabled:
-                continue
-            if c.event == "button_press":
-                mods.append(PressModule(self.ctx, c, next_stage=binding.pick_subgoal if binding else None))
-            elif c.event in ("swing", "pick_place"):
-                color = next((r.colors[0] for r in spec.relations if r.colors), None)
-                cls = SwingModule if c.event == "swing" else PickPlaceModule
-                mods.append(cls(self.ctx, c, color))
-            elif c.event == "deposit":
-                mods.append(DepositModule(self.ctx, c))
-            elif c.event == "visit":
-                mods.append(VisitModule(self.ctx, c))
-        by_relation = {r.relation: r for r in relations}
-        counters = {c.event: c for c in spec.counters}
-        if "highlighted" in by_relation and "pick_marked" in counters:
-            mods.append(MarkModule(self.ctx, counters["pick_marked"]))
-        if "handled_in_demo" in by_relation and "repick" in counters:
-            mods.append(HandledModule(self.ctx, counters["repick"], by_relation["handled_in_demo"]))
-        if binding is not None:
-            mods.append(binding)
-        for p in spec.procedures:
-            if p.kind == "grid_route" and "route" not in self.disabled:
-                mods.append(RouteModule(self.ctx))
-            elif p.kind == "manner" and "route" not in self.disabled:
-                mods.append(MannerModule(self.ctx))
-            elif p.kind == "placement_sequence" and "placed_on" in by_relation:
-                mods.append(PlacementModule(self.ctx, p, by_relation["placed_on"]))
-            elif p.kind == "stick_route" and "route" not in self.disabled:
-                mods.append(StickRouteModule(self.ctx))
-            elif p.kind == "insertion" and "handled_in_demo" in by_relation:
-                mods.append(InsertionModule(self.ctx))
-        return mods
+        return build_modules(self.ctx, spec, self.disabled)
 
     def _frame(self, frame: dict) -> None:
         if not self.modules:
@@ -200,35 +159,25 @@ class SimpleARMMemory:
         return _plain(out)
 
 
-FAMILIES = ("", "bin_fill", "pick_times", "swing", "stop_cube", "unmask", "highlight", "repick", "placement_button",
-            "placement_sequence", "manner", "insertion", "grid_route", "stick_route")
-VECTOR_SIZE = 24
+#: the families the vector's one-hot slots name ("": none understood)
+FAMILIES = tuple(slot.split(":", 1)[1] for slot in VECTOR_LAYOUT if slot.startswith("family:"))
+VECTOR_SIZE = len(VECTOR_LAYOUT)
+_SLOT = {name: i for i, name in enumerate(VECTOR_LAYOUT)}
 
 
 def memory_vector(memory: "SimpleARMMemory", record: dict) -> np.ndarray:
-    """A fixed-size summary of the memory's state for learning agents (values in [0, 1])."""
+    """A fixed-size summary of the memory's state for learning agents (values in [0, 1]): the family,
+    each module's own slots (``memory_module(vector=...)``), and whether this decision read the memory
+    and rewrote the proposal.  The layout is :data:`~simplearm_gym.memory.registry.VECTOR_LAYOUT`."""
     v = np.zeros(VECTOR_SIZE, dtype=np.float32)
     fam = memory.spec.family if memory.spec.family in FAMILIES else ""
-    v[FAMILIES.index(fam)] = 1.0
+    v[_SLOT["family:" + fam]] = 1.0
     st = record.get("state") or memory.state()
-    count = next((st[k] for k in ("swings", "placements", "visits", "buttons_pressed") if k in st), None)
-    target = st.get("target")
-    if "tally" in st:
-        count, target = sum(st["tally"].values()), sum(st["quota"].values())
-    if count is not None and target:
-        v[14] = min(1.0, count / target)
-        v[15] = float(count >= target)
-    route = st.get("route")
-    if route:
-        v[16] = min(1.0, st.get("route_index", 0) / len(route))
-        v[17] = 1.0
-    binding = st.get("binding") or {}
-    for i, c in enumerate(list(binding)[:3]):
-        v[18 + i] = float(binding[c] is not None)
-    if binding:
-        v[21] = min(1.0, st.get("picks_done", 0) / len(binding))
-    v[22] = float(record.get("rewritten", False))
-    v[23] = float(record.get("read", False))
+    for m in memory.modules:
+        for slot, value in m.vector(st).items():
+            v[_SLOT[slot]] = value
+    v[_SLOT["rewritten"]] = float(record.get("rewritten", False))
+    v[_SLOT["read"]] = float(record.get("read", False))
     return v
 
 

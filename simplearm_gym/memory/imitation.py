@@ -10,13 +10,15 @@ Like every module it sees observations only: detections of the front view, propr
 from __future__ import annotations
 
 import re
+from dataclasses import dataclass
 
 import numpy as np
 
 from ..subgoal import Subgoal
-from .modules import GripWatch, Module, ee, holding
+from .modules import GripWatch, Module, ee, holding, procedure, relation
 from .perception import hue_distance, nearest
 from .reference import _hidden
+from .registry import memory_module
 from .stores import VERIFIED
 
 UNDER_FINGERS = 0.035  # the end the fingers closed on lies this close (horizontally) to the hand
@@ -30,6 +32,14 @@ MIN_SLIDE = 0.04
 RECENT_FRAMES = 3
 
 
+@dataclass(frozen=True)
+class InsertionState:
+    grasped_end_xy: np.ndarray | None  # where the end the demonstration grasped lies (world xy)
+    grasped_end_hue: float | None
+    insertion_side: str | None  # left | right
+
+
+@memory_module(order=54)
 class InsertionModule(Module):
     """The demonstration's grasp (which end of which object) and insertion side.
 
@@ -48,6 +58,12 @@ class InsertionModule(Module):
     name = "insertion"
     mechanisms = ("binding", "gates", "grounding")
     kinds = ("peg",)
+    State = InsertionState
+
+    @classmethod
+    def from_spec(cls, ctx, spec, disabled):
+        wanted = procedure(spec, "insertion") and relation(spec, disabled, "handled_in_demo") is not None
+        return cls(ctx) if wanted else None
 
     def __init__(self, ctx):
         super().__init__(ctx)
@@ -160,5 +176,5 @@ class InsertionModule(Module):
             return None
         return "near" if xy[0] < sibling.position[0] else "far"
 
-    def state(self):
-        return {"grasped_end_xy": self.end_xy, "grasped_end_hue": self.end_hue, "insertion_side": self.side}
+    def snapshot(self):
+        return InsertionState(self.end_xy, self.end_hue, self.side)

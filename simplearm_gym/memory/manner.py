@@ -16,11 +16,14 @@ The agent's proposal keeps its objects where it named them, but its verb follows
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from ..subgoal import Subgoal
-from .modules import GripWatch, Module, ee, holding
+from .modules import GripWatch, Module, ee, holding, procedure
 from .perception import nearest
+from .registry import memory_module
 from .stores import VERIFIED
 
 MANNERS = ("peg_push", "gripper_push", "grasp_putdown")
@@ -29,10 +32,22 @@ MOVED = 0.02  # a cube that ends this far from where it began was moved
 LIFT = 0.03  # a closing is a grasp once the hand has risen this much with the fingers still on something
 
 
+@dataclass(frozen=True)
+class MannerState:
+    manner: str | None  # one of MANNERS, once the demonstration is over
+    manner_evidence: list
+
+
+@memory_module(order=51)
 class MannerModule(Module):
     name = "manner"
     mechanisms = ("route",)
     kinds = ("cube", "target", "block")
+    State = MannerState
+
+    @classmethod
+    def from_spec(cls, ctx, spec, disabled):
+        return cls(ctx) if procedure(spec, "manner") and "route" not in disabled else None
 
     def __init__(self, ctx):
         super().__init__(ctx)
@@ -143,5 +158,5 @@ class MannerModule(Module):
             return None
         return Subgoal(verb, phrase, (cube.pixel, goal.pixel))
 
-    def state(self):
-        return {"manner": self.manner, "manner_evidence": list(self.evidence)}
+    def snapshot(self):
+        return MannerState(self.manner, list(self.evidence))

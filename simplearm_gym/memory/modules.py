@@ -4,17 +4,22 @@ Each module watches every frame (``frame``), the subgoals that were executed (``
 when structured access says the proposal has a field it determines (``wants``), resolves that field
 (``read``).  A module returns a rewritten :class:`~simplearm_gym.subgoal.Subgoal`, or ``None`` to
 abstain (state not verified, or the recalled entity cannot be grounded in the current view).
-Modules are chosen from the specification alone; none knows which task it is in.
+Modules are chosen from the specification alone (``from_spec``); none knows which task it is in.
+Each registers itself with :func:`~simplearm_gym.memory.registry.memory_module` and reports its
+state as a frozen record (``State``, from ``snapshot``).
 """
 from __future__ import annotations
 
+import dataclasses
 import re
 from collections import deque
+from dataclasses import dataclass
 
 import numpy as np
 
 from ..subgoal import DEFAULT_PHRASES, Subgoal
 from .perception import FlowTracker, detect, nearest
+from .registry import memory_module
 from .stores import REACQUIRED, UNCERTAIN, VERIFIED, MAX_RECOVERIES
 
 HOLD_WIDTH = (0.01, 0.075)  # gripper opening while it holds a cube or a handle
@@ -33,12 +38,21 @@ def ee(frame) -> np.ndarray:
 
 
 class Module:
-    name = ""
+    name = ""  # unique among the registered modules
     mechanisms: tuple[str, ...] = ()  # the ablation switches (MECHANISMS) it is built by or consults
     kinds: tuple[str, ...] = ()  # what it needs detected in each frame
+    State: type | None = None  # the frozen dataclass that snapshot() returns
 
     def __init__(self, ctx):
         self.ctx = ctx
+
+    @classmethod
+    def from_spec(cls, ctx, spec, disabled: frozenset) -> "Module | None":
+        """An instance when the specification asks for what this module keeps, else None."""
+        return None
+
+    def link(self, modules: list["Module"]) -> None:
+        """Find the other modules of the episode this one works with (called once all are built)."""
 
     def frame(self, frame: dict, blobs: list) -> None:
         pass
@@ -52,11 +66,51 @@ class Module:
     def read(self, proposal: Subgoal, view: list) -> Subgoal | None:
         return None
 
+    def snapshot(self):
+        """The module's state now, as its ``State`` record."""
+        raise NotImplementedError
+
     def state(self) -> dict:
+        snap = self.snapshot()
+        return {f.name: getattr(snap, f.name) for f in dataclasses.fields(snap)}
+
+    def vector(self, state: dict) -> dict[str, float]:
+        """Values for the memory-vector slots it registered (``state``: this episode's whole state)."""
         return {}
 
 
+def relations_of(spec, disabled) -> tuple:
+    """The specification's entity relations, none when the binding mechanism is disabled."""
+    return () if "binding" in disabled else tuple(spec.relations)
+
+
+def relation(spec, disabled, kind: str):
+    return next((r for r in reversed(relations_of(spec, disabled)) if r.relation == kind), None)
+
+
+def counter(spec, event: str):
+    return next((c for c in reversed(spec.counters) if c.event == event), None)
+
+
+def procedure(spec, kind: str):
+    return next((p for p in spec.procedures if p.kind == kind), None)
+
+
+def progress_slots(count, target) -> dict[str, float]:
+    if count is None or not target:
+        return {}
+    return {"count_progress": min(1.0, count / target), "count_done": float(count >= target)}
+
+
 # ------------------------------------------------------------------------------------------ binding
+@dataclass(frozen=True)
+class BindingState:
+    binding: dict  # colour -> the track of the container that hides it (None: not yet bound)
+    tracks: dict  # track id -> world xy
+    picks_done: int
+
+
+@memory_module(order=40, vector=("bound:0", "bound:1", "bound:2", "picks_progress"))
 class BindingModule(Module):
     """Which container hides each named colour: formed when a container comes down over a cube seen
     a moment before, carried through moves and swaps by tracking the containers frame to frame
@@ -65,6 +119,12 @@ class BindingModule(Module):
     name = "binding"
     mechanisms = ("binding", "flow", "gates", "grounding")
     kinds = ("cube", "container")
+    State = BindingState
+
+    @classmethod
+    def from_spec(cls, ctx, spec, disabled):
+        rel = relation(spec, disabled, "hidden_under")
+        return None if rel is None else cls(ctx, rel, spec.counters)
 
     def __init__(self, ctx, relation, counters):
         super().__init__(ctx)
@@ -210,21 +270,46 @@ class BindingModule(Module):
     def read(self, proposal, view):
         return self.pick_subgoal(view)
 
-    def state(self):
-        return {"binding": {c: (self.ctx.entities.get(f"cube:{c}").bearer
-                                if self.ctx.entities.get(f"cube:{c}") else None)
-                            for c in self.colors},
-                "tracks": {i: t for i, t in self.tracks.items()}, "picks_done": self.picks_done}
+    def snapshot(self):
+        return BindingState({c: (self.ctx.entities.get(f"cube:{c}").bearer if self.ctx.entities.get(f"cube:{c}")
+                                 else None) for c in self.colors},
+                            {i: t for i, t in self.tracks.items()}, self.picks_done)
+
+    def vector(self, state):
+        binding = state.get("binding") or {}
+        out = {f"bound:{i}": float(binding[c] is not None) for i, c in enumerate(list(binding)[:3])}
+        if binding:
+            out["picks_progress"] = min(1.0, state.get("picks_done", 0) / len(binding))
+        return out
 
 
 # ------------------------------------------------------------------------------------------ presses
+@dataclass(frozen=True)
+class PressState:
+    buttons_pressed: int
+    target: int
+
+
+@memory_module(order=10, vector=("count_progress", "count_done"))
 class PressModule(Module):
     """How many distinct buttons have been pressed: a press counts when an executed press took the
     closed gripper down to a button's height at a place not pressed before."""
 
-    name = "count"
+    name = "press_count"
     mechanisms = ("count", "gates")
     kinds = ("button",)
+    State = PressState
+
+    @classmethod
+    def from_spec(cls, ctx, spec, disabled):
+        c = counter(spec, "button_press")
+        return None if c is None or "count" in disabled else cls(ctx, c)
+
+    def link(self, modules):
+        # after the presses, the picks of the containers the binding found
+        binding = next((m for m in modules if isinstance(m, BindingModule)), None)
+        if binding is not None and self.next_stage is None:
+            self.next_stage = binding.pick_subgoal
 
     def __init__(self, ctx, counter, next_stage=None):
         super().__init__(ctx)
@@ -280,18 +365,36 @@ class PressModule(Module):
             return self.next_stage(view)
         return proposal
 
-    def state(self):
-        return {"buttons_pressed": len(self.pressed), "target": self.target}
+    def snapshot(self):
+        return PressState(len(self.pressed), self.target)
+
+    def vector(self, state):
+        return progress_slots(len(self.pressed), self.target)
 
 
 # ------------------------------------------------------------------------------------------ swings
+@dataclass(frozen=True)
+class SwingState:
+    swings: int
+    sides_reached: list  # the target zones the held cube entered, in order ("right", "left", ...)
+    target: int
+
+
+@memory_module(order=11, vector=("count_progress", "count_done"))
 class SwingModule(Module):
     """How many right->left swings the held cube has made: a visit counts when the holding gripper
     enters a target's zone and (gate) the target flashes there."""
 
-    name = "count"
+    name = "swing_count"
     mechanisms = ("count", "gates")
     kinds = ("target", "flash", "button")
+    State = SwingState
+
+    @classmethod
+    def from_spec(cls, ctx, spec, disabled):
+        c = counter(spec, "swing")
+        color = next((r.colors[0] for r in spec.relations if r.colors), None)
+        return None if c is None or "count" in disabled else cls(ctx, c, color)
 
     def __init__(self, ctx, counter, color):
         super().__init__(ctx)
@@ -381,8 +484,11 @@ class SwingModule(Module):
             return None
         return proposal
 
-    def state(self):
-        return {"swings": self.swings, "visits": list(self.visits), "target": self.target}
+    def snapshot(self):
+        return SwingState(self.swings, list(self.visits), self.target)
+
+    def vector(self, state):
+        return progress_slots(self.swings, self.target)
 
 
 # ------------------------------------------------------------------------------------------ grip events
@@ -417,13 +523,27 @@ def remember_buttons(buttons: list, blobs) -> None:
 
 
 # ------------------------------------------------------------------------------------------ pick and place
+@dataclass(frozen=True)
+class PickPlaceState:
+    placements: int
+    target: int
+
+
+@memory_module(order=12, vector=("count_progress", "count_done"))
 class PickPlaceModule(Module):
     """How many pick-and-place cycles are done: a cycle counts when the hand lets go low over the
     target (proprioception) and (gate) the cube, where it can be seen, lies on the target."""
 
-    name = "count"
+    name = "pick_place_count"
     mechanisms = ("count", "gates")
     kinds = ("cube", "target", "button")
+    State = PickPlaceState
+
+    @classmethod
+    def from_spec(cls, ctx, spec, disabled):
+        c = counter(spec, "pick_place")
+        color = next((r.colors[0] for r in spec.relations if r.colors), None)
+        return None if c is None or "count" in disabled else cls(ctx, c, color)
 
     def __init__(self, ctx, counter, color):
         super().__init__(ctx)
@@ -491,20 +611,36 @@ class PickPlaceModule(Module):
             return None
         return Subgoal("pick", phrase, (cubes[0].pixel,))
 
-    def state(self):
-        return {"placements": self.cycles, "target": self.target}
+    def snapshot(self):
+        return PickPlaceState(self.cycles, self.target)
+
+    def vector(self, state):
+        return progress_slots(self.cycles, self.target)
 
 
 # ------------------------------------------------------------------------------------------ deposits
+@dataclass(frozen=True)
+class DepositState:
+    tally: dict  # colour -> cubes put into the bin
+    quota: dict  # colour -> cubes asked for
+
+
+@memory_module(order=13, vector=("count_progress", "count_done"))
 class DepositModule(Module):
     """The tally per colour of cubes put into the bin: a deposit counts when the hand lets go of a cube
     of a colour seen in its grasp and (gate) no cube of that colour lies there afterwards (what goes
     into the bin leaves the table)."""
 
-    name = "count"
+    name = "deposit_count"
     mechanisms = ("count", "gates")
     kinds = ("cube", "button")
+    State = DepositState
     SEEN_FRAMES = 30  # how far back a grasp looks for the cube under the fingers (a reach and descent)
+
+    @classmethod
+    def from_spec(cls, ctx, spec, disabled):
+        c = counter(spec, "deposit")
+        return None if c is None or "count" in disabled else cls(ctx, c)
 
     def __init__(self, ctx, counter):
         super().__init__(ctx)
@@ -603,11 +739,23 @@ class DepositModule(Module):
                     return color, xy
         return None
 
-    def state(self):
-        return {"tally": self.tally(), "quota": dict(self.quota)}
+    def snapshot(self):
+        return DepositState(self.tally(), dict(self.quota))
+
+    def vector(self, state):
+        return progress_slots(sum(self.tally().values()), sum(self.quota.values()))
 
 
 # ------------------------------------------------------------------------------------------ visits
+@dataclass(frozen=True)
+class VisitState:
+    visits: int
+    target: int
+    next_visit_step: float | None  # when the next visit is due (simulator steps), once predictable
+    crossings: list  # when each visit happened
+
+
+@memory_module(order=14, vector=("count_progress", "count_done"))
 class VisitModule(Module):
     """Visits of a moving object to the target, and when the next one comes.
 
@@ -617,11 +765,17 @@ class VisitModule(Module):
     next visit comes as long after the turn as the last one came before it; once two visits are
     seen, their spacing gives the period directly."""
 
-    name = "count"
+    name = "visit_count"
     mechanisms = ("count",)
     kinds = ("block", "target")
+    State = VisitState
     HORIZON = 40  # time the press once the visit is at most this many steps away
     SETTLE = 8  # steps after the first frame by which the mover has left its place
+
+    @classmethod
+    def from_spec(cls, ctx, spec, disabled):
+        c = counter(spec, "visit")
+        return None if c is None or "count" in disabled else cls(ctx, c)
 
     def __init__(self, ctx, counter):
         super().__init__(ctx)
@@ -735,11 +889,13 @@ class VisitModule(Module):
         return Subgoal("press", f"press the button at <> to stop the cube on the target at step {int(round(when))}",
                        (point,))
 
-    def state(self):
+    def snapshot(self):
         when = self.predict()
-        return {"visits": len(self.crossings), "target": self.target,
-                "next_visit_step": None if when is None else round(when, 1),
-                "crossings": [round(c, 1) for c in self.crossings]}
+        return VisitState(len(self.crossings), self.target, None if when is None else round(when, 1),
+                          [round(c, 1) for c in self.crossings])
+
+    def vector(self, state):
+        return progress_slots(len(self.crossings), self.target)
 
 
 def _vertex(ts, vs) -> float | None:
@@ -757,13 +913,30 @@ def _vertex(ts, vs) -> float | None:
 
 
 # ------------------------------------------------------------------------------------------ routes
+@dataclass(frozen=True)
+class RouteState:
+    route: list  # the moves, in order
+    route_index: int  # how many are done
+
+
+def route_slots(state) -> dict[str, float]:
+    route = state.get("route")
+    return {"route_progress": min(1.0, state.get("route_index", 0) / len(route)), "route_active": 1.0} if route else {}
+
+
+@memory_module(order=50, vector=("route_progress", "route_active"))
 class RouteModule(Module):
     """The route of moves the demonstration traced, read from the order in which targets flashed, and
     the progress along it, advanced when the tip arrives at the next node."""
 
-    name = "route"
+    name = "grid_route"
     mechanisms = ("route", "gates")
     kinds = ("flash",)
+    State = RouteState
+
+    @classmethod
+    def from_spec(cls, ctx, spec, disabled):
+        return cls(ctx) if procedure(spec, "grid_route") and "route" not in disabled else None
 
     def __init__(self, ctx):
         super().__init__(ctx)
@@ -831,10 +1004,14 @@ class RouteModule(Module):
             return None
         return Subgoal("move_" + nxt.replace("-", "_"), f"move {nxt}")
 
-    def state(self):
-        return {"route": list(self.ctx.route.route), "route_index": self.ctx.route.index}
+    def snapshot(self):
+        return RouteState(list(self.ctx.route.route), self.ctx.route.index)
+
+    def vector(self, state):
+        return route_slots(state)
 
 
+@memory_module(order=53, vector=("route_progress", "route_active"))
 class StickRouteModule(Module):
     """The legs of a route the demonstration walked around obstacles: for each leg, which neighbour it
     went to (left = larger world y) and which way round it went, and the progress along the legs.
@@ -845,9 +1022,10 @@ class StickRouteModule(Module):
     the obstacle on its right: clockwise.  A target may be visited more than once, so the flashes
     give the places and the trace gives the order."""
 
-    name = "route"
+    name = "stick_route"
     mechanisms = ("route", "gates")
     kinds = ("flash",)
+    State = RouteState
     ARRIVAL = 0.02  # the tip this near a flashed target (horizontally) has reached it
     SAME_TARGET = 0.03  # flashes this near one another are the same target
     START_RADIUS = 0.06  # the first frame's tip is this near the start target at most (half a leg)
@@ -855,6 +1033,10 @@ class StickRouteModule(Module):
     # stop short of the centre once the leg is done); neighbouring targets are much farther apart
     LOW = 0.15  # the tip walks the route below this height
     MIN_BULGE = 0.01  # a leg whose mean distance off its chord is below this went round nothing
+
+    @classmethod
+    def from_spec(cls, ctx, spec, disabled):
+        return cls(ctx) if procedure(spec, "stick_route") and "route" not in disabled else None
 
     def __init__(self, ctx):
         super().__init__(ctx)
@@ -945,5 +1127,8 @@ class StickRouteModule(Module):
             return None
         return Subgoal(nxt, DEFAULT_PHRASES[nxt])
 
-    def state(self):
-        return {"route": list(self.ctx.route.route), "route_index": self.ctx.route.index}
+    def snapshot(self):
+        return RouteState(list(self.ctx.route.route), self.ctx.route.index)
+
+    def vector(self, state):
+        return route_slots(state)

@@ -14,11 +14,14 @@ of a frame, and the subgoals that were executed.
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from ..subgoal import Subgoal
-from .modules import GripWatch, Module, ORD, button_press, ee, holding, remember_buttons
+from .modules import GripWatch, Module, ORD, button_press, counter, ee, holding, procedure, relation, remember_buttons
 from .perception import nearest
+from .registry import memory_module
 from .stores import VERIFIED
 
 LIFTED_Z = 0.04  # a held cube counts as picked up once the hand has lifted it 2 cm
@@ -157,6 +160,14 @@ def _ground(ctx, view, xy, kind: str, color: str | None = None, z: float = 0.02,
 
 
 # ------------------------------------------------------------------------------------------ marks
+@dataclass(frozen=True)
+class MarkState:
+    marks: list  # the verified marks: colour, place (world xy), picked
+    marks_picked: int
+    highlight_phase: str  # before | shown | over
+
+
+@memory_module(order=20)
 class MarkModule(Module):
     """Cubes that stood on a highlight disc while it showed: a mark is written when the same cube is
     seen on a disc in two frames, and kept after the discs are gone; a pick of a marked cube counts
@@ -165,8 +176,14 @@ class MarkModule(Module):
     name = "marks"
     mechanisms = ("binding", "count", "gates", "grounding")
     kinds = ("cube", "target", "button")
+    State = MarkState
     ON_DISC = 0.035  # a cube this close (horizontally) to a disc's centre stands on it
     GONE_AFTER = 3  # frames without any disc after which the highlights are over
+
+    @classmethod
+    def from_spec(cls, ctx, spec, disabled):
+        c = counter(spec, "pick_marked")
+        return cls(ctx, c) if c is not None and relation(spec, disabled, "highlighted") is not None else None
 
     def __init__(self, ctx, counter):
         super().__init__(ctx)
@@ -262,15 +279,20 @@ class MarkModule(Module):
         word = "" if len(marks) == 1 else f"{ORD[min(len(marks) - len(left) + 1, 10)]} "
         return Subgoal("pick", f"pick up the {word}highlighted cube at <>, which is {m['color']}", (px,))
 
-    def state(self):
-        return {"marks": [{"color": self.marks[k]["color"], "xy": self.marks[k]["xy"],
-                           "picked": self.marks[k]["picked"]}
-                          for k in self.verified()],
-                "marks_picked": sum(self.marks[k]["picked"] for k in self.verified()),
-                "highlight_phase": self.phase}
+    def snapshot(self):
+        marks = [{key: self.marks[k][key] for key in ("color", "xy", "picked")} for k in self.verified()]
+        return MarkState(marks, sum(m["picked"] for m in marks), self.phase)
 
 
 # ------------------------------------------------------------------------------------------ handled object
+@dataclass(frozen=True)
+class HandledState:
+    handled_xy: np.ndarray | None  # where the cube the demonstration picked is now (world xy)
+    repicks: int
+    target: int
+
+
+@memory_module(order=30)
 class HandledModule(Module):
     """The cube the demonstration picked up, followed through the swaps among look-alikes that come
     after, and how many times the agent has picked it up and put it down again since."""
@@ -278,6 +300,12 @@ class HandledModule(Module):
     name = "handled"
     mechanisms = ("binding", "count", "flow", "grounding")
     kinds = ("cube", "button")
+    State = HandledState
+
+    @classmethod
+    def from_spec(cls, ctx, spec, disabled):
+        c, rel = counter(spec, "repick"), relation(spec, disabled, "handled_in_demo")
+        return cls(ctx, c, rel) if c is not None and rel is not None else None
 
     def __init__(self, ctx, counter, relation):
         super().__init__(ctx)
@@ -342,12 +370,20 @@ class HandledModule(Module):
             return None
         return Subgoal("pick", f"pick up the correct cube at <> for the {ORD[min(self.cycles + 1, 10)]} time", (px,))
 
-    def state(self):
-        return {"handled_xy": None if self.handled is None else self.tracker.xy[self.handled],
-                "repicks": self.cycles, "target": self.target}
+    def snapshot(self):
+        return HandledState(None if self.handled is None else self.tracker.xy[self.handled], self.cycles, self.target)
 
 
 # ------------------------------------------------------------------------------------------ placements
+@dataclass(frozen=True)
+class PlacementState:
+    placements: int
+    press_after: list  # how many placements came before each press
+    answer_xy: np.ndarray | None  # the place asked for (world xy), once known
+    sequence_xy: list  # the places set on, in order
+
+
+@memory_module(order=52)
 class PlacementModule(Module):
     """Where the demonstration set the cube down, in order, and when it pressed the button.
 
@@ -358,7 +394,13 @@ class PlacementModule(Module):
     name = "placements"
     mechanisms = ("binding", "flow", "grounding")
     kinds = ("cube", "target", "button")
+    State = PlacementState
     PRESS_Z = 0.045
+
+    @classmethod
+    def from_spec(cls, ctx, spec, disabled):
+        p, rel = procedure(spec, "placement_sequence"), relation(spec, disabled, "placed_on")
+        return cls(ctx, p, rel) if p is not None and rel is not None else None
 
     def __init__(self, ctx, procedure, relation):
         super().__init__(ctx)
@@ -431,8 +473,7 @@ class PlacementModule(Module):
             return None
         return Subgoal("place", "place the cube onto the correct target at <>", (px,))
 
-    def state(self):
+    def snapshot(self):
         track = self.answer()
-        return {"placements": len(self.sequence), "press_after": list(self.presses),
-                "answer_xy": None if track is None else self.tracker.xy[track],
-                "sequence_xy": [self.tracker.xy[t] for t in self.sequence]}
+        return PlacementState(len(self.sequence), list(self.presses), None if track is None else self.tracker.xy[track],
+                              [self.tracker.xy[t] for t in self.sequence])
