@@ -1,6 +1,7 @@
 """How often a reworded instruction compiles to the same specification as the canonical one.
 
     .venv/bin/python benchmarks/rewording_accuracy.py [--half dev|test|both] [--compiler module:function]
+    .venv/bin/python benchmarks/rewording_accuracy.py --file benchmarks/rewordings/rewordings_dev5.jsonl --failures
 
 Each rewording in ``benchmarks/rewordings/rewordings.jsonl`` is filled with a few sets of values
 (colours, counts, ordinals) that satisfy its ``applies`` conditions; the task's canonical
@@ -196,17 +197,44 @@ def accuracy(entries, compile_fn) -> dict:
     return dict(out)
 
 
+def print_failures(entries, compile_fn) -> None:
+    fmt = SlotFormatter()
+    for e in entries:
+        for values in VALUE_SETS:
+            if not _applies(e["applies"], values):
+                continue
+            canonical = compile_fn(fmt.format(_canonical(e["task"], values), **values))
+            text = fmt.format(e["template"], **values)
+            reworded = compile_fn(text)
+            if not (canonical.understood and reworded.to_dict() == canonical.to_dict()):
+                want, got = canonical.to_dict(), reworded.to_dict()
+                diff = {k: (want.get(k), got.get(k)) for k in want if want.get(k) != got.get(k)}
+                print(f"{e['id']}: {text!r}\n    {diff}")
+
+
 def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--half", choices=("dev", "test", "both"), default="both")
     ap.add_argument("--compiler", default="simplearm_gym.memory.spec:compile_instruction",
                     help="module:function taking an instruction, returning a StateSpec")
+    ap.add_argument("--file", type=Path, help="a later development set (its entries' own half), instead of the "
+                                              "benchmark's two halves")
+    ap.add_argument("--failures", action="store_true", help="print each failing filled instruction (never for the "
+                                                             "test half)")
     a = ap.parse_args(argv)
     module, _, name = a.compiler.partition(":")
     compile_fn = getattr(importlib.import_module(module), name)
-    entries = [e for e in load() if a.half == "both" or e["half"] == a.half]
+    if a.file:
+        entries = load(a.file)
+        halves = tuple(dict.fromkeys(e["half"] for e in entries))
+    else:
+        entries = [e for e in load() if a.half == "both" or e["half"] == a.half]
+        halves = ("dev", "test") if a.half == "both" else (a.half,)
+    if a.failures:
+        if any(e["half"] == "test" for e in entries):
+            ap.error("--failures would show the test half: tune on development material only")
+        print_failures(entries, compile_fn)
     acc = accuracy(entries, compile_fn)
-    halves = ("dev", "test") if a.half == "both" else (a.half,)
     print("| task | " + " | ".join(f"{h} half" for h in halves) + " |")
     print("|---|" + "---|" * len(halves))
     tasks = sorted({t for t, _ in acc}, key=list(CANONICAL).index)

@@ -291,6 +291,7 @@ def _tokenize(text: str) -> list[str]:
     t = text.lower().replace("’", "'").replace("‘", "'")
     t = re.sub(r"(?<![a-z0-9])(?:x\s?(\d+)|(\d+)\s?x)(?![a-z0-9])", lambda m: f" {m.group(1) or m.group(2)} times ", t)
     t = re.sub(r"\s*(?:->|→|=>)\s*", " move to ", t)  # terse notes: "red cube -> target"
+    t = re.sub(r"(?:#|\bno\.)\s*(\d+)", r" number \1", t)  # "#2", "no. 2"
     t = re.sub(r"(?<=[a-z])-(?=[a-z])", " ", t)  # right-side, back-and-forth, pick-and-place
     return _TOKEN.findall(t)
 
@@ -383,10 +384,13 @@ def _numbers(tokens: list[Token]) -> list[Number]:
             # "the third one", "the 2nd of those", "the third." -- unless it sequences an act ("... first,")
             if prev in ("the", "its") and k != 1 or lemmas[i + 1:i + 2] in (["one"], ["of"]):
                 out.append(Number(k, i, "ordinal", "target"))
-        elif prev in ("place", "put", "set", "be", "drop", "come", "land") or (
-                prev == "on" and i >= 2 and lemmas[i - 2] in ("place", "put", "set", "be")):
-            out.append(Number(k, i, "ordinal", "order"))  # "where it was placed third"
+        elif prev in _SET_DOWN or (prev in ("on", "onto", "to") and i >= 2 and lemmas[i - 2] in _SET_DOWN):
+            out.append(Number(k, i, "ordinal", "order"))  # "where it was placed third", "it landed on first"
     return out
+
+
+#: verbs of setting an object down: an ordinal right after one (or after its "on") orders the placements
+_SET_DOWN = ("place", "put", "set", "be", "drop", "come", "land", "go", "move", "bring", "take", "lay", "carry")
 
 
 @lru_cache(maxsize=512)

@@ -252,7 +252,34 @@ def _anchor(r: Reading) -> str:
     "following the button press", "prior to pressing it"), a press that happened rather than one asked
     for ("before you press the button" is the agent's own next act).  Where the press is the subject
     ("the button press came right after the cube was placed") the relation is the other way round."""
+    found = _anchors(r)
+    if len({w for _, w in found}) > 1:
+        # the video told both ("placed on one before the press and on another after it"): the one in the
+        # sentence that asks for the placement
+        asked = [w for i, w in found if _asks_in_sentence(r.tokens, i, _PLACE)]
+        if asked:
+            return asked[-1]
+    return found[0][1] if found else ""
+
+
+def _sentence(toks, i) -> list:
+    start = max((k + 1 for k in range(i) if toks[k].form in ".?!;"), default=0)
+    end = next((k for k in range(i, len(toks)) if toks[k].form in ".?!;"), len(toks))
+    return toks[start:end]
+
+
+def _asks_in_sentence(toks, i, verbs) -> bool:
+    """A verb of ``verbs`` in its plain form opens the sentence around token ``i`` or a clause of it."""
+    sentence = _sentence(toks, i)
+    return any(t.lemma in verbs and t.form == t.lemma and (k == 0 or sentence[k - 1].form in
+                                                           (",", ":", "then", "and", "please", "now", "you"))
+               for k, t in enumerate(sentence))
+
+
+def _anchors(r: Reading) -> list[tuple[int, str]]:
+    """Every (position, before / after) that :func:`_anchor` would accept, in text order."""
     toks = r.tokens
+    out = []
     for i, t in enumerate(toks):
         if t.lemma in ("before", "prior", "preceding", "precede"):
             word = "before"
@@ -267,13 +294,14 @@ def _anchor(r: Reading) -> str:
                 break
             phrase.append(x)
         if any(_press_mention(toks, x.index) and not _asked_press(toks, x.index) for x in phrase):
-            return word
+            out.append((i, word))
+            continue
         happened = [x for x in toks[:i] if _press_mention(toks, x.index) and not _asked_press(toks, x.index)]
         if not phrase and happened:  # "... the button is pressed, the target it was on the moment before"
-            return word
-        if any(x.clause == t.clause for x in happened) and any(x.lemma in _PLACE for x in phrase):
-            return "after" if word == "before" else "before"  # "the press came right after it was placed"
-    return ""
+            out.append((i, word))
+        elif any(x.clause == t.clause for x in happened) and any(x.lemma in _PLACE for x in phrase):
+            out.append((i, "after" if word == "before" else "before"))  # "the press came right after it was placed"
+    return out
 
 
 def _asks(r: Reading, verbs) -> bool:
