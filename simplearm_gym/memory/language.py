@@ -105,6 +105,10 @@ IRREGULAR = {
     "finally": "finally", "firstly": "firstly", "initially": "initially", "subsequently": "subsequently",
     "placements": "placement", "arrivals": "arrival", "visits": "visit", "swings": "swing", "times": "time",
 }
+#: shorthand and common misspellings that are other words or more than one edit away -> the word meant
+SHORTHAND = {"vid": "video", "vids": "videos", "btn": "button", "btns": "buttons", "tgt": "target",
+             "tgts": "targets", "pls": "please", "plz": "please", "manor": "manner", "pickup": "pick",
+             "pickups": "picks"}
 _TOKEN = re.compile(r"\d+(?:st|nd|rd|th)\b|\d+|[a-z]+(?:'[a-z]+)?|[,;:.?!()]")
 _ORDINAL_DIGITS = re.compile(r"(\d+)(?:st|nd|rd|th)")
 _BOUNDARY = frozenset(",;:.?!()")
@@ -292,6 +296,7 @@ def _tokenize(text: str) -> list[str]:
     t = re.sub(r"(?<![a-z0-9])(?:x\s?(\d+)|(\d+)\s?x)(?![a-z0-9])", lambda m: f" {m.group(1) or m.group(2)} times ", t)
     t = re.sub(r"\s*(?:->|→|=>)\s*", " move to ", t)  # terse notes: "red cube -> target"
     t = re.sub(r"(?:#|\bno\.)\s*(\d+)", r" number \1", t)  # "#2", "no. 2"
+    t = re.sub(r"\bpick-ups?\b", lambda m: "picks" if m.group(0).endswith("s") else "pick", t)  # "three pick-ups"
     t = re.sub(r"(?<=[a-z])-(?=[a-z])", " ", t)  # right-side, back-and-forth, pick-and-place
     return _TOKEN.findall(t)
 
@@ -314,7 +319,8 @@ _SUBJECTS = frozenset("the a an you it they we i both all every each that this t
 #: the nouns a number may count, by lemma
 _COUNTED = {"time": "time", "visit": "time", "arrival": "time", "pass": "time", "placement": "placement",
             "swing": "swing", "repetition": "repetition", "cycle": "cycle", "round": "round",
-            "button": "button", "target": "target", "one": "one", "cube": "cube", "block": "cube"}
+            "button": "button", "target": "target", "one": "one", "cube": "cube", "block": "cube",
+            "pick": "repetition"}
 
 
 def _numbers(tokens: list[Token]) -> list[Number]:
@@ -356,6 +362,8 @@ def _numbers(tokens: list[Token]) -> list[Number]:
             if nxt not in COLORS and nxt not in _COUNTED:  # "three right-to-left swings": past the modifiers
                 k = j
                 while k < min(len(tokens), j + 6) and tokens[k].form not in _BOUNDARY:
+                    if tokens[k].form.isdigit() or tokens[k].form in NUMBER_WORDS:
+                        break  # "that same one three times": the count belongs to the nearer number
                     if lemmas[k] in _COUNTED and lemmas[k] not in ("one", "target", "cube"):
                         nxt, j = lemmas[k], k
                         break
@@ -364,7 +372,7 @@ def _numbers(tokens: list[Token]) -> list[Number]:
                 continue
             if nxt in COLORS:  # "two red cubes", "2 red"
                 out.append(Number(value, i, "cardinal", nxt))
-            elif nxt in _COUNTED and not (nxt == "one" and w == "one"):
+            elif nxt in _COUNTED and not (w == "one" and nxt in ("one", "pick")):  # "the one picked up"
                 kind = "multiplier" if _COUNTED[nxt] == "time" and prev not in ("number",) else "cardinal"
                 out.append(Number(value, i, kind, _COUNTED[nxt]))
             elif prev in ("number", "position", "arrival", "visit", "hit", "hits", "reach", "reaches", "pass"):
@@ -408,7 +416,7 @@ def read_instruction(text) -> Reading:
             clause += 1
             tokens.append(Token(w, w, w, frozenset(), i, clause))
             continue
-        form = correct(w)
+        form = SHORTHAND.get(w) or correct(w)
         if form != w:
             corrections.append((w, form))
         if form == "then":

@@ -214,11 +214,12 @@ def family_scores(r: Reading) -> dict[str, float]:
                   - 2.0 * L(*_ROUTE) - 1.0 * (n_sticks > 0),
         "placement_sequence": 3.0 * (r.ordinal is not None) + 1.0 * L(*_PLACE) + 1.0 * r.has("target")
                               + 1.0 * _demo_cue(r) - 3.0 * r.has("button") - 3.0 * L(*_CONTAINERS)
+                              - 2.0 * (not r.has("target"))
                               - 2.0 * L(*_ARRIVE[:6]) * (not L(*_PLACE[:5])),
         "placement_button": -9.0 * (not r.has("button")) + 1.0 * r.has("button") + 3.0 * bool(_anchor(r))
                             + 1.0 * L(*_PLACE) + 1.0 * r.has("target") + 1.5 * _demo_cue(r) - 3.0 * L(*_CONTAINERS)
                             - 2.0 * L(*_HIGHLIGHT) - 2.0 * (r.repetitions is not None) - 3.0 * swing_words
-                            - 2.0 * right_left - 2.0 * stops_cube,
+                            - 2.0 * right_left - 2.0 * stops_cube - 2.0 * (not r.has("target")),
         "repick": 1.0 * L(*_PICK) + 0.5 * r.has("cube") + 1.5 * (L("same") or r.phrase("that", "cube")
                                                               or r.phrase("that", "block"))
                   + 2.0 * (_picked_before(r) or _demo_object(r)) + 1.0 * _demo_cue(r) - 2.0 * r.has("target")
@@ -233,6 +234,7 @@ def family_scores(r: Reading) -> dict[str, float]:
                                                                 or r.phrase("get", "to"))
                      + 2.0 * (r.ordinal is not None or _arrival_count(r) is not None)
                      + 0.5 * r.has("target") + 0.5 * r.has("cube") - 3.0 * L(*_PICK) - 3.0 * _asks(r, _PLACE[:13])
+                     - 3.0 * (not r.has("button") and not L("stop", "halt", "freeze"))
                      - 2.0 * right_left,
         "bin_fill": 3.0 * r.has("bin") + 2.5 * bool(r.color_counts) + 1.5 * _filled_into(r) + 0.5 * L(*_PLACE)
                     - 2.0 * r.has("target") - 1.0 * L(*_CONTAINERS),
@@ -258,7 +260,7 @@ def _anchor(r: Reading) -> str:
         # sentence that asks for the placement
         asked = [w for i, w in found if _asks_in_sentence(r.tokens, i, _PLACE)]
         if asked:
-            return asked[-1]
+            return asked[0]
     return found[0][1] if found else ""
 
 
@@ -288,6 +290,8 @@ def _anchors(r: Reading) -> list[tuple[int, str]]:
             word = "after"
         else:
             continue
+        if any(x.lemma in ("not", "never", "instead", "rather") for x in toks[max(0, i - 3):i]):
+            continue  # "..., not the one before": the placement that is not wanted
         phrase = []
         for x in toks[i + 1:i + 6]:
             if x.form in ",;:.?!()":
@@ -331,13 +335,17 @@ def _asked_press(toks, i) -> bool:
             j -= 1
         return j >= 0 and _asked_press(toks, j) if toks[j].lemma in ("press", "push", "hit", "tap") else False
     ahead = [x.lemma for x in toks[i + 1:i + 6]]
-    if "to" in ahead and ahead[ahead.index("to") + 1:ahead.index("to") + 2] in (["stop"], ["finish"], ["end"]):
-        return True  # "pressing the button to stop": the agent's own last act
+    for word in ("to", "for"):
+        if word in ahead and ahead[ahead.index(word) + 1:ahead.index(word) + 2] in (["stop"], ["finish"], ["end"]):
+            return True  # "pressing the button to stop": the agent's own last act
     if t.form not in ("press", "push", "hit", "tap"):
         return False  # pressed, pressing, presses: a press that happened or is described
     prev = toks[i - 1].form if i else ""
+    if prev in ("that", "this", "which") and i >= 2 and toks[i - 2].lemma == "after":
+        return True  # "after that press the button"
     return i == 0 or prev in (",", ";", ":", ".", "then", "and", "to", "you", "please", "we", "i", "finally",
-                              "first", "just", "also", "should")
+                              "first", "just", "also", "should", "afterwards", "afterward", "next", "lastly",
+                              "now", "subsequently")
 
 
 def _filled_into(r: Reading) -> bool:
