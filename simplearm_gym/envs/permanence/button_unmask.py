@@ -34,52 +34,41 @@ from ..base import CurrentView, PlanStep
 from ..events import set_actor_pose
 from ..sampling import Footprint
 from ...subgoal import Subgoal
-from .button_unmask_swap import guess_container_pick
-from .video_unmask import MAX_CONTAINERS, VideoUnmaskEnv
-from ...memory.language import read_instruction
+from .containers import ContainerTask, propose_pick_or_press
+from .video_unmask import COUNTS, MAX_CONTAINERS, place_in_region
 
 BUTTON_CLEARANCE = 0.045  # radius kept free around the button's centre
 
 
-class ButtonUnmaskEnv(VideoUnmaskEnv):
+class ButtonUnmaskEnv(ContainerTask):
     task_name = "ButtonUnmask"
     memory = "entity-container binding formed live, plus progress"
     max_decisions = 12
+    counts = COUNTS
+    built_containers = MAX_CONTAINERS
 
-    def build_scene(self):
-        self.add_button()
-        self._build_containers_and_cubes(MAX_CONTAINERS)
+    def button_names_to_build(self):
+        return ("button",)
 
     def initialize_task(self, rng, difficulty):
+        # the button is drawn first, then the counts and the containers around it
         xy = np.array([-0.2, 0.0]) + rng.uniform(-0.05, 0.05, 2)
         set_actor_pose(self.objects["button"].entity, [xy[0], xy[1], 0.0])
         self._button_xy = xy
         super().initialize_task(rng, difficulty)
-        second = (f", finally pick up another container hiding the {self.pick_colors[1]} cube"
-                  if self.n_picks == 2 else "")
-        self.instruction = (f"first press the button, then pick up the container hiding the {self.pick_colors[0]} "
-                            f"cube{second}")
 
-    def _keep_clear(self):
-        return [Footprint(self._button_xy, radius=BUTTON_CLEARANCE)]
+    def place_containers(self, rng, n):
+        self.use_containers(place_in_region(rng, n, [Footprint(self._button_xy, radius=BUTTON_CLEARANCE)]))
 
-    def demonstration(self):
-        return []  # the reveal happens in the robot's own time
+    def instruction_opening(self):
+        return "first press the button"
 
-    def build_plan(self):
+    def press_plan(self):
         return [PlanStep("press the button", "press the button at <>", "press",
-                         success=lambda: len(self.pressed) >= 1, ground=("button",))] + self._pick_plan()
+                         success=lambda: len(self.pressed) >= 1, ground=("button",))]
 
     # ---------------------------------------------------------------- memoryless composer
     @staticmethod
     def propose_from_view(instruction: str, view: CurrentView, rng: np.random.Generator) -> Subgoal:
-        colors = list(read_instruction(instruction).colors)
-        if view.holding == "container":
-            return Subgoal("put_down", "put down the container")
-        options = [Subgoal("press", "press the button at <>", (b.pixel,)) for b in view.of_kind("button")[:1]]
-        containers = view.of_kind("container")
-        if containers and colors:  # whether the press is done is history too: press and pick are both options
-            options.append(guess_container_pick(colors, containers, rng))
-        if not options:
-            return Subgoal("wait", "remain static")
-        return options[int(rng.integers(len(options)))]
+        presses = [Subgoal("press", "press the button at <>", (b.pixel,)) for b in view.of_kind("button")[:1]]
+        return propose_pick_or_press(instruction, view, rng, presses)

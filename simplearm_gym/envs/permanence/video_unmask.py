@@ -29,8 +29,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..sampling import Footprint, sample_placements
-from .button_unmask_swap import OUTER_HALF
-from .video_unmask_swap import VideoUnmaskSwapEnv
+from .containers import OUTER_HALF, ContainerTask
 
 COUNTS = {"easy": dict(containers=3, swaps=(0, 0), picks=(1, 1)),
           "medium": dict(containers=5, swaps=(0, 0), picks=(1, 1)),
@@ -53,22 +52,16 @@ def place_in_region(rng, n: int, avoid=(), region: float = REGION, min_gap: floa
             continue
 
 
-class VideoUnmaskEnv(VideoUnmaskSwapEnv):
+class VideoUnmaskEnv(ContainerTask):
     task_name = "VideoUnmask"
     memory = "entity-container binding from the video"
     max_decisions = 12
     counts = COUNTS
+    built_containers = MAX_CONTAINERS
+    video = True
 
-    def build_scene(self):
-        self._build_containers_and_cubes(MAX_CONTAINERS)
+    def place_containers(self, rng, n):
+        self.use_containers(place_in_region(rng, n))
 
-    def _place_layout(self, rng, n):
-        feet = place_in_region(rng, n, self._keep_clear())
-        self.containers = [f"container_{i}" for i in range(len(feet))]
-        for name, fp in zip(self.containers, feet):
-            self.place_on_table(name, fp.xy, fp.yaw)
-        for i in range(len(feet), MAX_CONTAINERS):
-            self.park(self.objects[f"container_{i}"].entity)
-
-    def _keep_clear(self) -> list[Footprint]:
-        return []
+    def instruction_opening(self):
+        return "watch the video carefully"

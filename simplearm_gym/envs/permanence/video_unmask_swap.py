@@ -34,39 +34,25 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..events import HideObjects, SwapObjects
-from .button_unmask_swap import REVEAL_END, SWAP_LENGTH, SWAP_START, ButtonUnmaskSwapEnv
+from .containers import ContainerTask
 
 COUNTS = {"easy": dict(containers=3, swaps=(1, 2), picks=(1, 2)),
           "medium": dict(containers=4, swaps=(1, 2), picks=(1, 1)),
           "hard": dict(containers=4, swaps=(2, 3), picks=(2, 2))}
 
 
-class VideoUnmaskSwapEnv(ButtonUnmaskSwapEnv):
+class VideoUnmaskSwapEnv(ContainerTask):
     task_name = "VideoUnmaskSwap"
     memory = "entity-container binding from the video, through swaps"
     max_decisions = 12
-    n_buttons = 0
     counts = COUNTS
+    video = True
 
-    def build_scene(self):
-        self._build_containers_and_cubes(4)
+    def place_containers(self, rng, n):
+        self.place_layout(rng, lambda: self._rotated_layout(rng, n))
 
-    def initialize_task(self, rng, difficulty):
-        counts = self.counts[difficulty]
-        n = counts["containers"]
-        self.n_swaps = int(rng.integers(counts["swaps"][0], counts["swaps"][1] + 1))
-        self.n_picks = int(rng.integers(counts["picks"][0], counts["picks"][1] + 1))
-        self._place_layout(rng, n)
-        self._assign_cubes(rng)
-        self.instruction = self.video_instruction()
-        self.params = dict(n_containers=n, n_swaps=self.n_swaps, n_picks=self.n_picks,
-                           pick_colors=list(self.pick_colors))
-
-    def _place_layout(self, rng, n):
-        self._place_containers(rng, lambda: self._rotated_layout(rng, n))
-
-    def _rotated_layout(self, rng, n):
+    @staticmethod
+    def _rotated_layout(rng, n):
         if n == 4:
             points = [(-0.05, -0.1), (-0.05, 0.1), (0.1, 0.1), (0.1, -0.1)]
         elif rng.random() < 0.5:
@@ -77,23 +63,5 @@ class VideoUnmaskSwapEnv(ButtonUnmaskSwapEnv):
         rot = np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])
         return [tuple(rot @ np.asarray(p)) for p in points]
 
-    def video_instruction(self) -> str:
-        second = (f", finally pick up another container hiding the {self.pick_colors[1]} cube"
-                  if self.n_picks == 2 else "")
-        return f"watch the video carefully, then pick up the container hiding the {self.pick_colors[0]} cube{second}"
-
-    def build_events(self):
-        events = [HideObjects(0, REVEAL_END, objects=[self.objects[c].entity for c in self.containers])]
-        for j in range(self.n_swaps):
-            start = SWAP_START + SWAP_LENGTH * j
-            events.append(SwapObjects(start, start + SWAP_LENGTH, choose_pair=self._swap_chooser(j), lane_offset=0.07))
-        self._swap_starts = []
-        return events
-
-    def demonstration(self):
-        # the robot holds still while the video runs: reveal, drop, then the swaps
-        hold = SWAP_START + SWAP_LENGTH * self.n_swaps + 1
-        return [(lambda ex: ex.idle(hold), True)]
-
-    def build_plan(self):
-        return self._pick_plan()
+    def instruction_opening(self):
+        return "watch the video carefully"
