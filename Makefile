@@ -29,8 +29,11 @@ bench: setup
 	$(PY) benchmarks/timing.py
 
 sweep: setup
-	$(PY) benchmarks/composer_success.py --executor fast --episodes 30 --out outputs/fast.jsonl
-	$(PY) benchmarks/composer_success.py --executor motion_planning --episodes 30 --out outputs/mp.jsonl
+	$(VENV)/bin/simplearm eval --tasks all --agents nomem memory oracle --split val --seeds 7 --episodes 30 \
+		--executor fast --out outputs/sweep_fast.jsonl
+	$(VENV)/bin/simplearm eval --tasks all --agents nomem memory oracle --split val --seeds 7 --episodes 30 \
+		--executor motion_planning --out outputs/sweep_mp.jsonl
+	$(VENV)/bin/simplearm report outputs/sweep_fast.jsonl outputs/sweep_mp.jsonl --out outputs/sweep_report
 
 # the evaluation protocol on some tasks (resumable), then its report: make eval EVAL_TASKS=Counting EVAL_EPISODES=10
 EVAL_TASKS ?= Counting

@@ -1,4 +1,6 @@
-"""Markdown tables from the JSON lines that ``composer_success.py`` writes.
+"""Markdown tables from the JSON lines of the earlier results files (``results/foundation``,
+``results/memory``, ... : rows named by composer, written by the sweep script that ``simplearm eval``
+replaced; ``simplearm report`` reads the protocol's own files).
 
     python benchmarks/summarize_results.py results/memory/*.jsonl
 
@@ -14,9 +16,8 @@ import collections
 import json
 from pathlib import Path
 
-from composer_success import wilson
-
 from simplearm_gym.envs.registration import SUITES
+from simplearm_gym.eval.stats import wilson
 
 TASK_ORDER = [t for tasks in SUITES.values() for t in tasks]
 

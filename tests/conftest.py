@@ -51,7 +51,7 @@ def run_episode(env, **reset_kwargs):
 #: and any test marked ``sim`` here, is marked ``sim``
 SIMULATOR_FREE = {"test_language", "test_registry", "test_layers", "test_spec", "test_rewordings", "test_subgoal",
                   "test_llm_compiler", "test_eval_accuracy", "test_robomme_live", "test_robomme_replay",
-                  "test_robomme_adapter", "test_episodes", "test_module_registry"}
+                  "test_robomme_adapter", "test_episodes", "test_module_registry", "test_manifest"}
 
 
 def pytest_collection_modifyitems(config, items):

@@ -18,6 +18,7 @@ Several results files may be given; for an episode that appears twice the later 
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 from collections import defaultdict
 from pathlib import Path
@@ -484,21 +485,58 @@ def write_report(paths, out_dir, *, command: str = "") -> Path:
     return path
 
 
+def load_manifest(path: str | Path) -> dict:
+    """The tables of a results manifest (JSON: ``{table: {"about", "files", "report", "command"}}``),
+    with the files and the report folder resolved against the manifest's own folder."""
+    path = Path(path)
+    try:
+        tables = json.loads(path.read_text())
+    except (OSError, json.JSONDecodeError) as e:
+        raise ValueError(f"cannot read the results manifest {path}: {e}") from e
+    out = {}
+    for name, t in tables.items():
+        if not isinstance(t, dict) or not t.get("files") or not t.get("report"):
+            raise ValueError(f"manifest {path}: table {name!r} needs 'files' (a list) and 'report' (a folder)")
+        out[name] = {**t, "files": [str(path.parent / f) for f in t["files"]],
+                     "report": str(path.parent / t["report"])}
+    return out
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="simplearm report", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("results", nargs="+", help="results files (JSON lines) from simplearm eval")
-    ap.add_argument("--out", required=True, help="folder for report.md and the figures")
+    ap.add_argument("results", nargs="*", help="results files (JSON lines) from simplearm eval")
+    ap.add_argument("--manifest", help="a results manifest (results/manifest.json): report its tables instead")
+    ap.add_argument("--table", nargs="+", help="with --manifest, only these tables (default: all)")
+    ap.add_argument("--out", help="folder for report.md and the figures (with --manifest: the table's own)")
     ap.add_argument("--command", default="", help="the command that made the results, quoted in the report")
     a = ap.parse_args(argv)
-    missing = [p for p in a.results if not Path(p).exists()]
-    if missing:
-        raise SystemExit(f"simplearm report: no such results file: {', '.join(missing)}")
+    if a.manifest and a.results:
+        ap.error("give results files or --manifest, not both")
+    if not (a.manifest or a.results):
+        ap.error("give results files (JSON lines of simplearm eval) or --manifest results/manifest.json")
     try:
-        path = write_report(a.results, a.out, command=a.command)
+        if a.manifest:
+            tables = load_manifest(a.manifest)
+            wanted = a.table or list(tables)
+            unknown = [t for t in wanted if t not in tables]
+            if unknown:
+                raise ValueError(f"no table {', '.join(unknown)} in {a.manifest}; it has: {', '.join(tables)}")
+            if a.out and len(wanted) > 1:
+                raise ValueError("--out takes one table (--table NAME)")
+            jobs = [(tables[t]["files"], a.out or tables[t]["report"], a.command or tables[t].get("command", ""))
+                    for t in wanted]
+        else:
+            if not a.out:
+                ap.error("--out is required with results files")
+            jobs = [(a.results, a.out, a.command)]
+        for files, out, command in jobs:
+            missing = [p for p in files if not Path(p).exists()]
+            if missing:
+                raise SystemExit(f"simplearm report: no such results file: {', '.join(missing)}")
+            print(f"wrote {write_report(files, out, command=command)}")
     except ValueError as e:
         raise SystemExit(f"simplearm report: {e}") from e
-    print(f"wrote {path}")
     return 0
 
 
