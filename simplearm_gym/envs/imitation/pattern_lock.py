@@ -23,11 +23,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..base import CurrentView, PlanStep, SimpleARMTask
+from ..base import CurrentView, PlanStep
 from ..events import Flash, Trail, set_actor_pose
 from ..scene import build_sphere_marker, build_target
-from ...control.skills import STICK_Z
 from ...subgoal import Subgoal
+from .stick import StickTask
 
 GRID = {"easy": 3, "medium": 4, "hard": 5}
 NODES = {"easy": (2, 4), "medium": (3, 5), "hard": (4, 8)}
@@ -35,7 +35,6 @@ SPACING = 0.10
 CENTER = np.array([-0.1, 0.0])
 TARGET_RADIUS = 0.02
 FLASH_HOLD = 40
-TOUCH_RADIUS, TOUCH_Z = 0.01, 0.1
 MAX_GRID = 5
 N_TRAIL = 24
 MOVE_NAMES = {(1, 0): "forward", (-1, 0): "backward", (0, 1): "left", (0, -1): "right",
@@ -70,11 +69,9 @@ def sample_pattern(rng: np.random.Generator, size: int, lo: int, hi: int) -> lis
             return path
 
 
-class PatternLockEnv(SimpleARMTask):
+class PatternLockEnv(StickTask):
     task_name = "PatternLock"
-    suite = "Imitation"
     memory = "ordered route (demonstrated moves) with a progress index"
-    robot_uid = "simplearm_panda_stick"
     max_decisions = 12
 
     def build_scene(self):
@@ -117,47 +114,8 @@ class PatternLockEnv(SimpleARMTask):
         return [(lambda ex: self._tip_to(ex, start), False)] + [
             (Subgoal(f"move_{m.replace('-', '_')}", f"move {m}"), True) for m in self.moves]
 
-    def _tip_to(self, executor, point):
-        tip = self.tcp_pose()
-        goal = np.concatenate([[point[0], point[1], STICK_Z], tip[3:]])
-        q = executor.ik(goal, self.qpos())
-        if q is not None:
-            self.reset_robot(q[:7])
-        self.swing_qpos = self.qpos()[:7].copy()
-
-    def after_demonstration(self):
-        # unrecorded: 30 steps home and 30 back to the start pose; flashes and trail fade meanwhile
-        self.reset_robot()
-        for _ in range(30):
-            self.tick(physics=False)
-        self.reset_robot(self.swing_qpos)
-        for _ in range(30):
-            self.tick(physics=False)
-        self.touches = []
-        self._touching = set()
-        self._update_touches()
-        self.stage = 0
-
-    # ---------------------------------------------------------------- per step
-    def _update_touches(self):
-        tip = self.tcp_pose()[:3]
-        now = set()
-        if tip[2] < TOUCH_Z:
-            for n in self.nodes:
-                if np.linalg.norm(self.position(n)[:2] - tip[:2]) < TOUCH_RADIUS:
-                    now.add(n)
-        for n in sorted(now - self._touching):
-            self.touches.append(n)
-        self._touching = now
-        return now
-
-    def on_tick(self, t):
-        if not hasattr(self, "flashes"):
-            return
-        now = self._update_touches()
-        for n, fl in self.flashes.items():
-            fl.update(self, t, n in now)
-        self.trail.update(self, t, self.tcp_pose()[:3])
+    def touchable(self):
+        return self.nodes
 
 
     def _move_step(self, i: int) -> PlanStep:

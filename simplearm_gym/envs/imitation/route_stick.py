@@ -52,11 +52,11 @@ import colorsys
 import numpy as np
 import sapien
 
-from ..base import CurrentView, PlanStep, SimpleARMTask
+from ..base import CurrentView, PlanStep
 from ..events import Flash, Trail, set_actor_pose
 from ..scene import build_sphere_marker, build_stick_obstacle, build_target
-from ...control.skills import STICK_Z
 from ...subgoal import DEFAULT_PHRASES, Subgoal
+from .stick import StickTask
 
 N_SLOTS = 9
 N_TARGETS = 5
@@ -68,7 +68,6 @@ MOVES = {"easy": (2, 3), "medium": (4, 5), "hard": (4, 7)}
 BACKTRACKING = {"easy": False, "medium": False, "hard": True}
 FLASH_HOLD = 40
 ARRIVE_RADIUS, ARRIVE_Z = 0.03, 0.15
-TOUCH_RADIUS, TOUCH_Z = 0.01, 0.1
 #: mean signed area (m^2) below which a trace went through the slab: around it, the mean is ~0.009
 MIN_TURN = 1e-3
 N_TRAIL = 24
@@ -110,11 +109,9 @@ def signed_turn(trace: np.ndarray, start: np.ndarray, end: np.ndarray) -> float:
     return float(np.mean(chord[0] * rel[:, 1] - chord[1] * rel[:, 0]))
 
 
-class RouteStickEnv(SimpleARMTask):
+class RouteStickEnv(StickTask):
     task_name = "RouteStick"
-    suite = "Imitation"
     memory = "ordered route (demonstrated legs and their way round the slabs) with a progress index"
-    robot_uid = "simplearm_panda_stick"
     max_decisions = 14
     # the clock counts the demonstration too: with motion planning a leg takes ~120 steps, so seven
     # demonstrated and seven walked legs need ~1700 (RoboMME's 1300 counts steps after the video only)
@@ -182,47 +179,19 @@ class RouteStickEnv(SimpleARMTask):
         return [(lambda ex: self._tip_to(ex, start), False)] + [
             (Subgoal(leg, DEFAULT_PHRASES[leg]), True) for leg in self.legs]
 
-    def _tip_to(self, executor, point):
-        tip = self.tcp_pose()
-        goal = np.concatenate([[point[0], point[1], STICK_Z], tip[3:]])
-        q = executor.ik(goal, self.qpos())
-        if q is not None:
-            self.reset_robot(q[:7])
-        self.swing_qpos = self.qpos()[:7].copy()
+    def touchable(self):
+        return self.targets
 
     def after_demonstration(self):
-        # unrecorded: 30 steps home and 30 back to the start pose; flashes and trail fade meanwhile
-        self.reset_robot()
-        for _ in range(30):
-            self.tick(physics=False)
-        self.reset_robot(self.swing_qpos)
-        for _ in range(30):
-            self.tick(physics=False)
-        self.touches = []
-        self._touching = set()
-        self._update_touches()
-        self.stage = 0
+        super().after_demonstration()
         self.trace, self._trace_stage, self.turns = [], 0, []
 
     # ---------------------------------------------------------------- per step
-    def _update_touches(self):
-        tip = self.tcp_pose()[:3]
-        now = set()
-        if tip[2] < TOUCH_Z:
-            now = {n for n in self.targets if np.linalg.norm(self.position(n)[:2] - tip[:2]) < TOUCH_RADIUS}
-        for n in sorted(now - self._touching):
-            self.touches.append(n)
-        self._touching = now
-        return now
-
     def on_tick(self, t):
         if not hasattr(self, "flashes"):
             return
-        now = self._update_touches()
-        for n, fl in self.flashes.items():
-            fl.update(self, t, n in now)
+        super().on_tick(t)
         tip = self.tcp_pose()[:3]
-        self.trail.update(self, t, tip)
         if self.judging:
             if self.stage != self._trace_stage:  # a leg was done on the last step: the next one starts here
                 self.trace, self._trace_stage = [], self.stage
