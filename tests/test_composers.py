@@ -82,6 +82,7 @@ def test_memoryless_is_worse_than_oracle_on_buttonunmaskswap(env_factory):
     assert statuses.count("success") < 4
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("task", ["ButtonUnmaskSwap"])
 def test_decision_frames_only_change_nothing_for_the_builtin_composers(env_factory, task):
     """Sweeps render only decision frames for the oracle and the memoryless composer; the episode

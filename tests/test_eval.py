@@ -193,6 +193,7 @@ def test_a_run_killed_halfway_resumes_with_exactly_one_result_per_episode(tmp_pa
     assert "0/8 episodes recorded" in merged.stdout and ResultsFile(other).rows() == []
 
 
+@pytest.mark.slow
 def test_ray_backend_gives_the_local_backend_outcomes(tmp_path):
     ray = pytest.importorskip("ray", reason="Ray is not installed: pip install 'simplearm-gym[ray]'")
     from simplearm_gym.eval.runner import execute

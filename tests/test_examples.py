@@ -14,6 +14,7 @@ def load(name):
     return mod
 
 
+@pytest.mark.slow
 def test_run_composers_example_writes_videos(tmp_path):
     mod = load("run_composers")
     results = mod.main(["--task", "ButtonUnmaskSwap", "--episode", "0", "--out", str(tmp_path)])

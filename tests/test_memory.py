@@ -59,14 +59,13 @@ def run(env, **reset):
     return info, records
 
 
-#: one hard validation episode per task; the default tier holds a task for each memory module (the
-#: binding both formed live and from the video), the slow tier the tasks whose module another
-#: default-tier task already runs
-MEMORY_EPISODES = (("ButtonUnmaskSwap", 3), ("VideoUnmaskSwap", 3), ("SwingXtimes", 3), ("PickXtimes", 3),
-                   ("BinFill", 7), ("StopCube", 3), ("PickHighlight", 3), ("VideoRepick", 1),
-                   ("VideoPlaceOrder", 7), ("MoveCube", 2), ("InsertPeg", 3), ("PatternLock", 3),
-                   ("RouteStick", 3))
-SLOW_MEMORY_EPISODES = (("VideoUnmask", 3), ("ButtonUnmask", 7), ("VideoPlaceButton", 7))
+#: one hard validation episode per task, live; the default tier holds one task per suite (every memory
+#: module is also replayed there from its recorded episode, tests/test_episodes.py), the slow tier
+#: the rest
+MEMORY_EPISODES = (("SwingXtimes", 3), ("ButtonUnmaskSwap", 3), ("PickHighlight", 3), ("PatternLock", 3))
+SLOW_MEMORY_EPISODES = (("VideoUnmaskSwap", 3), ("PickXtimes", 3), ("BinFill", 7), ("StopCube", 3),
+                        ("VideoRepick", 1), ("VideoPlaceOrder", 7), ("MoveCube", 2), ("InsertPeg", 3),
+                        ("RouteStick", 3), ("VideoUnmask", 3), ("ButtonUnmask", 7), ("VideoPlaceButton", 7))
 
 
 @pytest.mark.parametrize("task,episode", [*MEMORY_EPISODES, *(pytest.param(*p, marks=pytest.mark.slow)
@@ -311,6 +310,7 @@ def test_disabling_the_mechanism_a_task_reads_loses_the_episode(env_factory):
     assert _play(MemoryWrapper(base, disable=("count", "binding")), 1)["status"] == "success"  # not read here
 
 
+@pytest.mark.slow
 def test_memory_keeps_its_route_under_camera_noise(env_factory):
     from simplearm_gym.wrappers.noise import ImageNoise
 

@@ -4,9 +4,9 @@ import pytest
 from .conftest import TASKS, run_episode
 
 
-#: one task per robot and kind of motion in the default tier (gripper and containers, the timed
-#: press, the stick); the others with ``-m slow``
-DEFAULT_TIER = ("ButtonUnmaskSwap", "StopCube", "PatternLock")
+#: one task in the default tier (the stick robot's episode is the shortest with physics at every step);
+#: the gripper tasks, containers and the timed press among them, with ``-m slow``
+DEFAULT_TIER = ("PatternLock",)
 
 
 @pytest.mark.motion_planning

@@ -45,6 +45,7 @@ def test_ppo_trains_over_subprocess_envs_checkpoints_and_resumes(tmp_path, monke
         train_run("SwingXtimes", "ppo", 0, steps=512, out=tmp_path, envs=2, eval_episodes=2)
 
 
+@pytest.mark.slow
 def test_recurrent_and_stacked_agents_act_and_references_learn_nothing(tmp_path):
     s = train_run("PatternLock", "recurrent", 1, steps=32, out=tmp_path, envs=1, eval_episodes=1)
     assert s["algorithm"] == "RecurrentPPO" and s["policy"] == "MultiInputLstmPolicy"
