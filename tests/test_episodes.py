@@ -67,3 +67,22 @@ def test_the_detector_gives_the_blobs_of_detect_on_every_frame(task):
                 if _beside_fingers(a, hand):
                     assert a.occluded == b.occluded
     assert detector.reused > detector.measured, "nothing was carried over: the test shows nothing"
+
+
+def test_the_episode_format_keeps_every_value_bit_for_bit(tmp_path):
+    import numpy as np
+
+    from simplearm_gym.memory.episode import load_episode, save_episode
+
+    depth = np.full((2, 3, 1), 0.5, np.float32)
+    depth[0, 0, 0] = -0.0
+    frames = [{"front_depth": depth, "front_rgb": np.full((2, 3, 3), k, np.uint8), "elapsed_steps": k,
+               "mixed": np.zeros(2) if k else 3.5} for k in range(3)]
+    steps = [{"obs": {"instruction": "press the button"}, "frames": frames, "proposal": "wait", "executed": None}]
+    back = load_episode(save_episode(tmp_path / "e.npz", steps))[0]["frames"]
+    assert back[0]["front_depth"].view(np.uint32)[0, 0, 0] == np.float32(-0.0).view(np.uint32)
+    assert all(np.array_equal(b["front_rgb"], f["front_rgb"]) for b, f in zip(back, frames))
+    assert back[0]["mixed"] == 3.5 and isinstance(back[0]["mixed"], float) and back[1]["mixed"].shape == (2,)
+    with pytest.raises(TypeError, match="'broken' holds"):
+        save_episode(tmp_path / "x.npz", [{"obs": {"broken": [None, 1]}, "frames": [], "proposal": "wait",
+                                           "executed": None}])

@@ -132,3 +132,19 @@ def test_compiler_never_raises(text):
                                 "second before after highlighted same".split()), max_size=25))
 def test_compiler_never_raises_on_word_salad(words):
     compile_instruction(" ".join(words))
+
+
+@pytest.mark.parametrize("text,relative", [
+    # "that press" names the press of the video, not one asked for
+    ("The button was pressed in the video. Place the red cube on the target where it was right after that press.",
+     "after"),
+    # the placement that is not wanted names the other one
+    ("Watch the video, then put the red cube on the target it was placed on, not the one before the button press.",
+     "after"),
+    ("watch the video, then put the red cube where it was placed right before the button press, not after it",
+     "before"),
+])
+def test_the_press_anchor_of_a_placement_survives_that_and_not(text, relative):
+    spec = compile_instruction(text)
+    assert spec.family == "placement_button"
+    assert [(p.anchor, p.relative) for p in spec.procedures] == [("button_press", relative)]

@@ -486,17 +486,23 @@ def write_report(paths, out_dir, *, command: str = "") -> Path:
 
 
 def load_manifest(path: str | Path) -> dict:
-    """The tables of a results manifest (JSON: ``{table: {"about", "files", "report", "command"}}``),
-    with the files and the report folder resolved against the manifest's own folder."""
+    """The tables of a results manifest (JSON: ``{table: {"about", "files", "report", "made_by"}}``:
+    what it holds, its results files, its report's folder, how the results were made), with the files
+    and the report folder resolved against the manifest's own folder."""
     path = Path(path)
     try:
         tables = json.loads(path.read_text())
     except (OSError, json.JSONDecodeError) as e:
         raise ValueError(f"cannot read the results manifest {path}: {e}") from e
+    if not isinstance(tables, dict):
+        raise ValueError(f"manifest {path}: expected an object of tables ({{name: {{...}}}}), "
+                         f"got {type(tables).__name__}")
     out = {}
     for name, t in tables.items():
-        if not isinstance(t, dict) or not t.get("files") or not t.get("report"):
-            raise ValueError(f"manifest {path}: table {name!r} needs 'files' (a list) and 'report' (a folder)")
+        files = t.get("files") if isinstance(t, dict) else None
+        if not (isinstance(files, list) and files and all(isinstance(f, str) for f in files)
+                and isinstance(t.get("report"), str)):
+            raise ValueError(f"manifest {path}: table {name!r} needs 'files' (a list of paths) and 'report' (a folder)")
         out[name] = {**t, "files": [str(path.parent / f) for f in t["files"]],
                      "report": str(path.parent / t["report"])}
     return out
@@ -524,7 +530,7 @@ def main(argv=None) -> int:
                 raise ValueError(f"no table {', '.join(unknown)} in {a.manifest}; it has: {', '.join(tables)}")
             if a.out and len(wanted) > 1:
                 raise ValueError("--out takes one table (--table NAME)")
-            jobs = [(tables[t]["files"], a.out or tables[t]["report"], a.command or tables[t].get("command", ""))
+            jobs = [(tables[t]["files"], a.out or tables[t]["report"], a.command or tables[t].get("made_by", ""))
                     for t in wanted]
         else:
             if not a.out:

@@ -40,7 +40,8 @@ def _encode(stack: np.ndarray) -> tuple[str, np.ndarray]:
     if stack.dtype == np.float32 and stack.size and np.all(np.isfinite(stack)) and stack.min() >= 0 \
             and stack.max() <= 65.535:
         mm = np.round(stack * 1000).astype(np.uint16)
-        if np.array_equal(mm.astype(np.float32) / np.float32(1000.0), stack):
+        # bit for bit (-0.0 would come back as 0.0)
+        if np.array_equal((mm.astype(np.float32) / np.float32(1000.0)).view(np.uint32), stack.view(np.uint32)):
             return "mm_delta", np.diff(mm, axis=0, prepend=np.zeros_like(mm[:1]))
     return "raw", stack
 
@@ -66,6 +67,10 @@ def _pack_records(prefix: str, records: list[dict], arrays: dict, scalars: dict)
             scalars[f"{prefix}/{key}"] = [np.asarray(v).item() for v in values]
             continue
         values = [np.asarray(v) for v in values]
+        odd = next((v for v in values if v.dtype == object), None)
+        if odd is not None:
+            raise TypeError(f"{prefix} entry {key!r} holds {type(odd.flat[0]).__name__ if odd.size else 'None'} values;"
+                            " a recorded episode holds numbers, text and arrays of numbers only")
         if len({(v.shape, v.dtype.str) for v in values}) == 1 and values[0].dtype != object:
             stack = np.stack(values)
             encoding, data = _encode(stack)
@@ -93,7 +98,8 @@ def _unpack_records(prefix: str, keys_of: list[list[str]], data, scalars: dict, 
         record = {}
         for k in ks:
             if encodings.get(k) == "separate":
-                record[k] = data[f"{prefix}/{k}/{seen.get(k, 0)}"]
+                value = data[f"{prefix}/{k}/{seen.get(k, 0)}"]
+                record[k] = value.item() if value.ndim == 0 else value  # scalars come back as scalars
             else:
                 record[k] = next(columns[k])
             seen[k] = seen.get(k, 0) + 1

@@ -506,10 +506,10 @@ class GripWatch:
         return event
 
 
-def button_press(ctx, buttons: list, view, phrase: str = "press the button at <>") -> Subgoal | None:
+def button_press(ctx, buttons: list, view, phrase: str = "press the button at <>", module: str = "") -> Subgoal | None:
     """A press of the first known button, grounded in the current view (else its remembered place)."""
     if not buttons:
-        ctx.trace.log("abstain", module="count", reason="no button seen yet")
+        ctx.trace.log("abstain", module=module, reason="no button seen yet")
         return None
     blob = nearest(view, buttons[0], "button", 0.04)
     px = blob.pixel if blob is not None else ctx.camera.project(np.r_[buttons[0], 0.03])
@@ -599,7 +599,7 @@ class PickPlaceModule(Module):
         if self.cycles >= self.target:
             if proposal.verb == "press":
                 return proposal
-            return button_press(self.ctx, self.buttons, view, "press the button at <> to stop")
+            return button_press(self.ctx, self.buttons, view, "press the button at <> to stop", self.name)
         k = ORD[min(self.cycles + 1, 10)]
         color = f"{self.color} " if self.color else ""
         phrase = f"pick up the {color}cube at <> for the {k} time"
@@ -706,7 +706,8 @@ class DepositModule(Module):
             return None
         needed = self.needed()
         if not needed:
-            return proposal if proposal.verb == "press" else button_press(self.ctx, self.buttons, view)
+            return proposal if proposal.verb == "press" else button_press(self.ctx, self.buttons, view,
+                                                                          module=self.name)
         asked = re.search(r"\b(red|green|blue) cube", proposal.phrase)
         cubes = [b for b in view if b.kind == "cube" and b.color in needed]
         if proposal.verb == "pick" and proposal.point and (asked is None or asked.group(1) in needed):

@@ -369,8 +369,8 @@ class _Memo:
 
     PAD = 2  # a component's measurements read its pixels and, for occlusion, a ring this wide around it
 
-    def __init__(self, old: dict, last: tuple | None, now: tuple):
-        self.old, self.new, self.last, self.now = old, {}, last, now
+    def __init__(self, old: dict, last: tuple | None, now: tuple, camera: tuple):
+        self.old, self.new, self.last, self.now, self.camera = old, {}, last, now, camera
         self.reused = self.measured = 0
 
     def recall(self, slot: str, key: tuple, sel: np.ndarray):
@@ -421,10 +421,11 @@ class Detector:
         if self._last is not None and self._last[1][0].shape == rgb.shape and self._last[1][1].shape == depth.shape \
                 and np.array_equal(self._last[0][0], camera.K) and np.array_equal(self._last[0][1], camera.E):
             last = self._last[1]
-        self._last = ((camera.K, camera.E), now)
-        return _Memo(self._blobs, last, now)
+        return _Memo(self._blobs, last, now, (camera.K, camera.E))
 
     def _end(self, memo: _Memo) -> None:
+        # the frame and its measurements are kept together: a call that raised midway leaves both as they were
+        self._last = (memo.camera, memo.now)
         self._blobs = memo.new
         self.reused += memo.reused
         self.measured += memo.measured

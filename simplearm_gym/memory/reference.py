@@ -269,7 +269,8 @@ class MarkModule(Module):
         if not left:
             if self.press_when_done:
                 return proposal if proposal.verb == "press" else button_press(self.ctx, self.buttons, view,
-                                                                              "press the button at <> again to stop")
+                                                                              "press the button at <> again to stop",
+                                                                              self.name)
             return proposal
         m = self.marks[left[0]]
         px = _ground(self.ctx, view, m["xy"], "cube", m["color"])
@@ -358,7 +359,7 @@ class HandledModule(Module):
             return Subgoal("put_down", "put it down")
         if self.cycles >= self.target:
             return proposal if proposal.verb == "press" else button_press(self.ctx, self.buttons, view,
-                                                                          "press the button at <> to finish")
+                                                                          "press the button at <> to finish", self.name)
         if self.handled is None:
             self.ctx.trace.log("abstain", module=self.name, reason="the demonstration's cube was not identified")
             return None

@@ -13,7 +13,7 @@ A module class says, in its own file, everything the memory needs to know about 
 
 :func:`build_modules` is then a loop over the registry, in ``order`` (which is also the order in
 which the modules read a proposal: an earlier module's rewrite is what a later one sees), and
-:func:`memory_vector_layout` gives every registered slot its fixed place in the memory vector.
+``memory_vector`` (``memory/agent.py``) fills each module's registered slots at their fixed places.
 
 The vector's layout is append-only: :data:`VECTOR_LAYOUT` lists every slot ever given a meaning, in
 the order they were added.  A new family or module adds its slots at the end, so that a policy trained
@@ -25,7 +25,7 @@ import dataclasses
 from dataclasses import dataclass
 from typing import Callable
 
-#: the memory vector's slots, append-only (``tests/test_registry.py`` holds the published prefix)
+#: the memory vector's slots, append-only (``tests/test_module_registry.py`` holds the published prefix)
 VECTOR_LAYOUT: tuple[str, ...] = (
     "family:", "family:bin_fill", "family:pick_times", "family:swing", "family:stop_cube", "family:unmask",
     "family:highlight", "family:repick", "family:placement_button", "family:placement_sequence", "family:manner",
@@ -90,8 +90,9 @@ def build_modules(ctx, spec, disabled: frozenset) -> list:
     return mods
 
 
-def state_fields() -> dict[str, type]:
-    """Every state field any module reports, with its annotated type; a field name means one thing."""
+def state_fields() -> dict[str, str]:
+    """Every state field any module reports, with its annotated type (as written); a field name has one
+    type across modules (``target`` is every counter's goal, ``placements`` a count wherever it appears)."""
     out: dict[str, tuple[str, str]] = {}
     for entry in registered():
         for f in dataclasses.fields(entry.cls.State):

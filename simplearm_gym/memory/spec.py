@@ -291,7 +291,7 @@ def _anchors(r: Reading) -> list[tuple[int, str]]:
         else:
             continue
         if any(x.lemma in ("not", "never", "instead", "rather") for x in toks[max(0, i - 3):i]):
-            continue  # "..., not the one before": the placement that is not wanted
+            word = "after" if word == "before" else "before"  # "not the one before": the other one is wanted
         phrase = []
         for x in toks[i + 1:i + 6]:
             if x.form in ",;:.?!()":
@@ -341,8 +341,9 @@ def _asked_press(toks, i) -> bool:
     if t.form not in ("press", "push", "hit", "tap"):
         return False  # pressed, pressing, presses: a press that happened or is described
     prev = toks[i - 1].form if i else ""
-    if prev in ("that", "this", "which") and i >= 2 and toks[i - 2].lemma == "after":
-        return True  # "after that press the button"
+    if prev in ("that", "this", "which") and i >= 2 and toks[i - 2].lemma == "after" and i + 1 < len(toks) and (
+            toks[i + 1].lemma in ("the", "a", "both", "each", "it") or "button" in toks[i + 1].concepts):
+        return True  # "after that press the button" (but not "right after that press.")
     return i == 0 or prev in (",", ";", ":", ".", "then", "and", "to", "you", "please", "we", "i", "finally",
                               "first", "just", "also", "should", "afterwards", "afterward", "next", "lastly",
                               "now", "subsequently")
