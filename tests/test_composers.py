@@ -76,6 +76,7 @@ def test_user_composer_callable(env_factory):
     assert len(calls) == 2
 
 
+@pytest.mark.slow
 def test_memoryless_is_worse_than_oracle_on_buttonunmaskswap(env_factory):
     env = env_factory("ButtonUnmaskSwap", composer="current_view", split="val", frame_interval=0)
     statuses = [run_episode(env, options={"episode": k})[0][-1]["status"] for k in range(4)]

@@ -347,6 +347,7 @@ def test_an_episode_that_raises_is_recorded_as_an_error_and_the_run_goes_on(tmp_
     assert not by_episode[0]["success"] and by_episode[1]["status"] == "success"
 
 
+@pytest.mark.slow
 def test_an_ablation_of_an_unused_mechanism_is_the_memory_itself_and_is_not_run(tmp_path):
     """SwingXtimes' specification uses counting and gates, not routes or bindings: switching those
     off changes no write, read or decision, which is why the protocol skips such ablations."""
