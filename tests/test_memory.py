@@ -248,7 +248,9 @@ def test_memory_vector_is_in_the_observation_space(env_factory):
     assert env.observation_space["memory"].contains(obs["memory"])
 
 
-@pytest.mark.slow  # the default tier replays every task's recorded episode (test_episodes.py) and runs the memory with the simulator blocked (test_core_install.py)
+# the default tier replays every task's recorded episode (test_episodes.py) and runs the memory with the
+# simulator blocked (test_core_install.py)
+@pytest.mark.slow
 def test_offline_replay_gives_the_identical_trace_without_a_simulator(env_factory, tmp_path):
     """Record an episode to .npz (observations, info frames, proposals, executed subgoals), then replay
     it through the memory in a process where mani_skill, sapien and mplib cannot be imported."""
@@ -303,7 +305,8 @@ def _play(env, episode):
     return info
 
 
-@pytest.mark.slow  # which modules an ablation removes is in the default tier (test_module_registry.py)
+# which modules an ablation removes is in the default tier (test_module_registry.py)
+@pytest.mark.slow
 def test_disabling_the_mechanism_a_task_reads_loses_the_episode(env_factory):
     base = env_factory("PatternLock", composer="current_view")
     assert _play(MemoryWrapper(base), 1)["status"] == "success"
