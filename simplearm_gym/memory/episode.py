@@ -71,7 +71,7 @@ def _pack_records(prefix: str, records: list[dict], arrays: dict, scalars: dict)
         if odd is not None:
             raise TypeError(f"{prefix} entry {key!r} holds {type(odd.flat[0]).__name__ if odd.size else 'None'} values;"
                             " a recorded episode holds numbers, text and arrays of numbers only")
-        if len({(v.shape, v.dtype.str) for v in values}) == 1 and values[0].dtype != object:
+        if len({(v.shape, v.dtype.str) for v in values}) == 1:
             stack = np.stack(values)
             encoding, data = _encode(stack)
             if encoding != "raw" and not np.array_equal(_decode(encoding, data), stack):

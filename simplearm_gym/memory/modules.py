@@ -96,6 +96,24 @@ def procedure(spec, kind: str):
     return next((p for p in spec.procedures if p.kind == kind), None)
 
 
+class CounterModule(Module):
+    """A module that counts the events of one of the specification's counters (``event``); it is
+    built when the specification has that counter and the count mechanism is on.  ``colored``: it is
+    also given the colour of the object handled (the first coloured relation)."""
+
+    event = ""
+    colored = False
+
+    @classmethod
+    def from_spec(cls, ctx, spec, disabled):
+        c = counter(spec, cls.event)
+        if c is None or "count" in disabled:
+            return None
+        if cls.colored:
+            return cls(ctx, c, next((r.colors[0] for r in spec.relations if r.colors), None))
+        return cls(ctx, c)
+
+
 def progress_slots(count, target) -> dict[str, float]:
     if count is None or not target:
         return {}
@@ -291,7 +309,7 @@ class PressState:
 
 
 @memory_module(order=10, vector=("count_progress", "count_done"))
-class PressModule(Module):
+class PressModule(CounterModule):
     """How many distinct buttons have been pressed: a press counts when an executed press took the
     closed gripper down to a button's height at a place not pressed before."""
 
@@ -299,11 +317,7 @@ class PressModule(Module):
     mechanisms = ("count", "gates")
     kinds = ("button",)
     State = PressState
-
-    @classmethod
-    def from_spec(cls, ctx, spec, disabled):
-        c = counter(spec, "button_press")
-        return None if c is None or "count" in disabled else cls(ctx, c)
+    event = "button_press"
 
     def link(self, modules):
         # after the presses, the picks of the containers the binding found
@@ -381,7 +395,7 @@ class SwingState:
 
 
 @memory_module(order=11, vector=("count_progress", "count_done"))
-class SwingModule(Module):
+class SwingModule(CounterModule):
     """How many right->left swings the held cube has made: a visit counts when the holding gripper
     enters a target's zone and (gate) the target flashes there."""
 
@@ -389,12 +403,8 @@ class SwingModule(Module):
     mechanisms = ("count", "gates")
     kinds = ("target", "flash", "button")
     State = SwingState
-
-    @classmethod
-    def from_spec(cls, ctx, spec, disabled):
-        c = counter(spec, "swing")
-        color = next((r.colors[0] for r in spec.relations if r.colors), None)
-        return None if c is None or "count" in disabled else cls(ctx, c, color)
+    event = "swing"
+    colored = True
 
     def __init__(self, ctx, counter, color):
         super().__init__(ctx)
@@ -530,7 +540,7 @@ class PickPlaceState:
 
 
 @memory_module(order=12, vector=("count_progress", "count_done"))
-class PickPlaceModule(Module):
+class PickPlaceModule(CounterModule):
     """How many pick-and-place cycles are done: a cycle counts when the hand lets go low over the
     target (proprioception) and (gate) the cube, where it can be seen, lies on the target."""
 
@@ -538,12 +548,8 @@ class PickPlaceModule(Module):
     mechanisms = ("count", "gates")
     kinds = ("cube", "target", "button")
     State = PickPlaceState
-
-    @classmethod
-    def from_spec(cls, ctx, spec, disabled):
-        c = counter(spec, "pick_place")
-        color = next((r.colors[0] for r in spec.relations if r.colors), None)
-        return None if c is None or "count" in disabled else cls(ctx, c, color)
+    event = "pick_place"
+    colored = True
 
     def __init__(self, ctx, counter, color):
         super().__init__(ctx)
@@ -626,7 +632,7 @@ class DepositState:
 
 
 @memory_module(order=13, vector=("count_progress", "count_done"))
-class DepositModule(Module):
+class DepositModule(CounterModule):
     """The tally per colour of cubes put into the bin: a deposit counts when the hand lets go of a cube
     of a colour seen in its grasp and (gate) no cube of that colour lies there afterwards (what goes
     into the bin leaves the table)."""
@@ -637,10 +643,7 @@ class DepositModule(Module):
     State = DepositState
     SEEN_FRAMES = 30  # how far back a grasp looks for the cube under the fingers (a reach and descent)
 
-    @classmethod
-    def from_spec(cls, ctx, spec, disabled):
-        c = counter(spec, "deposit")
-        return None if c is None or "count" in disabled else cls(ctx, c)
+    event = "deposit"
 
     def __init__(self, ctx, counter):
         super().__init__(ctx)
@@ -757,7 +760,7 @@ class VisitState:
 
 
 @memory_module(order=14, vector=("count_progress", "count_done"))
-class VisitModule(Module):
+class VisitModule(CounterModule):
     """Visits of a moving object to the target, and when the next one comes.
 
     The mover is the low object, of any colour, that leaves where it was first seen; the low objects
@@ -773,10 +776,7 @@ class VisitModule(Module):
     HORIZON = 40  # time the press once the visit is at most this many steps away
     SETTLE = 8  # steps after the first frame by which the mover has left its place
 
-    @classmethod
-    def from_spec(cls, ctx, spec, disabled):
-        c = counter(spec, "visit")
-        return None if c is None or "count" in disabled else cls(ctx, c)
+    event = "visit"
 
     def __init__(self, ctx, counter):
         super().__init__(ctx)
