@@ -3,7 +3,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from simplearm_gym.memory.spec import EMPTY_SPEC, compile_instruction
+from simplearm_gym.memory.spec import EMPTY_SPEC, FAMILIES, compile_instruction
 
 W = "watch the video carefully, then "
 CASES = [
@@ -89,7 +89,7 @@ CASES = [
 def test_every_template_compiles_to_its_state(text, family, check):
     spec = compile_instruction(text)
     assert spec.family == family, spec
-    assert not spec.empty and spec.readers
+    assert spec.understood, spec.problem()
     assert check(spec), spec
 
 
@@ -123,7 +123,7 @@ def test_unknown_text_gives_the_empty_spec(text):
 @given(st.text())
 def test_compiler_never_raises(text):
     spec = compile_instruction(text)
-    assert spec.empty or spec.readers
+    assert spec.empty or spec.family in FAMILIES
 
 
 @settings(max_examples=200, deadline=None)
@@ -148,3 +148,13 @@ def test_the_press_anchor_of_a_placement_survives_that_and_not(text, relative):
     spec = compile_instruction(text)
     assert spec.family == "placement_button"
     assert [(p.anchor, p.relative) for p in spec.procedures] == [("button_press", relative)]
+
+
+def test_grammar_rules_register_with_unique_priorities():
+    from simplearm_gym.memory.spec import GRAMMAR, grammar_rule
+
+    priorities = [GRAMMAR[f].priority for f in FAMILIES]
+    assert priorities == sorted(priorities, reverse=True) and len(set(priorities)) == len(priorities)
+    with pytest.raises(ValueError, match="priority 10 is taken by 'pick_times'"):
+        grammar_rule("knock", priority=10, evidence=lambda r, c: 0.0)(lambda r: EMPTY_SPEC)
+    assert "knock" not in GRAMMAR

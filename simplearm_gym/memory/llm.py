@@ -9,7 +9,7 @@ import re
 from collections import Counter
 from typing import Callable, Sequence
 
-from .spec import EMPTY_SPEC, EntityRelation, Procedure, ProgressCounter, Reader, StateSpec
+from .spec import EMPTY_SPEC, EntityRelation, Procedure, ProgressCounter, StateSpec
 
 PROMPT = """You compile a robot instruction into a memory specification. Answer with one JSON object:
 {{"relations": [{{"relation": "hidden_under|highlighted|handled_in_demo|placed_on", "colors": [...],
@@ -17,8 +17,7 @@ PROMPT = """You compile a robot instruction into a memory specification. Answer 
  "counters": [{{"event": "button_press|swing|pick_place|deposit|visit|repick|pick_marked",
    "target": <int or null>, "then": "press_button|put_down_then_press|"}}],
  "procedures": [{{"kind": "grid_route|stick_route|placement_sequence|manner|insertion",
-   "ordinal": <int or null>, "anchor": "", "relative": ""}}],
- "readers": [{{"field": "object|stop|stage|waypoint|verb|timing|side", "record": "relation|counter|procedure"}}]}}
+   "ordinal": <int or null>, "anchor": "", "relative": ""}}]}}
 Name what must be remembered; never its value (not which container, not which move).
 Instruction: {instruction}
 JSON:"""
@@ -36,22 +35,21 @@ def parse_reading(text: str) -> StateSpec | None:
         cnt = tuple(ProgressCounter(c["event"], c.get("target"), (), c.get("then", "")) for c in d.get("counters", ()))
         pro = tuple(Procedure(p["kind"], p.get("ordinal"), p.get("anchor", ""), p.get("relative", ""))
                     for p in d.get("procedures", ()))
-        rdr = tuple(Reader(r["field"], r["record"]) for r in d.get("readers", ()))
     except (ValueError, KeyError, TypeError, AttributeError):
         return None
     fam = (pro[0].kind if pro else cnt[0].event if cnt else rel[0].relation if rel else "")
-    return StateSpec(f"llm:{fam}", rel, cnt, pro, rdr, any(r.source == "demonstration" for r in rel))
+    return StateSpec(f"llm:{fam}", rel, cnt, pro, any(r.source == "demonstration" for r in rel))
 
 
 def vote(readings: Sequence[StateSpec | None]) -> StateSpec:
     """The specification at least two readings agree on (ignoring the family label), else empty."""
-    keyed = [(r.relations, r.counters, r.procedures, r.readers) for r in readings if r is not None and not r.empty]
+    keyed = [(r.relations, r.counters, r.procedures) for r in readings if r is not None and not r.empty]
     if not keyed:
         return EMPTY_SPEC
     key, n = Counter(keyed).most_common(1)[0]
     if n < 2:
         return EMPTY_SPEC
-    return next(r for r in readings if r is not None and (r.relations, r.counters, r.procedures, r.readers) == key)
+    return next(r for r in readings if r is not None and (r.relations, r.counters, r.procedures) == key)
 
 
 class LanguageModelCompiler:

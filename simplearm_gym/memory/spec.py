@@ -12,6 +12,7 @@ text does not fill compiles with that slot listed in :attr:`StateSpec.missing`.
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field
+from typing import Callable
 
 from .language import Reading, read_instruction
 
@@ -46,20 +47,11 @@ class Procedure:
 
 
 @dataclass(frozen=True)
-class Reader:
-    """Which field of a proposed subgoal the records may resolve."""
-
-    field: str  # object | stop | stage | waypoint | verb | timing | side
-    record: str  # relation | counter | procedure
-
-
-@dataclass(frozen=True)
 class StateSpec:
     family: str = ""
     relations: tuple[EntityRelation, ...] = ()
     counters: tuple[ProgressCounter, ...] = ()
     procedures: tuple[Procedure, ...] = ()
-    readers: tuple[Reader, ...] = ()
     uses_demonstration: bool = False
     notes: tuple[str, ...] = field(default=())
     #: what the compiler could not make out of the instruction (no task family, a slot it could not
@@ -108,12 +100,13 @@ def compile_instruction(text) -> StateSpec:
 def build_spec(reading: Reading) -> StateSpec:
     """The specification of the best-supported family (see :func:`family_scores`), its slots filled."""
     scores = family_scores(reading)
-    candidates = [(score - SLOT_EVIDENCE * len(spec.missing), -FAMILIES.index(family), spec)
+    candidates = [(score - SLOT_EVIDENCE * len(spec.missing), GRAMMAR[family].priority, spec)
                   for family, score in scores.items() if score >= MIN_EVIDENCE
-                  for spec in (BUILDERS[family](reading),) if score - SLOT_EVIDENCE * len(spec.missing) >= MIN_EVIDENCE]
+                  for spec in (GRAMMAR[family].build(reading),)
+                  if score - SLOT_EVIDENCE * len(spec.missing) >= MIN_EVIDENCE]
     if not candidates:
         return EMPTY_SPEC
-    return max(candidates, key=lambda c: c[:2])[2]  # ties go to the family listed first
+    return max(candidates, key=lambda c: c[:2])[2]  # a tie goes to the higher priority
 
 
 #: the least evidence a family needs to be chosen
@@ -190,61 +183,62 @@ def _picked_before(r: Reading) -> bool:
     return r.has_lemma("video") and any(t.form in ("video's", "demonstration's") for t in toks)
 
 
+@dataclass(frozen=True)
+class Cues:
+    """Evidence several families weigh, worked out once per reading."""
+    n_sticks: int  # stick, pole, rod... mentioned
+    swing_words: bool  # swing, sway, back and forth
+    right_left: bool  # both sides named
+    stops_cube: bool  # the cube is what is to stop
+    manner_verbs: int  # distinct verbs of how a cube is moved (push, hook, pick...)
+
+
+def cues(r: Reading) -> Cues:
+    return Cues(n_sticks=sum(t.lemma in ("stick", "pole", "rod", "post", "pillar", "stake") for t in r.tokens),
+                swing_words=bool(r.has_lemma("swing", "sway", "oscillate", "shuttle") or r.phrase("back", "and", "forth")),
+                right_left=bool(r.has("right") and r.has("left")), stops_cube=_stops_cube(r),
+                manner_verbs=len({t.lemma for t in r.tokens if t.lemma in _HOW_MOVED + ("pick",)}))
+
+
+@dataclass(frozen=True)
+class GrammarRule:
+    """A task family's rule: how much the text speaks for it, and the specification it compiles to."""
+    family: str
+    priority: int  # breaks a tie of evidence: the higher wins
+    evidence: Callable[[Reading, Cues], float]
+    build: Callable[[Reading], StateSpec]
+
+
+#: family name -> its rule, filled by :func:`grammar_rule` (see ``docs/extending.md``)
+GRAMMAR: dict[str, GrammarRule] = {}
+
+
+def grammar_rule(family: str, *, priority: int, evidence: Callable[[Reading, Cues], float]):
+    """Register the decorated builder (a :class:`Reading` -> :class:`StateSpec` function) as the rule of
+    ``family``, with its ``evidence`` (a score from the reading and its :class:`Cues`) and a
+    ``priority`` that decides a tie of evidence (unique; the higher wins)."""
+
+    def register(build: Callable[[Reading], StateSpec]) -> Callable[[Reading], StateSpec]:
+        if family in GRAMMAR and GRAMMAR[family].build.__qualname__ != build.__qualname__:
+            raise ValueError(f"grammar family {family!r} is registered twice")
+        taken = {rule.priority: name for name, rule in GRAMMAR.items() if name != family}
+        if priority in taken:
+            raise ValueError(f"grammar rule {family!r}: priority {priority} is taken by {taken[priority]!r}")
+        GRAMMAR[family] = GrammarRule(family, priority, evidence, build)
+        return build
+
+    return register
+
+
+def families() -> tuple[str, ...]:
+    """The registered families, highest priority first."""
+    return tuple(sorted(GRAMMAR, key=lambda name: -GRAMMAR[name].priority))
+
+
 def family_scores(r: Reading) -> dict[str, float]:
     """Evidence for each family, from every slot at once (positive and negative), by family name."""
-    L = r.has_lemma
-    n_sticks = sum(t.lemma in ("stick", "pole", "rod", "post", "pillar", "stake") for t in r.tokens)
-    swing_words = L("swing", "sway", "oscillate", "shuttle") or r.phrase("back", "and", "forth")
-    right_left = r.has("right") and r.has("left")
-    stops_cube = _stops_cube(r)
-    manner_verbs = len({t.lemma for t in r.tokens if t.lemma in _HOW_MOVED + ("pick",)})
-    s = {
-        "grid_route": 3.0 * L(*_PATTERN_NOUNS) + 1.5 * L(*_TRACE) + 1.0 * (n_sticks > 0) + 0.5 * _demo_cue(r)
-                      - 2.0 * L(*_ROUTE),
-        "stick_route": 2.0 * L(*_ROUTE) + 1.0 * (n_sticks > 0) + 1.0 * (n_sticks > 1 or any(
-            t.form in ("sticks", "poles", "rods") for t in r.tokens)) + 0.5 * _demo_cue(r)
-                       - 3.0 * L(*_PATTERN_NOUNS),
-        "insertion": 3.0 * r.has("peg") + 1.5 * L("insert", "plug") + 1.0 * L("side") + 1.0 * L("end")
-                     - 1.5 * (L(*_MANNER) and not L("insert", "side")),
-        "manner": 3.0 * L(*_MANNER) + 2.0 * (manner_verbs >= 2) + 1.0 * r.phrase("as", "the", "arm", "do")
-                  + 1.0 * (r.phrase("the", "arm", "do") or r.phrase("just", "as")) + 1.5 * L(*_COPY)
-                  + 2.0 * _as_it_was(r) + 0.5 * L("cube") + 0.5 * L("target")
-                  + 0.5 * _demo_cue(r) - 3.0 * r.has("button") - 3.0 * right_left
-                  - 3.0 * (r.has("peg") and L("side", "end", "insert"))
-                  - 2.0 * L(*_ROUTE) - 1.0 * (n_sticks > 0),
-        "placement_sequence": 3.0 * (r.ordinal is not None) + 1.0 * L(*_PLACE) + 1.0 * r.has("target")
-                              + 1.0 * _demo_cue(r) - 3.0 * r.has("button") - 3.0 * L(*_CONTAINERS)
-                              - 2.0 * (not r.has("target"))
-                              - 2.0 * L(*_ARRIVE[:6]) * (not L(*_PLACE[:5])),
-        "placement_button": -9.0 * (not r.has("button")) + 1.0 * r.has("button") + 3.0 * bool(_anchor(r))
-                            + 1.0 * L(*_PLACE) + 1.0 * r.has("target") + 1.5 * _demo_cue(r) - 3.0 * L(*_CONTAINERS)
-                            - 2.0 * L(*_HIGHLIGHT) - 2.0 * (r.repetitions is not None) - 3.0 * swing_words
-                            - 2.0 * right_left - 2.0 * stops_cube - 2.0 * (not r.has("target")),
-        "repick": 1.0 * L(*_PICK) + 0.5 * r.has("cube") + 1.5 * (L("same") or r.phrase("that", "cube")
-                                                              or r.phrase("that", "block"))
-                  + 2.0 * (_picked_before(r) or _demo_object(r)) + 1.0 * _demo_cue(r) - 2.0 * r.has("target")
-                  - 3.0 * L(*_CONTAINERS) - 3.0 * L(*_HIGHLIGHT) - 3.0 * r.has("bin") - 3.0 * r.has("peg")
-                  - 2.0 * (n_sticks > 0),
-        "highlight": 4.0 * L(*_HIGHLIGHT) + 1.0 * L(*_PICK) + 0.5 * r.has("button") - 2.0 * L(*_CONTAINERS),
-        "unmask": -3.0 * bool(r.color_counts) - 2.0 * _filled_into(r) + 3.0 * L(*_CONTAINERS)
-                  + 1.5 * (L("box") and r.any("hide", "under")) + 1.5 * r.any("hide", "under")
-                  + 1.0 * bool(r.colors) + 0.5 * L(*_PICK) - 3.0 * r.has("peg") - 2.0 * L(*_HIGHLIGHT)
-                  - 2.0 * r.has("bin") * (not L(*_CONTAINERS)),
-        "stop_cube": 1.5 * L("stop") + 1.5 * stops_cube + 1.5 * (L(*_ARRIVE[:9]) or r.phrase("get", "there")
-                                                                or r.phrase("get", "to"))
-                     + 2.0 * (r.ordinal is not None or _arrival_count(r) is not None)
-                     + 0.5 * r.has("target") + 0.5 * r.has("cube") - 3.0 * L(*_PICK) - 3.0 * _asks(r, _PLACE[:13])
-                     - 3.0 * (not r.has("button") and not L("stop", "halt", "freeze"))
-                     - 2.0 * right_left,
-        "bin_fill": 3.0 * r.has("bin") + 2.5 * bool(r.color_counts) + 1.5 * _filled_into(r) + 0.5 * L(*_PLACE)
-                    - 2.0 * r.has("target") - 1.0 * L(*_CONTAINERS),
-        "swing": 3.0 * swing_words * (right_left or L(*_PICK)) + 2.0 * right_left + 1.0 * r.has("target")
-                 + 0.5 * L(*_PICK) - 2.0 * L(*_ARRIVE[:4]) * (not L(*_PICK)),
-        "pick_times": 1.0 * L(*_PICK) + 1.0 * L(*_PLACE) + 1.5 * r.has("target") + 0.5 * r.has("cube")
-                      + 1.0 * (r.repetitions is not None) - 3.0 * right_left - 2.0 * _demo_cue(r) - 2.0 * swing_words
-                      - 3.0 * L(*_CONTAINERS) - 3.0 * L(*_HIGHLIGHT) - 3.0 * r.has("bin") - 3.0 * stops_cube,
-    }
-    return s
+    c = cues(r)
+    return {name: GRAMMAR[name].evidence(r, c) for name in families()}
 
 
 def _anchor(r: Reading) -> str:
@@ -397,57 +391,119 @@ def _arrival_count(r: Reading) -> int | None:
     return None
 
 
-# ------------------------------------------------------------------------------------------ builders
+# ------------------------------------------------------------------------------------------ the rules
+# One rule per family: its evidence, then its builder.  Priorities are spaced by ten so that a new
+# family can go between two others.
+
+def _stick_route_evidence(r, c):
+    L = r.has_lemma
+    return (2.0 * L(*_ROUTE) + 1.0 * (c.n_sticks > 0)
+            + 1.0 * (c.n_sticks > 1 or any(t.form in ("sticks", "poles", "rods") for t in r.tokens))
+            + 0.5 * _demo_cue(r) - 3.0 * L(*_PATTERN_NOUNS))
+
+
+@grammar_rule("stick_route", priority=130, evidence=_stick_route_evidence)
 def _stick_route(r):
-    return StateSpec("stick_route", procedures=(Procedure("stick_route"),),
-                     readers=(Reader("waypoint", "procedure"), Reader("verb", "procedure")), uses_demonstration=True)
+    return StateSpec("stick_route", procedures=(Procedure("stick_route"),), uses_demonstration=True)
 
 
+def _grid_route_evidence(r, c):
+    L = r.has_lemma
+    return 3.0 * L(*_PATTERN_NOUNS) + 1.5 * L(*_TRACE) + 1.0 * (c.n_sticks > 0) + 0.5 * _demo_cue(r) - 2.0 * L(*_ROUTE)
+
+
+@grammar_rule("grid_route", priority=120, evidence=_grid_route_evidence)
 def _grid_route(r):
-    return StateSpec("grid_route", procedures=(Procedure("grid_route"),), readers=(Reader("waypoint", "procedure"),),
-                     uses_demonstration=True)
+    return StateSpec("grid_route", procedures=(Procedure("grid_route"),), uses_demonstration=True)
 
 
+def _insertion_evidence(r, c):
+    L = r.has_lemma
+    return (3.0 * r.has("peg") + 1.5 * L("insert", "plug") + 1.0 * L("side") + 1.0 * L("end")
+            - 1.5 * (L(*_MANNER) and not L("insert", "side")))
+
+
+@grammar_rule("insertion", priority=110, evidence=_insertion_evidence)
 def _insertion(r):
     return StateSpec("insertion", relations=(EntityRelation("handled_in_demo", source="demonstration"),),
-                     procedures=(Procedure("insertion"),),
-                     readers=(Reader("object", "relation"), Reader("side", "procedure")), uses_demonstration=True)
+                     procedures=(Procedure("insertion"),), uses_demonstration=True)
 
 
+def _manner_evidence(r, c):
+    L = r.has_lemma
+    return (3.0 * L(*_MANNER) + 2.0 * (c.manner_verbs >= 2) + 1.0 * r.phrase("as", "the", "arm", "do")
+            + 1.0 * (r.phrase("the", "arm", "do") or r.phrase("just", "as")) + 1.5 * L(*_COPY)
+            + 2.0 * _as_it_was(r) + 0.5 * L("cube") + 0.5 * L("target")
+            + 0.5 * _demo_cue(r) - 3.0 * r.has("button") - 3.0 * c.right_left
+            - 3.0 * (r.has("peg") and L("side", "end", "insert"))
+            - 2.0 * L(*_ROUTE) - 1.0 * (c.n_sticks > 0))
+
+
+@grammar_rule("manner", priority=100, evidence=_manner_evidence)
 def _manner(r):
-    return StateSpec("manner", procedures=(Procedure("manner"),), readers=(Reader("verb", "procedure"),),
-                     uses_demonstration=True)
+    return StateSpec("manner", procedures=(Procedure("manner"),), uses_demonstration=True)
 
 
+def _placement_sequence_evidence(r, c):
+    L = r.has_lemma
+    return (3.0 * (r.ordinal is not None) + 1.0 * L(*_PLACE) + 1.0 * r.has("target")
+            + 1.0 * _demo_cue(r) - 3.0 * r.has("button") - 3.0 * L(*_CONTAINERS)
+            - 2.0 * (not r.has("target"))
+            - 2.0 * L(*_ARRIVE[:6]) * (not L(*_PLACE[:5])))
+
+
+@grammar_rule("placement_sequence", priority=90, evidence=_placement_sequence_evidence)
 def _placement_sequence(r):
     k = r.ordinal
     return StateSpec("placement_sequence",
                      relations=(EntityRelation("placed_on", r.colors[:1], "demonstration", track_motion=True),),
-                     procedures=(Procedure("placement_sequence", ordinal=k),),
-                     readers=(Reader("object", "procedure"),), uses_demonstration=True,
+                     procedures=(Procedure("placement_sequence", ordinal=k),), uses_demonstration=True,
                      missing=() if k is not None else ("which placement (an ordinal: 'the second target')",))
 
 
+def _placement_button_evidence(r, c):
+    L = r.has_lemma
+    return (-9.0 * (not r.has("button")) + 1.0 * r.has("button") + 3.0 * bool(_anchor(r))
+            + 1.0 * L(*_PLACE) + 1.0 * r.has("target") + 1.5 * _demo_cue(r) - 3.0 * L(*_CONTAINERS)
+            - 2.0 * L(*_HIGHLIGHT) - 2.0 * (r.repetitions is not None) - 3.0 * c.swing_words
+            - 2.0 * c.right_left - 2.0 * c.stops_cube - 2.0 * (not r.has("target")))
+
+
+@grammar_rule("placement_button", priority=80, evidence=_placement_button_evidence)
 def _placement_button(r):
     rel = _anchor(r)
     return StateSpec("placement_button",
                      relations=(EntityRelation("placed_on", r.colors[:1], "demonstration", track_motion=True),),
                      procedures=(Procedure("placement_sequence", anchor="button_press", relative=rel),),
-                     readers=(Reader("object", "procedure"),), uses_demonstration=True,
-                     missing=() if rel else ("before or after the button press",))
+                     uses_demonstration=True, missing=() if rel else ("before or after the button press",))
 
 
+def _repick_evidence(r, c):
+    L = r.has_lemma
+    return (1.0 * L(*_PICK) + 0.5 * r.has("cube") + 1.5 * (L("same") or r.phrase("that", "cube")
+                                                        or r.phrase("that", "block"))
+            + 2.0 * (_picked_before(r) or _demo_object(r)) + 1.0 * _demo_cue(r) - 2.0 * r.has("target")
+            - 3.0 * L(*_CONTAINERS) - 3.0 * L(*_HIGHLIGHT) - 3.0 * r.has("bin") - 3.0 * r.has("peg")
+            - 2.0 * (c.n_sticks > 0))
+
+
+@grammar_rule("repick", priority=70, evidence=_repick_evidence)
 def _repick(r):
     n = r.repetitions
     if n is None and r.any("again"):
         n = 1  # "pick it up again", "one more time"
     return StateSpec("repick",
                      relations=(EntityRelation("handled_in_demo", source="demonstration", track_motion=True),),
-                     counters=(ProgressCounter("repick", target=n, then="press_button"),),
-                     readers=(Reader("object", "relation"), Reader("stop", "counter")), uses_demonstration=True,
+                     counters=(ProgressCounter("repick", target=n, then="press_button"),), uses_demonstration=True,
                      missing=() if n is not None else ("how many times to pick the cube up",))
 
 
+def _highlight_evidence(r, c):
+    L = r.has_lemma
+    return 4.0 * L(*_HIGHLIGHT) + 1.0 * L(*_PICK) + 0.5 * r.has("button") - 2.0 * L(*_CONTAINERS)
+
+
+@grammar_rule("highlight", priority=60, evidence=_highlight_evidence)
 def _highlight(r):
     counters = []
     picks = [t.index for t in r.tokens if t.lemma in _PICK]
@@ -459,10 +515,18 @@ def _highlight(r):
     # once every marked cube is picked, the button is all that is left to do
     counters.append(ProgressCounter("pick_marked", target=None, then="press_button"))
     return StateSpec("highlight", relations=(EntityRelation("highlighted", source="live", track_motion=True),),
-                     counters=tuple(counters),
-                     readers=(Reader("object", "relation"), Reader("stage", "counter"), Reader("stop", "counter")))
+                     counters=tuple(counters))
 
 
+def _unmask_evidence(r, c):
+    L = r.has_lemma
+    return (-3.0 * bool(r.color_counts) - 2.0 * _filled_into(r) + 3.0 * L(*_CONTAINERS)
+            + 1.5 * (L("box") and r.any("hide", "under")) + 1.5 * r.any("hide", "under")
+            + 1.0 * bool(r.colors) + 0.5 * L(*_PICK) - 3.0 * r.has("peg") - 2.0 * L(*_HIGHLIGHT)
+            - 2.0 * r.has("bin") * (not L(*_CONTAINERS)))
+
+
+@grammar_rule("unmask", priority=50, evidence=_unmask_evidence)
 def _unmask(r):
     colors = r.colors
     counters = []
@@ -470,28 +534,50 @@ def _unmask(r):
     if buttons:
         counters.append(ProgressCounter("button_press", target=min(buttons, 2)))
     source = "live" if counters or not _demo_cue(r) else "demonstration"
-    readers = [Reader("object", "relation")] + ([Reader("stage", "counter")] if counters else [])
     return StateSpec("unmask", relations=(EntityRelation("hidden_under", colors, source, track_motion=True),),
-                     counters=tuple(counters), readers=tuple(readers), uses_demonstration=source == "demonstration",
+                     counters=tuple(counters), uses_demonstration=source == "demonstration",
                      missing=() if colors else ("the colour of the hidden cube",))
 
 
+def _stop_cube_evidence(r, c):
+    L = r.has_lemma
+    return (1.5 * L("stop") + 1.5 * c.stops_cube + 1.5 * (L(*_ARRIVE[:9]) or r.phrase("get", "there")
+                                                        or r.phrase("get", "to"))
+            + 2.0 * (r.ordinal is not None or _arrival_count(r) is not None)
+            + 0.5 * r.has("target") + 0.5 * r.has("cube") - 3.0 * L(*_PICK) - 3.0 * _asks(r, _PLACE[:13])
+            - 3.0 * (not r.has("button") and not L("stop", "halt", "freeze"))
+            - 2.0 * c.right_left)
+
+
+@grammar_rule("stop_cube", priority=40, evidence=_stop_cube_evidence)
 def _stop_cube(r):
     k = r.ordinal if r.ordinal is not None else _arrival_count(r)
     return StateSpec("stop_cube", counters=(ProgressCounter("visit", target=k, then="press_button"),),
-                     readers=(Reader("timing", "counter"),),
                      missing=() if k is not None else ("which arrival at the target to stop on",))
 
 
+def _bin_fill_evidence(r, c):
+    L = r.has_lemma
+    return (3.0 * r.has("bin") + 2.5 * bool(r.color_counts) + 1.5 * _filled_into(r) + 0.5 * L(*_PLACE)
+            - 2.0 * r.has("target") - 1.0 * L(*_CONTAINERS))
+
+
+@grammar_rule("bin_fill", priority=30, evidence=_bin_fill_evidence)
 def _bin_fill(r):
     per = r.color_counts
     return StateSpec("bin_fill", counters=(ProgressCounter("deposit", target=sum(per.values()) or None,
                                                            per_color=tuple(sorted(per.items())),
                                                            then="press_button"),),
-                     readers=(Reader("object", "counter"), Reader("stop", "counter")),
                      missing=() if per else ("how many cubes of which colour",))
 
 
+def _swing_evidence(r, c):
+    L = r.has_lemma
+    return (3.0 * c.swing_words * (c.right_left or L(*_PICK)) + 2.0 * c.right_left + 1.0 * r.has("target")
+            + 0.5 * L(*_PICK) - 2.0 * L(*_ARRIVE[:4]) * (not L(*_PICK)))
+
+
+@grammar_rule("swing", priority=20, evidence=_swing_evidence)
 def _swing(r):
     n = r.repetitions
     if n is None and not r.has_lemma("repeat", "repeatedly"):
@@ -499,21 +585,23 @@ def _swing(r):
     colors = r.colors
     return StateSpec("swing", counters=(ProgressCounter("swing", target=n, then="put_down_then_press"),),
                      relations=(EntityRelation("handled", colors[:1]),) if colors else (),
-                     readers=(Reader("stop", "counter"), Reader("waypoint", "counter")),
                      missing=() if n is not None else ("how many swings",))
 
 
+def _pick_times_evidence(r, c):
+    L = r.has_lemma
+    return (1.0 * L(*_PICK) + 1.0 * L(*_PLACE) + 1.5 * r.has("target") + 0.5 * r.has("cube")
+            + 1.0 * (r.repetitions is not None) - 3.0 * c.right_left - 2.0 * _demo_cue(r) - 2.0 * c.swing_words
+            - 3.0 * L(*_CONTAINERS) - 3.0 * L(*_HIGHLIGHT) - 3.0 * r.has("bin") - 3.0 * c.stops_cube)
+
+
+@grammar_rule("pick_times", priority=10, evidence=_pick_times_evidence)
 def _pick_times(r):
     n = r.repetitions or 1
     colors = r.colors
     return StateSpec("pick_times", counters=(ProgressCounter("pick_place", target=n, then="press_button"),),
-                     relations=(EntityRelation("handled", colors[:1]),) if colors else (),
-                     readers=(Reader("stop", "counter"),))
+                     relations=(EntityRelation("handled", colors[:1]),) if colors else ())
 
 
-BUILDERS = {"stick_route": _stick_route, "grid_route": _grid_route, "insertion": _insertion, "manner": _manner,
-            "placement_sequence": _placement_sequence, "placement_button": _placement_button, "repick": _repick,
-            "highlight": _highlight, "unmask": _unmask, "stop_cube": _stop_cube, "bin_fill": _bin_fill,
-            "swing": _swing, "pick_times": _pick_times}
-#: the families, in the order that breaks a tie of evidence
-FAMILIES = tuple(BUILDERS)
+#: the families, highest priority first (the order that breaks a tie of evidence)
+FAMILIES = families()
