@@ -65,6 +65,9 @@ CANONICAL = {
                         "pattern"},
     "RouteStick": {(): "watch the video carefully, then use the stick attached to the robot to navigate around the "
                        "sticks on the table, following the same path"},
+    # beyond the sixteen: our own task, made by following docs/extending.md
+    "PickTally": {(): "pick up the {color} cube and place it on the target as many times as there were red discs "
+                      "on the table at the start, then press the button to stop"},
 }
 CANONICAL["VideoUnmaskSwap"] = CANONICAL["VideoUnmask"]
 

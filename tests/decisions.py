@@ -1,6 +1,6 @@
 """The oracle's and the memory's decisions on the first val episode of every task, as a fixture.
 
-    .venv/bin/python -m tests.decisions          # rewrite tests/data/decisions_val0.json
+    .venv/bin/python -m tests.decisions [--tasks PickTally]   # rewrite tests/data/decisions_val0.json
 
 Refactors of the tasks, the control layer or the memory must leave these unchanged;
 ``test_refactors_leave_the_decisions_unchanged`` (slow tier) replays them and compares.
@@ -34,10 +34,16 @@ def decisions(task: str, agent: str, episode: int = 0) -> dict:
         env.close()
 
 
-def main():
+def main(argv=None):
+    import argparse
+
     from simplearm_gym.envs.registration import expand_tasks
 
-    out = {f"{task}/{agent}": decisions(task, agent) for task in expand_tasks(["all"]) for agent in AGENTS}
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--tasks", nargs="+", default=["all", "extra"], help="tasks to (re)record; the others are kept")
+    a = ap.parse_args(argv)
+    out = json.loads(FIXTURE.read_text()) if FIXTURE.exists() else {}
+    out.update({f"{task}/{agent}": decisions(task, agent) for task in expand_tasks(a.tasks) for agent in AGENTS})
     FIXTURE.parent.mkdir(parents=True, exist_ok=True)
     FIXTURE.write_text(json.dumps(out, indent=1) + "\n")
     print(f"wrote {FIXTURE} ({len(out)} episodes)")

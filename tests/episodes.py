@@ -51,7 +51,7 @@ def main(argv=None):
     from simplearm_gym.envs.registration import expand_tasks
 
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--tasks", nargs="+", default=["all"])
+    ap.add_argument("--tasks", nargs="+", default=["all", "extra"])
     a = ap.parse_args(argv)
     FOLDER.mkdir(parents=True, exist_ok=True)
     table = json.loads(ANSWERS.read_text()) if ANSWERS.exists() else {}

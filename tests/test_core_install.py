@@ -211,7 +211,7 @@ def test_core_imports_and_rewrites_without_the_simulator(gym_env):
             "simplearm_gym.wrappers.memory", "simplearm_gym.wrappers.robomme", "simplearm_gym.wrappers.baselines",
             "simplearm_gym.eval.report", "simplearm_gym.eval.robomme",
             "simplearm_gym.eval.accuracy"} <= set(r["modules"])
-    assert r["tasks"] == 16 and r["registered"] == 16  # the ids are registered; making one needs [sim]
+    assert r["tasks"] == 16 and r["registered"] == 17  # the ids are registered (PickTally too); making one needs [sim]
     assert r["family"] == "unmask" and r["counter"] == ["button_press", 1]
     assert r["relation"] == ["hidden_under", ["blue"]]
     assert r["wrapped_directly"] is gym_env
@@ -247,4 +247,4 @@ def test_registration_module_imports_gymnasium_lazily():
     names += [n.module for n in top if isinstance(n, ast.ImportFrom) and n.module]
     assert not [n for n in names if n.split(".")[0] in ("gymnasium",) + BLOCKED], names
     ns = runpy.run_path(str(ROOT / "simplearm_gym" / "envs" / "registration.py"))  # plain data, no simulator
-    assert len(ns["TASK_MODULES"]) == 16 and sum(len(v) for v in ns["SUITES"].values()) == 16
+    assert len(ns["TASK_MODULES"]) == 17 and sum(len(v) for v in ns["SUITES"].values()) == 16

@@ -19,7 +19,7 @@ TABLE = json.loads(ANSWERS.read_text()) if ANSWERS.exists() else {}
 def test_every_task_has_a_recorded_episode():
     from simplearm_gym.envs.registration import expand_tasks
 
-    assert sorted(TABLE) == sorted(expand_tasks(["all"]))
+    assert sorted(TABLE) == sorted(expand_tasks(["all", "extra"]))
     assert all((FOLDER / f"{task}.npz").exists() for task in TABLE)
 
 

@@ -26,13 +26,13 @@ MODULES_OF = {
     "ButtonUnmaskSwap": ["press_count", "binding"], "VideoUnmask": ["binding"], "VideoUnmaskSwap": ["binding"],
     "PickHighlight": ["press_count", "marks"], "VideoRepick": ["handled"], "VideoPlaceButton": ["placements"],
     "VideoPlaceOrder": ["placements"], "MoveCube": ["manner"], "InsertPeg": ["insertion"],
-    "PatternLock": ["grid_route"], "RouteStick": ["stick_route"]}
+    "PatternLock": ["grid_route"], "RouteStick": ["stick_route"], "PickTally": ["pick_place_count", "shown_count"]}
 
 
 def test_names_and_orders_are_unique_and_every_state_is_a_frozen_record():
     entries = registry.registered()
     names = [e.cls.name for e in entries]
-    assert len(set(names)) == len(names) == 13
+    assert len(set(names)) == len(names) == 14
     assert len({e.order for e in entries}) == len(entries)
     for e in entries:
         assert dataclasses.is_dataclass(e.cls.State) and e.cls.State.__dataclass_params__.frozen, e.cls.name

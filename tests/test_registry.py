@@ -20,13 +20,17 @@ def test_names_suites_and_modules_all_come_from_the_table():
     names = [t.name for t in reg.TASK_TABLE]
     assert len(set(names)) == len(names)
     assert set(reg.TASK_MODULES) == set(names) == set(SEED_ORDER)
-    assert sorted(t for s in reg.SUITES.values() for t in s) == sorted(names)
+    benchmark = [t.name for t in reg.TASK_TABLE if t.benchmark]
+    assert sorted(t for s in reg.SUITES.values() for t in s) == sorted(benchmark) and len(benchmark) == 16
+    assert reg.EXTRA_TASKS == tuple(n for n in names if n not in benchmark)
     assert set(t.suite for t in reg.TASK_TABLE) <= set(reg.SUITE_ORDER)
     assert all(reg.suite_of(t.name) == t.suite for t in reg.TASK_TABLE)
 
 
 def test_expand_tasks_takes_suites_and_all_and_names_what_it_accepts():
     assert reg.expand_tasks(["Counting", "BinFill"]) == list(reg.SUITES["Counting"])
-    assert len(reg.expand_tasks(["all"])) == len(reg.TASK_TABLE)
-    with pytest.raises(ValueError, match="accepted: 'all', Counting"):
+    assert len(reg.expand_tasks(["all"])) == 16  # the benchmark's tasks; ours beyond them are "extra"
+    assert reg.expand_tasks(["extra"]) == list(reg.EXTRA_TASKS) and "PickTally" in reg.EXTRA_TASKS
+    assert reg.expand_tasks(["PickTally", "Counting"]) == ["PickTally", *reg.SUITES["Counting"]]
+    with pytest.raises(ValueError, match="accepted: 'all', 'extra', Counting"):
         reg.expand_tasks(["Nope"])

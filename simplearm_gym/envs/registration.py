@@ -22,6 +22,9 @@ class TaskInfo:
     seed_index: int  # 1-based place in the seed order (RoboMME's task list): fixes its episodes' seeds
     module: str
     cls: str
+    #: one of the sixteen RoboMME-style benchmark tasks: ``all`` and the suite names expand to these;
+    #: a task of ours beyond them is named on its own, or with ``extra``
+    benchmark: bool = True
 
 
 #: Every task, once: the one table that names, suites, seed order and classes come from.
@@ -47,33 +50,40 @@ TASK_TABLE = (
     TaskInfo("InsertPeg", "Imitation", 13, "simplearm_gym.envs.imitation.insert_peg", "InsertPegEnv"),
     TaskInfo("PatternLock", "Imitation", 15, "simplearm_gym.envs.imitation.pattern_lock", "PatternLockEnv"),
     TaskInfo("RouteStick", "Imitation", 16, "simplearm_gym.envs.imitation.route_stick", "RouteStickEnv"),
+    TaskInfo("PickTally", "Counting", 17, "simplearm_gym.envs.counting.pick_tally", "PickTallyEnv", benchmark=False),
 )
 SUITE_ORDER = ("Counting", "Permanence", "Reference", "Imitation")
 #: derived from the table: task -> (module, class); suite -> tasks; the seed order
 TASK_MODULES = {t.name: (t.module, t.cls) for t in TASK_TABLE}
-SUITES = {suite: tuple(t.name for t in TASK_TABLE if t.suite == suite) for suite in SUITE_ORDER}
+SUITES = {suite: tuple(t.name for t in TASK_TABLE if t.suite == suite and t.benchmark) for suite in SUITE_ORDER}
+#: our tasks beyond the benchmark's sixteen (``--tasks extra``)
+EXTRA_TASKS = tuple(t.name for t in TASK_TABLE if not t.benchmark)
 SEED_ORDER = tuple(t.name for t in sorted(TASK_TABLE, key=lambda t: t.seed_index))
 
 
 def expand_tasks(names) -> list[str]:
-    """Task names, with suite names and ``all`` expanded, in suite order and without repeats."""
+    """Task names, with suite names, ``all`` (the sixteen benchmark tasks) and ``extra`` (ours beyond
+    them) expanded, in suite order and without repeats."""
     out: list[str] = []
     for name in names:
         if name == "all":
             group = [t for suite in SUITES.values() for t in suite]
+        elif name == "extra":
+            group = list(EXTRA_TASKS)
         elif name in SUITES:
             group = list(SUITES[name])
         elif name in TASK_MODULES:
             group = [name]
         else:
-            raise ValueError(f"task {name!r} is not a task or a suite; accepted: 'all', {', '.join(SUITES)}, "
+            raise ValueError(f"task {name!r} is not a task or a suite; accepted: 'all', 'extra', "
+                             f"{', '.join(SUITES)}, "
                              f"{', '.join(TASK_MODULES)}")
         out += [t for t in group if t not in out]
     return out
 
 
 def suite_of(task: str) -> str:
-    return next((s for s, names in SUITES.items() if task in names), "")
+    return next((t.suite for t in TASK_TABLE if t.name == task), "")
 
 
 #: What the tasks import (``simplearm-gym[sim]``); the memory core imports none of them.

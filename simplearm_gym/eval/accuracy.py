@@ -80,6 +80,7 @@ def _route_stick(record: dict, state: dict, oracle: dict):
 
 
 @comparator("PickXtimes")
+@comparator("PickTally")
 def _pick_xtimes(record: dict, state: dict, oracle: dict):
     """At a pick or a press with a free gripper: the cycles counted are the cycles done."""
     if "placements" not in state or oracle["subgoal_verb"] not in ("pick", "press"):

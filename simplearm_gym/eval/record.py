@@ -80,6 +80,9 @@ def state_lines(state: dict) -> list[str]:
         if key in state and not isinstance(state[key], list):
             tgt = state.get("target")
             lines.append(f"{label}: {state[key]}" + (f" / {tgt}" if tgt is not None and key != "marks_picked" else ""))
+    if "shown_count" in state:
+        n = "?" if state["shown_count"] is None else state["shown_count"]
+        lines.append(f"discs shown: {n}" + (" (final)" if state.get("shown_phase") == "over" else ""))
     if "tally" in state:
         lines.append("bin: " + ", ".join(f"{c} {n}/{state.get('quota', {}).get(c, '?')}"
                                          for c, n in state["tally"].items()))

@@ -72,6 +72,10 @@ LEXICON: dict[str, tuple[str, ...]] = {
     "last": ("last", "finally", "lastly", "eventually", "final", "finish"),
     "both": ("both", "two", "pair", "each"),
     "order": ("order", "sequence", "position", "number", "series", "succession"),
+    # things on show whose number is the count (PickTally): "as many times as there were red discs"
+    "tally": ("tally", "disc", "disk", "dot", "spot", "circle", "marker", "mark", "light", "lamp", "token", "chip",
+              "puck", "sticker", "blob", "patch"),
+    "count_by": ("match", "equal", "correspond", "determine", "per"),
 }
 #: words of the instructions that carry no concept but must not be "corrected" into one
 FUNCTION_WORDS = frozenset("""
@@ -90,6 +94,8 @@ moves moving moved done do doing completed complete perform performed performing
 mounted upright several earliest latest last first second third whether either lit lightly
 come came comes coming gone went go goes got gets getting seen saw shown shows showed showing
 forth back such re ever even though although because since unless whereas whether same both
+play receive select choose list area anything something expect test result detail matter
+manipulate index however whatever
 """.split())
 #: irregular forms -> lemma
 IRREGULAR = {
@@ -320,7 +326,7 @@ _SUBJECTS = frozenset("the a an you it they we i both all every each that this t
 _COUNTED = {"time": "time", "visit": "time", "arrival": "time", "pass": "time", "placement": "placement",
             "swing": "swing", "repetition": "repetition", "cycle": "cycle", "round": "round",
             "button": "button", "target": "target", "one": "one", "cube": "cube", "block": "cube",
-            "pick": "repetition"}
+            "pick": "repetition", "go": "time", "rep": "repetition", "iteration": "repetition"}
 
 
 def _numbers(tokens: list[Token]) -> list[Number]:
@@ -351,7 +357,7 @@ def _numbers(tokens: list[Token]) -> list[Number]:
             if nxt == "time" or (w == "one" and nxt in ("after", "by", "at")):
                 pass  # "3 times", "one after another": handled below
             elif prev in ("number", "position", "arrival", "visit", "hit", "hits", "reach", "reaches", "pass", "step",
-                          "stop", "target", "spot", "no", "placement", "location"):
+                          "stop", "target", "spot", "no", "placement", "location", "index"):
                 out.append(Number(value, i, "ordinal", "time" if prev in ("arrival", "visit", "hit", "hits", "reach",
                                                                           "reaches", "pass") else "order"))
                 continue
@@ -370,6 +376,9 @@ def _numbers(tokens: list[Token]) -> list[Number]:
                     k += 1
             if w == "a" and lemmas[i + 1] not in ("single",):
                 continue
+            if w == "one" and nxt == "pick":  # "one pick-and-place repetition", not "the one picked up"
+                nxt = next((lemmas[k] for k in range(j + 1, min(len(tokens), j + 5))
+                            if lemmas[k] in ("repetition", "cycle", "round", "time")), nxt)
             if nxt in COLORS:  # "two red cubes", "2 red"
                 out.append(Number(value, i, "cardinal", nxt))
             elif nxt in _COUNTED and not (w == "one" and nxt in ("one", "pick")):  # "the one picked up"
@@ -392,13 +401,29 @@ def _numbers(tokens: list[Token]) -> list[Number]:
             # "the third one", "the 2nd of those", "the third." -- unless it sequences an act ("... first,")
             if prev in ("the", "its") and k != 1 or lemmas[i + 1:i + 2] in (["one"], ["of"]):
                 out.append(Number(k, i, "ordinal", "target"))
-        elif prev in _SET_DOWN or (prev in ("on", "onto", "to") and i >= 2 and lemmas[i - 2] in _SET_DOWN):
+            elif _set_down_before(lemmas, i):
+                out.append(Number(k, i, "ordinal", "order"))  # "the target it went to second?"
+        elif _set_down_before(lemmas, i):
             out.append(Number(k, i, "ordinal", "order"))  # "where it was placed third", "it landed on first"
+        elif prev == "the" and i >= 2 and lemmas[i - 2] in ("select", "choose"):
+            out.append(Number(k, i, "ordinal", "target"))  # "select the 2nd"
+        elif prev == "the" and lemmas[i + 1:i + 2] in (["where"], ["that"], ["which"], ["on"], ["to"]) and any(
+                x in _SET_DOWN[:4] + ("land",) for x in lemmas[i + 2:i + 7]):
+            out.append(Number(k, i, "ordinal", "order"))  # "the first where it was placed"
     return out
 
 
 #: verbs of setting an object down: an ordinal right after one (or after its "on") orders the placements
 _SET_DOWN = ("place", "put", "set", "be", "drop", "come", "land", "go", "move", "bring", "take", "lay", "carry")
+
+
+def _set_down_before(lemmas, i) -> bool:
+    """The ordinal at ``i`` follows a verb of setting down, directly, through its "on" / "to", or as
+    the target that "received it" ("it was placed third", "it went to second", "received it second")."""
+    prev = lemmas[i - 1] if i else ""
+    before = lemmas[i - 2] if i >= 2 else ""
+    return prev in _SET_DOWN or (prev in ("on", "onto", "to") and before in _SET_DOWN) or (
+        prev == "it" and before in ("receive", "get", "hold", "take"))
 
 
 @lru_cache(maxsize=512)

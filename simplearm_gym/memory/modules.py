@@ -305,7 +305,7 @@ class BindingModule(Module):
 @dataclass(frozen=True)
 class PressState:
     buttons_pressed: int
-    target: int
+    target: int | None
 
 
 @memory_module(order=10, vector=("count_progress", "count_done"))
@@ -391,7 +391,7 @@ class PressModule(CounterModule):
 class SwingState:
     swings: int
     sides_reached: list  # the target zones the held cube entered, in order ("right", "left", ...)
-    target: int
+    target: int | None
 
 
 @memory_module(order=11, vector=("count_progress", "count_done"))
@@ -408,7 +408,8 @@ class SwingModule(CounterModule):
 
     def __init__(self, ctx, counter, color):
         super().__init__(ctx)
-        self.target = counter.target or 1
+        # None: the scene shows the target and it is not read yet (:meth:`set_target`)
+        self.target = counter.target if counter.target_source == "scene" else counter.target or 1
         self.color = color
         self.targets: dict[str, np.ndarray] = {}
         self.inside: str | None = None
@@ -536,7 +537,7 @@ def remember_buttons(buttons: list, blobs) -> None:
 @dataclass(frozen=True)
 class PickPlaceState:
     placements: int
-    target: int
+    target: int | None
 
 
 @memory_module(order=12, vector=("count_progress", "count_done"))
@@ -553,7 +554,8 @@ class PickPlaceModule(CounterModule):
 
     def __init__(self, ctx, counter, color):
         super().__init__(ctx)
-        self.target = counter.target or 1
+        # None: the scene shows the target and it is not read yet (:meth:`set_target`)
+        self.target = counter.target if counter.target_source == "scene" else counter.target or 1
         self.color = color
         self.goal: np.ndarray | None = None  # the target's place (world xy)
         self.buttons: list[np.ndarray] = []
@@ -589,6 +591,12 @@ class PickPlaceModule(CounterModule):
     def cycles(self) -> int:
         return self.ctx.progress.count("pick_place")
 
+    def set_target(self, n: int, evidence: str) -> None:
+        """The number of cycles to make, when another module reads it from the scene."""
+        if n != self.target:
+            self.target = n
+            self.ctx.trace.log("write", store="progress", counter="pick_place", target=n, evidence=evidence)
+
     def wants(self, proposal):
         return proposal.verb in ("pick", "press", "wait", "put_down")
 
@@ -601,6 +609,9 @@ class PickPlaceModule(CounterModule):
             color = f"{self.color} " if self.color else ""
             return Subgoal("place", f"place the {color}cube onto the target at <>", (px,))
         if proposal.verb == "put_down":
+            return None
+        if self.target is None:
+            self.ctx.trace.log("abstain", module=self.name, reason="how many cycles is not known yet")
             return None
         if self.cycles >= self.target:
             if proposal.verb == "press":
@@ -754,7 +765,7 @@ class DepositModule(CounterModule):
 @dataclass(frozen=True)
 class VisitState:
     visits: int
-    target: int
+    target: int | None
     next_visit_step: float | None  # when the next visit is due (simulator steps), once predictable
     crossings: list  # when each visit happened
 

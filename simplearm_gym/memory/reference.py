@@ -290,7 +290,7 @@ class MarkModule(Module):
 class HandledState:
     handled_xy: np.ndarray | None  # where the cube the demonstration picked is now (world xy)
     repicks: int
-    target: int
+    target: int | None
 
 
 @memory_module(order=30)

@@ -32,6 +32,7 @@ VECTOR_LAYOUT: tuple[str, ...] = (
     "family:insertion", "family:grid_route", "family:stick_route",
     "count_progress", "count_done", "route_progress", "route_active", "bound:0", "bound:1", "bound:2",
     "picks_progress", "rewritten", "read",
+    "family:tally", "shown_count_final",
 )
 
 
@@ -76,7 +77,7 @@ def memory_module(*, order: int, vector: tuple[str, ...] = ()) -> Callable[[type
 
 def registered() -> list[ModuleEntry]:
     """Every registered module, in build and reading order (the module files imported first)."""
-    from . import imitation, manner, modules, reference  # noqa: F401  (they register on import)
+    from . import imitation, manner, modules, reference, tally  # noqa: F401  (they register on import)
 
     return sorted(REGISTRY.values(), key=lambda e: e.order)
 

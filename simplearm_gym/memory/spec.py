@@ -34,6 +34,7 @@ class ProgressCounter:
     target: int | None = None  # None: until every marked entity is done
     per_color: tuple[tuple[str, int], ...] = ()
     then: str = ""  # what follows the last repetition: press_button, put_down_then_press, ...
+    target_source: str = "instruction"  # instruction | scene (the scene shows the target: a tally)
 
 
 @dataclass(frozen=True)
@@ -168,7 +169,7 @@ def _picked_before(r: Reading) -> bool:
     """A cube that was picked in the past: "was picked up", "picked up in the video", "the video's cube"."""
     toks = r.tokens
     for i, t in enumerate(toks):
-        if t.lemma in ("pick", "lift", "grab", "take", "grasp", "handle", "choose", "select") and (
+        if t.lemma in ("pick", "lift", "grab", "take", "grasp", "handle", "choose", "select", "manipulate") and (
                 t.form.endswith(("ed", "ked")) or t.form in ("took", "taken", "got", "picked")):
             before = [x.lemma for x in toks[max(0, i - 4):i]]
             window = [x.lemma for x in toks[i + 1:i + 7]]
@@ -177,6 +178,9 @@ def _picked_before(r: Reading) -> bool:
                     any(w in ("video", "before", "previously", "earlier", "there", "clip", "recording", "in")
                         for w in window):
                 return True
+        if t.lemma in ("pick", "lift", "grab", "take", "grasp") and i >= 2 and toks[i - 1].lemma == "be" and \
+                toks[i - 2].lemma in ("which", "that", "who"):
+            return True  # "the cube which was pick up in the video" (the tense slipped)
         if t.lemma in ("pick", "lift", "grab", "take", "grasp", "handle") and t.form != t.lemma and \
                 i + 1 < len(toks) and toks[i + 1].lemma in ("cube", "block", "one", "object"):
             return True  # "the picked cube", "the lifted block"
@@ -297,6 +301,10 @@ def _anchors(r: Reading) -> list[tuple[int, str]]:
         happened = [x for x in toks[:i] if _press_mention(toks, x.index) and not _asked_press(toks, x.index)]
         if not phrase and happened:  # "... the button is pressed, the target it was on the moment before"
             out.append((i, word))
+        elif phrase and phrase[0].lemma in ("that", "this", "it") and len(phrase) > 1 and \
+                any(x in _sentence(toks, i) for x in happened) and \
+                not any(x.lemma in _PLACE for x in _sentence(toks, i) if x.index < i):
+            out.append((i, word))  # "the button gets pressed, and right after that the cube is placed"
         elif any(x.clause == t.clause for x in happened) and any(x.lemma in _PLACE for x in phrase):
             out.append((i, "after" if word == "before" else "before"))  # "the press came right after it was placed"
     return out
@@ -366,6 +374,20 @@ def _as_it_was(r: Reading) -> bool:
                 if x.lemma in _PLACE + _HOW_MOVED + ("do",) and (x.form.endswith("ed") or x.form in ("did", "done",
                                                                                                    "got", "went")):
                     return True
+    return False
+
+
+def _under(r: Reading) -> bool:
+    """Something hides or lies under something, not "over and over" or "over again"."""
+    toks = r.tokens
+    for i, t in enumerate(toks):
+        if not ({"hide", "under"} & t.concepts):
+            continue
+        after = [x.lemma for x in toks[i + 1:i + 3]]
+        if t.lemma == "over" and (after[:2] == ["and", "over"] or after[:1] in (["again"], ["time"]) or
+                                  [x.lemma for x in toks[max(0, i - 2):i]] == ["over", "and"]):
+            continue
+        return True
     return False
 
 
@@ -508,8 +530,12 @@ def _highlight(r):
     counters = []
     picks = [t.index for t in r.tokens if t.lemma in _PICK]
     presses = [t.index for t in r.tokens if "button" in t.concepts or t.lemma == "press"]
+    asked_picks = [i for i in picks if r.tokens[i].form == r.tokens[i].lemma and (
+        i == 0 or r.tokens[i - 1].form in (",", ";", ":", ".", "then", "and", "you", "please", "now"))]
     first_press = bool(presses) and bool(picks) and (min(presses) < min(picks) or r.phrase("button", "first")
-                                                      or r.has_lemma("first", "begin", "start", "after", "once"))
+                                                      or r.has_lemma("first", "begin", "start", "after", "once")
+                                                      or any(r.tokens[i - 1].lemma == "before" for i in picks if i)
+                                                      or bool(asked_picks) and min(presses) < min(asked_picks))
     if first_press:
         counters.append(ProgressCounter("button_press", target=1))
     # once every marked cube is picked, the button is all that is left to do
@@ -521,7 +547,7 @@ def _highlight(r):
 def _unmask_evidence(r, c):
     L = r.has_lemma
     return (-3.0 * bool(r.color_counts) - 2.0 * _filled_into(r) + 3.0 * L(*_CONTAINERS)
-            + 1.5 * (L("box") and r.any("hide", "under")) + 1.5 * r.any("hide", "under")
+            + 1.5 * (L("box") and _under(r)) + 1.5 * _under(r)
             + 1.0 * bool(r.colors) + 0.5 * L(*_PICK) - 3.0 * r.has("peg") - 2.0 * L(*_HIGHLIGHT)
             - 2.0 * r.has("bin") * (not L(*_CONTAINERS)))
 
@@ -600,6 +626,60 @@ def _pick_times(r):
     n = r.repetitions or 1
     colors = r.colors
     return StateSpec("pick_times", counters=(ProgressCounter("pick_place", target=n, then="press_button"),),
+                     relations=(EntityRelation("handled", colors[:1]),) if colors else ())
+
+
+_COUNT_BY = (("as", "many"), ("as", "often"), ("so", "many"), ("so", "often"), ("for", "each"), ("for", "every"),
+             ("number", "of"), ("how", "many"), ("per",), ("count", "of"), ("one", "for"), ("match",), ("equal",),
+             ("correspond",), ("however", "many"), ("however", "often"))
+
+
+def _shown_tally(r: Reading) -> bool:
+    """The count is that of things on show ("as many times as there were red discs", "once for every
+    dot", "one cycle per disc", "how many discs were there? ... that many times", "x tally")."""
+    toks = r.tokens
+    lemmas = [t.lemma for t in toks]
+    for i, t in enumerate(toks):
+        if t.lemma == "tally":
+            return True
+        for cue in _COUNT_BY:
+            if tuple(lemmas[i:i + len(cue)]) != cue:
+                continue
+            for x in toks[i + len(cue):i + len(cue) + 24]:  # the rest of the sentence
+                if x.form in ".;?!":
+                    break
+                if "tally" in x.concepts:
+                    return True
+        if t.lemma in ("that", "so", "however") and lemmas[i + 1:i + 2] in (["many"], ["often"]) and any(
+                "tally" in x.concepts for x in toks[:i]):
+            return True  # "how many discs were there? ... that many times"
+        if t.lemma == "time" and any("tally" in x.concepts for x in toks[i + 1:i + 3]) and all(
+                "tally" in x.concepts or "color" in x.concepts for x in toks[i + 1:i + 3][:1]):
+            return True  # "(times = red dots at the outset)"
+    return False
+
+
+def _cube_color(r: Reading) -> tuple[str, ...]:
+    """The colour that names the cube, not the discs ("for every red dot, move the green cube")."""
+    toks = r.tokens
+    for i, t in enumerate(toks):
+        if "color" in t.concepts and not (i + 1 < len(toks) and "tally" in toks[i + 1].concepts):
+            return (t.lemma,)
+    return ()
+
+
+def _tally_evidence(r, c):
+    L = r.has_lemma
+    return (1.0 * L(*_PICK) + 1.0 * L(*_PLACE) + 1.5 * r.has("target") + 0.5 * r.has("cube") + 4.0 * _shown_tally(r)
+            - 4.0 * (not _shown_tally(r)) - 3.0 * c.right_left - 2.0 * c.swing_words - 3.0 * L(*_CONTAINERS)
+            - 3.0 * r.has("bin") - 3.0 * c.stops_cube)
+
+
+@grammar_rule("tally", priority=15, evidence=_tally_evidence)
+def _tally(r):
+    colors = _cube_color(r)
+    return StateSpec("tally", counters=(ProgressCounter("pick_place", target=None, then="press_button",
+                                                        target_source="scene"),),
                      relations=(EntityRelation("handled", colors[:1]),) if colors else ())
 
 
