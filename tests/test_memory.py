@@ -240,12 +240,21 @@ def test_stores_gate_writes_and_walk_the_lifecycle():
 
 
 def test_memory_vector_is_in_the_observation_space(env_factory):
+    from simplearm_gym.memory.agent import VECTOR_SIZE
+
     env = MemoryWrapper(env_factory("PatternLock", composer="current_view"), memory_vector=True)
     obs, info = env.reset(seed=12)
-    assert obs["memory"].shape == (24,) and env.observation_space.contains(obs)
+    assert obs["memory"].shape == (VECTOR_SIZE,) and env.observation_space.contains(obs)
     assert obs["memory"][17] == 1.0  # a verified route
     obs, *_ = env.step(obs["subgoal"])
     assert env.observation_space["memory"].contains(obs["memory"])
+    # a policy trained on the published 24-slot vector gets those 24 slots, in their places
+    short = MemoryWrapper(env_factory("PatternLock", composer="current_view"), memory_vector=24)
+    first, _ = short.reset(seed=12)
+    assert first["memory"].shape == (24,) and short.observation_space["memory"].shape == (24,)
+    assert first["memory"][17] == 1.0
+    with pytest.raises(ValueError, match="accepted: True, False, or a number of slots from 1 to"):
+        MemoryWrapper(env_factory("PatternLock", composer="current_view"), memory_vector=VECTOR_SIZE + 1)
 
 
 # the default tier replays every task's recorded episode (test_episodes.py) and runs the memory with the

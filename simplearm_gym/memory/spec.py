@@ -199,7 +199,8 @@ class Cues:
 
 def cues(r: Reading) -> Cues:
     return Cues(n_sticks=sum(t.lemma in ("stick", "pole", "rod", "post", "pillar", "stake") for t in r.tokens),
-                swing_words=bool(r.has_lemma("swing", "sway", "oscillate", "shuttle") or r.phrase("back", "and", "forth")),
+                swing_words=bool(r.has_lemma("swing", "sway", "oscillate", "shuttle")
+                                 or r.phrase("back", "and", "forth")),
                 right_left=bool(r.has("right") and r.has("left")), stops_cube=_stops_cube(r),
                 manner_verbs=len({t.lemma for t in r.tokens if t.lemma in _HOW_MOVED + ("pick",)}))
 

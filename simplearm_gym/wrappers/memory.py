@@ -47,7 +47,9 @@ class MemoryWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
         adapter: ``None`` (SimpleARM observations), ``"robomme"``, or an object with
             ``convert(obs, info, reset=...)`` returning SimpleARM ``(obs, info)``.
         composer: a callable ``obs -> Subgoal | str`` for environments with no built-in composer.
-        memory_vector: add ``obs["memory"]``, a fixed-size summary of the state for RL agents.
+        memory_vector: add ``obs["memory"]``, a fixed-size summary of the state for RL agents; an int
+            keeps its first that many slots (the layout is append-only: 24 is the vector that the
+            published RL results were trained on, so a policy saved then still loads).
         record_episode: keep what the memory saw, for :meth:`save_episode` and offline replay.
         strict: raise :class:`InstructionNotUnderstood` at ``reset`` when the instruction does not
             compile to a full specification, instead of warning once for the episode and passing
@@ -66,7 +68,7 @@ class MemoryWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
 
     def __init__(self, env: gym.Env, *, disable=(), access: str = "structured",
                  compiler: Callable = compile_instruction, adapter=None, composer: Callable | None = None,
-                 memory_vector: bool = False, record_episode: bool = False, strict: bool = False):
+                 memory_vector: bool | int = False, record_episode: bool = False, strict: bool = False):
         gym.utils.RecordConstructorArgs.__init__(self, disable=tuple(disable), access=access,
                                                  memory_vector=memory_vector)
         self.adapter = make_adapter(adapter)
@@ -75,11 +77,16 @@ class MemoryWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
         gym.Wrapper.__init__(self, env)
         if self.adapter is not None and composer is None:
             raise ValueError("an adapted environment proposes no subgoal: pass composer=, a callable obs -> subgoal")
-        self.memory_vector = memory_vector
+        if memory_vector is True:
+            memory_vector = VECTOR_SIZE
+        elif memory_vector is not False and not (isinstance(memory_vector, int) and 1 <= memory_vector <= VECTOR_SIZE):
+            raise ValueError(f"memory_vector={memory_vector!r}; accepted: True, False, or a number of slots "
+                             f"from 1 to {VECTOR_SIZE}")
+        self.memory_vector = int(memory_vector)
         if memory_vector:
             self.observation_space = gym.spaces.Dict(
                 {**env.observation_space.spaces,
-                 "memory": gym.spaces.Box(0.0, 1.0, (VECTOR_SIZE,), np.float32)})
+                 "memory": gym.spaces.Box(0.0, 1.0, (self.memory_vector,), np.float32)})
         self.memory = SimpleARMMemory(disable=disable, access=access, compiler=compiler)
         self.composer = composer
         self.records: list[dict] = []
@@ -129,7 +136,7 @@ class MemoryWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
         obs["subgoal_point"] = np.array(sg.point if sg.point else (0, 0), dtype=np.int64)
         obs["subgoal_has_point"] = int(sg.point is not None)
         if self.memory_vector:
-            obs["memory"] = memory_vector(self.memory, record)
+            obs["memory"] = memory_vector(self.memory, record)[:self.memory_vector]
         record["trace"] = self.memory.trace.since(self._trace_mark)
         self._trace_mark = len(self.memory.trace.events)
         info = dict(info)
