@@ -139,7 +139,11 @@ def run_one(job: tuple) -> dict:
 
 
 def summary(path: Path) -> dict:
+    from simplearm_gym.envs.registration import EXTRA_TASKS
     from simplearm_gym.eval.protocol import suite_of
+
+    def group(task):  # a task beyond the benchmark's sixteen is not averaged into their suite
+        return "extra" if task in EXTRA_TASKS else suite_of(task)
 
     latest = {}
     for line in path.open():
@@ -149,10 +153,10 @@ def summary(path: Path) -> dict:
     rows = list(latest.values())
     cells: dict = defaultdict(lambda: [0, 0])
     for r in rows:
-        for key in (r["task"], suite_of(r["task"]), "all"):
+        for key in (r["task"], group(r["task"])) + (("all",) if group(r["task"]) != "extra" else ()):
             cells[(key, r["variant"])][0] += bool(r["success"])
             cells[(key, r["variant"])][1] += 1
-    keys = list(dict.fromkeys([r["task"] for r in rows])) + sorted({suite_of(r["task"]) for r in rows}) + ["all"]
+    keys = list(dict.fromkeys([r["task"] for r in rows])) + sorted({group(r["task"]) for r in rows}) + ["all"]
     print("| task / suite | canonical | reworded | difference (points) |\n|---|---|---|---|")
     for k in keys:
         (a, n), (b, m) = cells[(k, "canonical")], cells[(k, "reworded")]
