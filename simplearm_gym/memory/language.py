@@ -35,7 +35,7 @@ LEXICON: dict[str, tuple[str, ...]] = {
     "pick": ("pick", "lift", "grab", "take", "grasp", "raise", "collect", "get", "hold", "grip", "remove", "seize",
              "retrieve", "fetch", "uncover", "reveal", "open"),
     "place": ("place", "put", "set", "drop", "lay", "lower", "load", "transfer", "deposit", "move", "bring", "carry",
-              "stack", "land", "rest", "position", "return"),
+              "stack", "land", "rest", "position", "return", "deliver"),
     "container": ("container", "cup", "bowl", "box", "cover", "lid", "mug", "vessel", "shell", "jar"),
     "hide": ("hide", "conceal", "cover", "contain", "shield", "mask", "house", "keep"),
     "under": ("under", "beneath", "underneath", "below", "inside", "within", "over"),
@@ -74,7 +74,7 @@ LEXICON: dict[str, tuple[str, ...]] = {
     "order": ("order", "sequence", "position", "number", "series", "succession"),
     # things on show whose number is the count (PickTally): "as many times as there were red discs"
     "tally": ("tally", "disc", "disk", "dot", "spot", "circle", "marker", "mark", "light", "lamp", "token", "chip",
-              "puck", "sticker", "blob", "patch"),
+              "puck", "sticker", "blob", "patch", "thing"),
     "count_by": ("match", "equal", "correspond", "determine", "per"),
 }
 #: words of the instructions that carry no concept but must not be "corrected" into one
@@ -95,7 +95,7 @@ mounted upright several earliest latest last first second third whether either l
 come came comes coming gone went go goes got gets getting seen saw shown shows showed showing
 forth back such re ever even though although because since unless whereas whether same both
 play receive select choose list area anything something expect test result detail matter
-manipulate index however whatever
+manipulate index however whatever rep
 """.split())
 #: irregular forms -> lemma
 IRREGULAR = {
@@ -114,7 +114,7 @@ IRREGULAR = {
 #: shorthand and common misspellings that are other words or more than one edit away -> the word meant
 SHORTHAND = {"vid": "video", "vids": "videos", "btn": "button", "btns": "buttons", "tgt": "target",
              "tgts": "targets", "pls": "please", "plz": "please", "manor": "manner", "pickup": "pick",
-             "pickups": "picks"}
+             "pickups": "picks", "evry": "every"}
 _TOKEN = re.compile(r"\d+(?:st|nd|rd|th)\b|\d+|[a-z]+(?:'[a-z]+)?|[,;:.?!()]")
 _ORDINAL_DIGITS = re.compile(r"(\d+)(?:st|nd|rd|th)")
 _BOUNDARY = frozenset(",;:.?!()")
@@ -302,6 +302,8 @@ def _tokenize(text: str) -> list[str]:
     t = re.sub(r"(?<![a-z0-9])(?:x\s?(\d+)|(\d+)\s?x)(?![a-z0-9])", lambda m: f" {m.group(1) or m.group(2)} times ", t)
     t = re.sub(r"\s*(?:->|→|=>)\s*", " move to ", t)  # terse notes: "red cube -> target"
     t = re.sub(r"(?:#|\bno\.)\s*(\d+)", r" number \1", t)  # "#2", "no. 2"
+    t = re.sub(r"#\s*of\b", " number of ", t)  # "# of red discs"
+    t = re.sub(r"\bre(pick|grab|lift|grasp)", r"re \1", t)  # "repick it": a pick again
     t = re.sub(r"\bpick-ups?\b", lambda m: "picks" if m.group(0).endswith("s") else "pick", t)  # "three pick-ups"
     t = re.sub(r"(?<=[a-z])-(?=[a-z])", " ", t)  # right-side, back-and-forth, pick-and-place
     return _TOKEN.findall(t)
@@ -357,7 +359,8 @@ def _numbers(tokens: list[Token]) -> list[Number]:
             if nxt == "time" or (w == "one" and nxt in ("after", "by", "at")):
                 pass  # "3 times", "one after another": handled below
             elif prev in ("number", "position", "arrival", "visit", "hit", "hits", "reach", "reaches", "pass", "step",
-                          "stop", "target", "spot", "no", "placement", "location", "index"):
+                          "stop", "target", "spot", "no", "placement", "location", "index") and \
+                    _COUNTED.get(nxt) not in ("repetition", "cycle", "round"):  # not "the target three reps"
                 out.append(Number(value, i, "ordinal", "time" if prev in ("arrival", "visit", "hit", "hits", "reach",
                                                                           "reaches", "pass") else "order"))
                 continue
@@ -422,8 +425,8 @@ def _set_down_before(lemmas, i) -> bool:
     the target that "received it" ("it was placed third", "it went to second", "received it second")."""
     prev = lemmas[i - 1] if i else ""
     before = lemmas[i - 2] if i >= 2 else ""
-    return prev in _SET_DOWN or (prev in ("on", "onto", "to") and before in _SET_DOWN) or (
-        prev == "it" and before in ("receive", "get", "hold", "take"))
+    return (prev in _SET_DOWN + ("visit", "reach") or (prev in ("on", "onto", "to") and before in _SET_DOWN + ("get",))
+            or (prev == "it" and before in ("receive", "get", "hold", "take")))
 
 
 @lru_cache(maxsize=512)

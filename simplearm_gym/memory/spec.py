@@ -119,7 +119,7 @@ SLOT_EVIDENCE = 2.0
 _PICK = ("pick", "lift", "grab", "grasp", "take", "raise", "collect", "hold", "grip", "retrieve", "fetch",
          "seize", "open", "uncover", "remove")
 _PLACE = ("place", "put", "set", "drop", "lay", "lower", "load", "transfer", "deposit", "move", "bring", "carry",
-          "return", "go", "land")
+          "return", "go", "land", "deliver")
 _CONTAINERS = ("container", "cup", "bowl", "mug", "lid", "cover", "vessel", "jar", "shell")
 _MANNER = ("manner", "way", "method", "technique", "fashion", "style", "approach", "strategy", "mode", "motion",
            "movement", "maneuver", "manoeuvre", "kind")
@@ -181,6 +181,9 @@ def _picked_before(r: Reading) -> bool:
         if t.lemma in ("pick", "lift", "grab", "take", "grasp") and i >= 2 and toks[i - 1].lemma == "be" and \
                 toks[i - 2].lemma in ("which", "that", "who"):
             return True  # "the cube which was pick up in the video" (the tense slipped)
+        if t.lemma in ("pick", "lift", "grab", "take", "grasp", "handle") and t.form != t.lemma and i and \
+                toks[i - 1].lemma in ("it", "robot", "arm", "demo", "video", "demonstration"):
+            return True  # "the cube it grabs", "the one the robot picked"
         if t.lemma in ("pick", "lift", "grab", "take", "grasp", "handle") and t.form != t.lemma and \
                 i + 1 < len(toks) and toks[i + 1].lemma in ("cube", "block", "one", "object"):
             return True  # "the picked cube", "the lifted block"
@@ -285,8 +288,12 @@ def _anchors(r: Reading) -> list[tuple[int, str]]:
         if t.lemma in ("before", "prior", "preceding", "precede"):
             word = "before"
         elif t.lemma in ("after", "following", "follow", "next", "since", "subsequent") or (
-                t.lemma == "once" and i + 1 < len(toks) and toks[i + 1].lemma == "the"):
+                t.lemma == "once" and i + 1 < len(toks) and toks[i + 1].lemma == "the") or (
+                t.lemma == "soon" and i and toks[i - 1].lemma == "as"):  # "as soon as the button was pressed"
             word = "after"
+        elif t.lemma in ("when", "while") and any(x.lemma in ("be", "sit", "rest", "lie", "stand", "stay")
+                                                  for x in toks[max(0, i - 3):i]):
+            word = "before"  # "the target it was sitting on when the button was pressed"
         else:
             continue
         if any(x.lemma in ("not", "never", "instead", "rather") for x in toks[max(0, i - 3):i]):
@@ -443,7 +450,7 @@ def _grid_route(r):
 def _insertion_evidence(r, c):
     L = r.has_lemma
     return (3.0 * r.has("peg") + 1.5 * L("insert", "plug") + 1.0 * L("side") + 1.0 * L("end")
-            - 1.5 * (L(*_MANNER) and not L("insert", "side")))
+            + 2.0 * (L("end") and L("side") and L("box")) - 1.5 * (L(*_MANNER) and not L("insert", "side")))
 
 
 @grammar_rule("insertion", priority=110, evidence=_insertion_evidence)
@@ -507,7 +514,7 @@ def _repick_evidence(r, c):
                                                         or r.phrase("that", "block"))
             + 2.0 * (_picked_before(r) or _demo_object(r)) + 1.0 * _demo_cue(r) - 2.0 * r.has("target")
             - 3.0 * L(*_CONTAINERS) - 3.0 * L(*_HIGHLIGHT) - 3.0 * r.has("bin") - 3.0 * r.has("peg")
-            - 2.0 * (c.n_sticks > 0))
+            - 2.0 * (c.n_sticks > 0) - 2.0 * (L("end") and L("side") and L("box")))
 
 
 @grammar_rule("repick", priority=70, evidence=_repick_evidence)
@@ -651,6 +658,13 @@ def _shown_tally(r: Reading) -> bool:
                     break
                 if "tally" in x.concepts:
                     return True
+        if t.lemma in ("each", "every") and i and lemmas[i - 1] == "for" and (
+                lemmas[i + 1:i + 2] in ([","], ["one"]) or lemmas[i + 1:i + 3] in (["of", "them"], ["of", "those"]))\
+                and any("tally" in x.concepts for x in toks[:i]):
+            return True  # "mark the red discs ...; for each, lift the cube", "once for each of them"
+        if t.lemma in ("each", "every") and any("tally" in x.concepts for x in toks[i + 1:i + 3]) and any(
+                x.lemma in ("time", "once") for x in _sentence(toks, i) if x.index > i):
+            return True  # "every red circle ... means one more time you pick up the cube"
         if t.lemma in ("that", "so", "however") and lemmas[i + 1:i + 2] in (["many"], ["often"]) and any(
                 "tally" in x.concepts for x in toks[:i]):
             return True  # "how many discs were there? ... that many times"
