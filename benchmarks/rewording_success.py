@@ -97,10 +97,22 @@ def _compiled(text: str) -> dict:
     return json.loads(json.dumps(compile_instruction(text).to_dict()))  # as a row holds it (lists, not tuples)
 
 
+def _comparable(spec: dict | None) -> dict | None:
+    """A compiled specification without the fields that never changed what the memory does: the
+    former ``readers`` (consulted by no module) and a counter's default ``target_source``."""
+    if spec is None:
+        return None
+    spec = {k: v for k, v in spec.items() if k != "readers"}
+    spec["counters"] = [{k: v for k, v in c.items() if (k, v) != ("target_source", "instruction")}
+                        for c in spec.get("counters", [])]
+    return spec
+
+
 def _still_valid(row: dict) -> bool:
     """A finished row counts as done while the compiler still reads its instruction the same way."""
     text = row.get("instruction") or row.get("canonical")
-    return row.get("status") != "error" and text is not None and row.get("compiled") == _compiled(text)
+    return row.get("status") != "error" and text is not None and \
+        _comparable(row.get("compiled")) == _comparable(_compiled(text))
 
 
 def run_one(job: tuple) -> dict:

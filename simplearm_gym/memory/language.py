@@ -251,6 +251,14 @@ class Reading:
         return tuple(dict.fromkeys(t.lemma for t in self.tokens if t.lemma in COLORS))
 
     @property
+    def object_colors(self) -> tuple[str, ...]:
+        """The colours that name objects to handle, in order of first mention: not one that names
+        marks on show ("for every red dot, move the green cube" names green)."""
+        toks = self.tokens
+        return tuple(dict.fromkeys(t.lemma for i, t in enumerate(toks) if t.lemma in COLORS and not (
+            i + 1 < len(toks) and "tally" in toks[i + 1].concepts)))
+
+    @property
     def color_counts(self) -> dict[str, int]:
         """Counts given with a colour ("two red cubes", "2 red", "red: 3"), summed per colour."""
         out: dict[str, int] = {}

@@ -632,7 +632,7 @@ def _pick_times_evidence(r, c):
 @grammar_rule("pick_times", priority=10, evidence=_pick_times_evidence)
 def _pick_times(r):
     n = r.repetitions or 1
-    colors = r.colors
+    colors = r.object_colors
     return StateSpec("pick_times", counters=(ProgressCounter("pick_place", target=n, then="press_button"),),
                      relations=(EntityRelation("handled", colors[:1]),) if colors else ())
 
@@ -674,15 +674,6 @@ def _shown_tally(r: Reading) -> bool:
     return False
 
 
-def _cube_color(r: Reading) -> tuple[str, ...]:
-    """The colour that names the cube, not the discs ("for every red dot, move the green cube")."""
-    toks = r.tokens
-    for i, t in enumerate(toks):
-        if "color" in t.concepts and not (i + 1 < len(toks) and "tally" in toks[i + 1].concepts):
-            return (t.lemma,)
-    return ()
-
-
 def _tally_evidence(r, c):
     L = r.has_lemma
     return (1.0 * L(*_PICK) + 1.0 * L(*_PLACE) + 1.5 * r.has("target") + 0.5 * r.has("cube") + 4.0 * _shown_tally(r)
@@ -692,7 +683,7 @@ def _tally_evidence(r, c):
 
 @grammar_rule("tally", priority=15, evidence=_tally_evidence)
 def _tally(r):
-    colors = _cube_color(r)
+    colors = r.object_colors
     return StateSpec("tally", counters=(ProgressCounter("pick_place", target=None, then="press_button",
                                                         target_source="scene"),),
                      relations=(EntityRelation("handled", colors[:1]),) if colors else ())

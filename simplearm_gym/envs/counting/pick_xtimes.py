@@ -115,7 +115,7 @@ class PickXtimesEnv(SimpleARMTask):
     @staticmethod
     def propose_from_view(instruction: str, view: CurrentView, rng: np.random.Generator) -> Subgoal:
         reading = read_instruction(instruction)
-        color = reading.colors[0] if reading.colors else None
+        color = reading.object_colors[0] if reading.object_colors else None
         n = reading.repetitions or 1
         guess = ordinal(int(rng.integers(1, n + 1)))  # which repetition this is: history, so a guess
         targets, buttons = view.of_kind("target"), view.of_kind("button")
