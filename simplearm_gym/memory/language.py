@@ -41,7 +41,7 @@ LEXICON: dict[str, tuple[str, ...]] = {
     "under": ("under", "beneath", "underneath", "below", "inside", "within", "over"),
     "bin": ("bin", "basket", "tray", "bucket", "hole", "fill", "trash"),
     "cube": ("cube", "block", "brick", "box"),
-    "target": ("target", "goal", "marker", "pad", "spot", "disc", "disk", "circle", "mark", "zone"),
+    "target": ("target", "goal", "marker", "pad", "spot", "disc", "disk", "circle", "mark", "zone", "plate"),
     "video": ("video", "vid", "recording", "clip", "footage", "demonstration", "demo", "watch", "see", "show", "view",
               "observe", "film", "replay", "record", "saw", "seen"),
     "past": ("before", "previously", "earlier", "prior", "already", "formerly", "originally"),
@@ -95,7 +95,7 @@ mounted upright several earliest latest last first second third whether either l
 come came comes coming gone went go goes got gets getting seen saw shown shows showed showing
 forth back such re ever even though although because since unless whereas whether same both
 play receive select choose list area anything something expect test result detail matter
-manipulate index however whatever rep
+manipulate index however whatever rep repetition handle
 """.split())
 #: irregular forms -> lemma
 IRREGULAR = {
@@ -406,7 +406,7 @@ def _numbers(tokens: list[Token]) -> list[Number]:
             continue
         nxt, j = after(i, ("of", "the", "those", "these", "them", "one", "in", "order", "its"))
         if nxt in ("time", "visit", "arrival", "pass", "target", "goal", "spot", "location", "place", "placement",
-                   "marker", "pad", "stop", "step", "position"):
+                   "marker", "pad", "stop", "step", "position") or (j < len(tokens) and "target" in tokens[j].concepts):
             out.append(Number(k, i, "ordinal", _COUNTED.get(nxt, "target")))
         elif lemmas[i + 1:i + 2] in (["one"], ["of"]) or (i + 1 < len(tokens) and tokens[i + 1].form in _BOUNDARY):
             # "the third one", "the 2nd of those", "the third." -- unless it sequences an act ("... first,")
@@ -433,7 +433,8 @@ def _set_down_before(lemmas, i) -> bool:
     the target that "received it" ("it was placed third", "it went to second", "received it second")."""
     prev = lemmas[i - 1] if i else ""
     before = lemmas[i - 2] if i >= 2 else ""
-    return (prev in _SET_DOWN + ("visit", "reach") or (prev in ("on", "onto", "to") and before in _SET_DOWN + ("get",))
+    return (prev in _SET_DOWN + ("visit", "reach", "use", "used")
+            or (prev in ("on", "onto", "to") and before in _SET_DOWN + ("get",))
             or (prev == "it" and before in ("receive", "get", "hold", "take")))
 
 

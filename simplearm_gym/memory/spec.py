@@ -181,7 +181,7 @@ def _picked_before(r: Reading) -> bool:
         if t.lemma in ("pick", "lift", "grab", "take", "grasp") and i >= 2 and toks[i - 1].lemma == "be" and \
                 toks[i - 2].lemma in ("which", "that", "who"):
             return True  # "the cube which was pick up in the video" (the tense slipped)
-        if t.lemma in ("pick", "lift", "grab", "take", "grasp", "handle") and t.form != t.lemma and i and \
+        if t.lemma in ("pick", "lift", "grab", "take", "grasp", "handle", "raise") and t.form != t.lemma and i and \
                 toks[i - 1].lemma in ("it", "robot", "arm", "demo", "video", "demonstration"):
             return True  # "the cube it grabs", "the one the robot picked"
         if t.lemma in ("pick", "lift", "grab", "take", "grasp", "handle") and t.form != t.lemma and \
@@ -343,7 +343,11 @@ def _asked_press(toks, i) -> bool:
         j = i - 1
         while j >= 0 and toks[j].lemma in ("the", "a", "both", "two", "stop", "each", "of"):
             j -= 1
-        return j >= 0 and _asked_press(toks, j) if toks[j].lemma in ("press", "push", "hit", "tap") else False
+        if j >= 0 and toks[j].lemma in ("press", "push", "hit", "tap"):
+            return _asked_press(toks, j)
+        # "the button is to be pressed to stop": the press that the passive asks for
+        ahead = next((k for k in range(i + 1, min(len(toks), i + 5)) if toks[k].lemma in ("press", "push")), None)
+        return ahead is not None and toks[i + 1].lemma in ("be", "must", "should", "is") and _asked_press(toks, ahead)
     ahead = [x.lemma for x in toks[i + 1:i + 6]]
     for word in ("to", "for"):
         if word in ahead and ahead[ahead.index(word) + 1:ahead.index(word) + 2] in (["stop"], ["finish"], ["end"]):
@@ -668,6 +672,9 @@ def _shown_tally(r: Reading) -> bool:
         if t.lemma in ("that", "so", "however") and lemmas[i + 1:i + 2] in (["many"], ["often"]) and any(
                 "tally" in x.concepts for x in toks[:i]):
             return True  # "how many discs were there? ... that many times"
+        if (t.lemma, lemmas[i + 1:i + 2]) in (("how", ["many"]), ("their", ["number"])) and any(
+                "tally" in x.concepts and x.form.endswith("s") for x in _sentence(toks, i) if x.index < i):
+            return True  # "look at the red disks ..., because their number tells you how many times"
         if t.lemma == "time" and any("tally" in x.concepts for x in toks[i + 1:i + 3]) and all(
                 "tally" in x.concepts or "color" in x.concepts for x in toks[i + 1:i + 3][:1]):
             return True  # "(times = red dots at the outset)"
