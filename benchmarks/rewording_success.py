@@ -151,11 +151,9 @@ def run_one(job: tuple) -> dict:
 
 
 def summary(path: Path) -> dict:
-    from simplearm_gym.envs.registration import EXTRA_TASKS
     from simplearm_gym.eval.protocol import suite_of
 
-    def group(task):  # a task beyond the benchmark's sixteen is not averaged into their suite
-        return "extra" if task in EXTRA_TASKS else suite_of(task)
+    group = suite_of  # a task beyond the benchmark's sixteen is "extra", not averaged into their suite
 
     latest = {}
     for line in path.open():

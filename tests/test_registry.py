@@ -24,7 +24,7 @@ def test_names_suites_and_modules_all_come_from_the_table():
     assert sorted(t for s in reg.SUITES.values() for t in s) == sorted(benchmark) and len(benchmark) == 16
     assert reg.EXTRA_TASKS == tuple(n for n in names if n not in benchmark)
     assert set(t.suite for t in reg.TASK_TABLE) <= set(reg.SUITE_ORDER)
-    assert all(reg.suite_of(t.name) == t.suite for t in reg.TASK_TABLE)
+    assert all(reg.suite_of(t.name) == (t.suite if t.benchmark else "extra") for t in reg.TASK_TABLE)
 
 
 def test_expand_tasks_takes_suites_and_all_and_names_what_it_accepts():

@@ -158,3 +158,23 @@ def test_grammar_rules_register_with_unique_priorities():
     with pytest.raises(ValueError, match="priority 10 is taken by 'pick_times'"):
         grammar_rule("knock", priority=10, evidence=lambda r, c: 0.0)(lambda r: EMPTY_SPEC)
     assert "knock" not in GRAMMAR
+
+
+@pytest.mark.parametrize("text,family,target", [
+    ("pick up the red cube and place it on the target as many times as there were red discs on the table at "
+     "the start, then press the button to stop", "tally", None),
+    ("put the blue cube on the goal once for every red dot shown at the beginning, then push the button", "tally",
+     None),
+    # counts of something else, or told, are no tally
+    ("pick up the red cube and place it on the target 3 times. Match the cube to the target spot each time, then "
+     "press the button", "pick_times", 3),
+    ("for every placement on the marker, lift the red cube first; do it three times, then press the button to stop",
+     "pick_times", 3),
+    ("in one go, pick up the red cube and place it on the target three times, then press the button", "pick_times", 3),
+    ("first press the button, then pick up each cube marked with a white spot, one at a time", "highlight", 1),
+])
+def test_a_tally_is_a_count_of_marks_on_show(text, family, target):
+    spec = compile_instruction(text)
+    assert spec.family == family, spec
+    assert spec.counters[0].target == target
+    assert (spec.counters[-1].target_source == "scene") == (family == "tally")

@@ -83,7 +83,9 @@ def expand_tasks(names) -> list[str]:
 
 
 def suite_of(task: str) -> str:
-    return next((t.suite for t in TASK_TABLE if t.name == task), "")
+    """The benchmark suite of a task; ``"extra"`` for ours beyond the sixteen (reports keep them apart)."""
+    info = next((t for t in TASK_TABLE if t.name == task), None)
+    return "" if info is None else info.suite if info.benchmark else "extra"
 
 
 #: What the tasks import (``simplearm-gym[sim]``); the memory core imports none of them.

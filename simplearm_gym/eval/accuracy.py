@@ -80,12 +80,18 @@ def _route_stick(record: dict, state: dict, oracle: dict):
 
 
 @comparator("PickXtimes")
-@comparator("PickTally")
 def _pick_xtimes(record: dict, state: dict, oracle: dict):
     """At a pick or a press with a free gripper: the cycles counted are the cycles done."""
     if "placements" not in state or oracle["subgoal_verb"] not in ("pick", "press"):
         return None
     return state["placements"] == oracle["placements_done"]
+
+
+@comparator("PickTally")
+def _pick_tally(record: dict, state: dict, oracle: dict):
+    """As PickXtimes, and the discs counted are the discs shown."""
+    placed = _pick_xtimes(record, state, oracle)
+    return None if placed is None else placed and state.get("shown_count") == oracle["n_repeats"]
 
 
 @comparator("BinFill")

@@ -72,9 +72,10 @@ LEXICON: dict[str, tuple[str, ...]] = {
     "last": ("last", "finally", "lastly", "eventually", "final", "finish"),
     "both": ("both", "two", "pair", "each"),
     "order": ("order", "sequence", "position", "number", "series", "succession"),
-    # things on show whose number is the count (PickTally): "as many times as there were red discs"
+    # things on show whose number is a count: "as many times as there were red discs"
     "tally": ("tally", "disc", "disk", "dot", "spot", "circle", "marker", "mark", "light", "lamp", "token", "chip",
-              "puck", "sticker", "blob", "patch", "thing"),
+              "puck", "sticker", "blob", "patch"),
+    # words of counting by something, known so that the typo corrector leaves them ("match" is no "watch")
     "count_by": ("match", "equal", "correspond", "determine", "per"),
 }
 #: words of the instructions that carry no concept but must not be "corrected" into one
@@ -381,7 +382,8 @@ def _numbers(tokens: list[Token]) -> list[Number]:
                 while k < min(len(tokens), j + 6) and tokens[k].form not in _BOUNDARY:
                     if tokens[k].form.isdigit() or tokens[k].form in NUMBER_WORDS:
                         break  # "that same one three times": the count belongs to the nearer number
-                    if lemmas[k] in _COUNTED and lemmas[k] not in ("one", "target", "cube"):
+                    if lemmas[k] in _COUNTED and lemmas[k] not in ("one", "target", "cube") and \
+                            tokens[k].form != "go":  # "three goes", not "in one go"
                         nxt, j = lemmas[k], k
                         break
                     k += 1
@@ -392,7 +394,8 @@ def _numbers(tokens: list[Token]) -> list[Number]:
                             if lemmas[k] in ("repetition", "cycle", "round", "time")), nxt)
             if nxt in COLORS:  # "two red cubes", "2 red"
                 out.append(Number(value, i, "cardinal", nxt))
-            elif nxt in _COUNTED and not (w == "one" and nxt in ("one", "pick")):  # "the one picked up"
+            elif nxt in _COUNTED and not (w == "one" and nxt in ("one", "pick")) and not (
+                    nxt == "go" and tokens[j].form == "go"):  # "the one picked up", "in one go"
                 kind = "multiplier" if _COUNTED[nxt] == "time" and prev not in ("number",) else "cardinal"
                 out.append(Number(value, i, kind, _COUNTED[nxt]))
             elif prev in ("number", "position", "arrival", "visit", "hit", "hits", "reach", "reaches", "pass"):

@@ -408,8 +408,7 @@ class SwingModule(CounterModule):
 
     def __init__(self, ctx, counter, color):
         super().__init__(ctx)
-        # None: the scene shows the target and it is not read yet (:meth:`set_target`)
-        self.target = counter.target if counter.target_source == "scene" else counter.target or 1
+        self.target = counter.target or 1
         self.color = color
         self.targets: dict[str, np.ndarray] = {}
         self.inside: str | None = None

@@ -28,7 +28,8 @@ class EntityRelation:
 
 @dataclass(frozen=True)
 class ProgressCounter:
-    """A count of verified events against a target given by the instruction."""
+    """A count of verified events against a target that the instruction gives, or that the scene
+    shows (``target_source="scene"``: the target is read from the frames, e.g. discs on show)."""
 
     event: str  # button_press | swing | pick_place | deposit | visit | repick | pick_marked
     target: int | None = None  # None: until every marked entity is done
@@ -227,7 +228,9 @@ def grammar_rule(family: str, *, priority: int, evidence: Callable[[Reading, Cue
     ``priority`` that decides a tie of evidence (unique; the higher wins)."""
 
     def register(build: Callable[[Reading], StateSpec]) -> Callable[[Reading], StateSpec]:
-        if family in GRAMMAR and GRAMMAR[family].build.__qualname__ != build.__qualname__:
+        known = GRAMMAR.get(family)
+        if known is not None and (known.build.__module__, known.build.__qualname__) != (build.__module__,
+                                                                                         build.__qualname__):
             raise ValueError(f"grammar family {family!r} is registered twice")
         taken = {rule.priority: name for name, rule in GRAMMAR.items() if name != family}
         if priority in taken:
@@ -646,6 +649,10 @@ _COUNT_BY = (("as", "many"), ("as", "often"), ("so", "many"), ("so", "often"), (
              ("correspond",), ("however", "many"), ("however", "often"))
 
 
+_COUNT_AS_MANY = (("as", "many"), ("as", "often"), ("so", "many"), ("so", "often"), ("how", "many"),
+                  ("however", "many"), ("however", "often"), ("number", "of"))
+
+
 def _shown_tally(r: Reading) -> bool:
     """The count is that of things on show ("as many times as there were red discs", "once for every
     dot", "one cycle per disc", "how many discs were there? ... that many times", "x tally")."""
@@ -657,8 +664,11 @@ def _shown_tally(r: Reading) -> bool:
         for cue in _COUNT_BY:
             if tuple(lemmas[i:i + len(cue)]) != cue:
                 continue
-            for x in toks[i + len(cue):i + len(cue) + 24]:  # the rest of the sentence
-                if x.form in ".;?!":
+            # "as many times as ... discs", "the number of times ... discs" reach over the sentence;
+            # "for every <noun>" counts the noun that follows it ("for every placement on the marker")
+            reach = 24 if cue in _COUNT_AS_MANY else 3
+            for x in toks[i + len(cue):i + len(cue) + reach]:
+                if x.form in (".", ";", "?", "!"):
                     break
                 if "tally" in x.concepts:
                     return True
@@ -683,9 +693,14 @@ def _shown_tally(r: Reading) -> bool:
 
 def _tally_evidence(r, c):
     L = r.has_lemma
-    return (1.0 * L(*_PICK) + 1.0 * L(*_PLACE) + 1.5 * r.has("target") + 0.5 * r.has("cube") + 4.0 * _shown_tally(r)
-            - 4.0 * (not _shown_tally(r)) - 3.0 * c.right_left - 2.0 * c.swing_words - 3.0 * L(*_CONTAINERS)
-            - 3.0 * r.has("bin") - 3.0 * c.stops_cube)
+    shown = _shown_tally(r)
+    # the marks were on show at the start: a count of them is no count told ("three times"), no
+    # highlight ("each cube marked with a white spot") and no stop at a visit
+    at_start = r.any("first", "past") or L("outset", "initial", "dawn")
+    return (1.0 * L(*_PICK) + 1.0 * L(*_PLACE) + 1.5 * r.has("target") + 0.5 * r.has("cube")
+            + 4.0 * (shown and at_start) - 4.0 * (not shown) - 3.0 * ((r.repetitions or 1) > 1)
+            - 3.0 * L("highlight", "white", "glow", "illuminate", "spotlight") - 3.0 * c.right_left
+            - 2.0 * c.swing_words - 3.0 * L(*_CONTAINERS) - 3.0 * r.has("bin") - 3.0 * c.stops_cube)
 
 
 @grammar_rule("tally", priority=15, evidence=_tally_evidence)

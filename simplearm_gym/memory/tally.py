@@ -1,9 +1,10 @@
 """A count the scene shows instead of the instruction: discs on the table at the start.
 
 :class:`ShownCountModule` reads how many flat red discs were on show (the most seen at once, in at
-least two frames, so that one stray detection does not count) and, once they are gone, hands the
-number to the pick-and-place counter as its target.  The discs are gone before the count matters,
-so the current view never shows it.  It sees detections only, like every module.
+least two frames, so that one stray detection does not count) and hands the number to the
+pick-and-place counter as its target as soon as it has one (again if it grows while they show).
+The discs are gone before the count matters, so the current view never shows it.  It sees
+detections only, like every module.
 """
 from __future__ import annotations
 
@@ -49,8 +50,9 @@ class ShownCountModule(Module):
 
     @property
     def count(self) -> int | None:
+        """The largest n that at least two frames showed n or more discs of (one with gates disabled)."""
         need = 1 if "gates" in self.ctx.disabled else 2
-        seen = [n for n, frames in self.frames_with.items() if frames >= need]
+        seen = [n for n in self.frames_with if sum(f for m, f in self.frames_with.items() if m >= n) >= need]
         return max(seen) if seen else None
 
     def frame(self, frame, blobs):
