@@ -94,9 +94,13 @@ def demo(args) -> int:
 def tasks(args) -> int:
     import simplearm_gym
 
+    from .envs.registration import EXTRA_TASKS
+
     for suite, names in simplearm_gym.TASKS.items():
         marks = [f"{n}{'' if n in simplearm_gym.IMPLEMENTED_TASKS else ' (planned)'}" for n in names]
         print(f"{suite}: {', '.join(marks)}")
+    if EXTRA_TASKS:
+        print(f"extra (ours, beyond the benchmark): {', '.join(EXTRA_TASKS)}")
     return 0
 
 

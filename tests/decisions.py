@@ -1,6 +1,6 @@
 """The oracle's and the memory's decisions on the first val episode of every task, as a fixture.
 
-    .venv/bin/python -m tests.decisions [--tasks PickTally]   # rewrite tests/data/decisions_val0.json
+    .venv/bin/python -m tests.decisions [--tasks PickTally]   # (re)record tasks into tests/data/decisions_val0.json
 
 Refactors of the tasks, the control layer or the memory must leave these unchanged;
 ``test_refactors_leave_the_decisions_unchanged`` (slow tier) replays them and compares.

@@ -48,8 +48,8 @@ class MemoryWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
             ``convert(obs, info, reset=...)`` returning SimpleARM ``(obs, info)``.
         composer: a callable ``obs -> Subgoal | str`` for environments with no built-in composer.
         memory_vector: add ``obs["memory"]``, a fixed-size summary of the state for RL agents; an int
-            keeps its first that many slots (the layout is append-only: 24 is the vector that the
-            published RL results were trained on, so a policy saved then still loads).
+            keeps its first that many slots (the layout is append-only: ``memory_vector=24`` is the
+            vector the published RL results were trained on, and loads a policy saved with it).
         record_episode: keep what the memory saw, for :meth:`save_episode` and offline replay.
         strict: raise :class:`InstructionNotUnderstood` at ``reset`` when the instruction does not
             compile to a full specification, instead of warning once for the episode and passing

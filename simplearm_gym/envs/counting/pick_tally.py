@@ -12,8 +12,9 @@ the current view shows neither the discs nor how many cycles are done.
 - cubes: one per colour for the first 1 (easy) or 3 (medium, hard) colours of a shuffled red, blue,
   green list, in x in [-0.28, 0.08], y in [-0.18, 0.18], random yaw, 2 cm apart
 - one purple target (radius 4 cm) in the same region, at least 4 cm from the cubes
-- N red discs (radius 2 cm) in the same region, 2 cm clear of everything: N easy 1-2, medium 1-3,
-  hard 3-5; they show during steps [0, 30)
+- N red discs (radius 2 cm) in the same region, at least 2 cm from each other and from a 3 cm
+  circle around each cube's, the target's and the button's centre: N easy 1-2, medium 1-3, hard
+  3-5; they show during steps [0, 30)
 - the target cube
 
 **Success Conditions:**
