@@ -649,6 +649,8 @@ _COUNT_BY = (("as", "many"), ("as", "often"), ("so", "many"), ("so", "often"), (
              ("correspond",), ("however", "many"), ("however", "often"))
 
 
+_BEFORE_NOUN = ("of", "to", "with", "the", "a", "an", "those", "these", "its", "their", "single", "little", "small",
+                "one", "tiny", "round", "flat")
 _COUNT_AS_MANY = (("as", "many"), ("as", "often"), ("so", "many"), ("so", "often"), ("how", "many"),
                   ("however", "many"), ("however", "often"), ("number", "of"))
 
@@ -664,10 +666,15 @@ def _shown_tally(r: Reading) -> bool:
         for cue in _COUNT_BY:
             if tuple(lemmas[i:i + len(cue)]) != cue:
                 continue
-            # "as many times as ... discs", "the number of times ... discs" reach over the sentence;
-            # "for every <noun>" counts the noun that follows it ("for every placement on the marker")
-            reach = 24 if cue in _COUNT_AS_MANY else 3
-            for x in toks[i + len(cue):i + len(cue) + reach]:
+            if cue not in _COUNT_AS_MANY:
+                # "for every <noun>" counts the noun that follows it, past "of the", colours and
+                # adjectives: "for each of the red discs", not "for every placement on the marker"
+                noun = next((x for x in toks[i + len(cue):] if x.lemma not in _BEFORE_NOUN
+                             and "color" not in x.concepts), None)
+                if noun is not None and "tally" in noun.concepts:
+                    return True
+                continue
+            for x in toks[i + len(cue):i + len(cue) + 24]:  # "as many times as ... discs": the sentence
                 if x.form in (".", ";", "?", "!"):
                     break
                 if "tally" in x.concepts:
