@@ -4,7 +4,7 @@ PY := $(VENV)/bin/python
 TASK ?= ButtonUnmaskSwap
 EPISODE ?= 3
 
-.PHONY: setup demo test test-fast test-slow lint bench sweep eval clean
+.PHONY: setup demo test test-fast test-slow lint format bench sweep eval clean
 
 setup:
 	bash scripts/setup.sh
@@ -21,6 +21,10 @@ test-fast: setup
 
 lint: setup
 	$(VENV)/bin/ruff check .
+	$(VENV)/bin/ruff format --check .
+
+format: setup
+	$(VENV)/bin/ruff format .
 
 test-slow: setup
 	$(PY) -m pytest -q -m slow

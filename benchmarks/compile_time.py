@@ -7,6 +7,7 @@ sets) for a cold process-level cache (every cache cleared before each call: the 
 a process) and a warm one (the same instruction compiled again, as on every later reset).  The
 compiler runs once per episode, at reset; the composers read the same cached reading per step.
 """
+
 from __future__ import annotations
 
 import statistics
@@ -44,8 +45,10 @@ def main():
         warm.append(time.perf_counter() - t0)
     for name, xs in (("cold cache", cold), ("warm cache", warm)):
         xs = sorted(xs)
-        print(f"{name}: median {1e3 * statistics.median(xs):.2f} ms, p95 {1e3 * xs[int(0.95 * len(xs))]:.2f} ms "
-              f"over {len(xs)} instructions")
+        print(
+            f"{name}: median {1e3 * statistics.median(xs):.2f} ms, p95 {1e3 * xs[int(0.95 * len(xs))]:.2f} ms "
+            f"over {len(xs)} instructions"
+        )
 
 
 if __name__ == "__main__":

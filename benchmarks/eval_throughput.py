@@ -7,6 +7,7 @@ test episodes) into a fresh results file, timing the whole run: worker start-up 
 creation included, as a user would see it.  Prints one row per (backend, workers) and the speed-up
 over the first row of the same backend.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -38,15 +39,22 @@ def main():
         for w in a.workers:
             with tempfile.TemporaryDirectory() as tmp:
                 t0 = time.time()
-                rows = execute(protocol, Path(tmp) / "r.jsonl", workers=w,
-                               ray_address="local" if backend == "ray" else None, progress=False)
+                rows = execute(
+                    protocol,
+                    Path(tmp) / "r.jsonl",
+                    workers=w,
+                    ray_address="local" if backend == "ray" else None,
+                    progress=False,
+                )
                 wall = time.time() - t0
             rate = 60 * len(rows) / wall
             first = first or rate
             outcomes[(backend, w)] = {(r["task"], r["agent"], r["episode"]): r["status"] for r in rows}
             errors = [r for r in rows if r["status"] == "error"]
-            print(f"| {backend} | {w} | {len(rows)} | {wall:.0f} | {rate:.1f} | {rate / first:.2f}x | "
-                  f"{sum(r['success'] for r in rows)} | {len(errors)} |")
+            print(
+                f"| {backend} | {w} | {len(rows)} | {wall:.0f} | {rate:.1f} | {rate / first:.2f}x | "
+                f"{sum(r['success'] for r in rows)} | {len(errors)} |"
+            )
             if errors:  # a rate of episodes that did not run means nothing: say why
                 print(f"  first error: {errors[0]['error']}\n{errors[0].get('traceback', '')}")
     ref = next(iter(outcomes.values()))

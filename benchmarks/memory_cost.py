@@ -5,6 +5,7 @@
 Runs val episodes with MemoryWrapper around the current-view composer, timing the memory's own
 work (frames, access, rewrite) separately from the environment's.  One process, one core.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -64,8 +65,10 @@ def main():
                     done = term or trunc
                 wall += time.perf_counter() - t0
             ft = np.array(mem.frame_times) * 1000
-            print(f"| {task} | {ex} | {len(ft)} | {np.median(ft):.2f} | {np.percentile(ft, 95):.2f} | "
-                  f"{mem.total / a.episodes:.2f} | {wall / a.episodes:.1f} | {100 * mem.total / wall:.1f}% |")
+            print(
+                f"| {task} | {ex} | {len(ft)} | {np.median(ft):.2f} | {np.percentile(ft, 95):.2f} | "
+                f"{mem.total / a.episodes:.2f} | {wall / a.episodes:.1f} | {100 * mem.total / wall:.1f}% |"
+            )
             env.close()
 
 

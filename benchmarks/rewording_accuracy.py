@@ -9,6 +9,7 @@ instruction is filled with the same values; the rewording counts as right for th
 compile to the same specification and the canonical one is understood.  Prints the share right per
 task and half.  The test half is for reporting only: never read its failures to tune a rule.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -25,49 +26,73 @@ ORDINALS = ("zeroth", "first", "second", "third", "fourth", "fifth", "sixth", "s
 #: the tasks' canonical instructions, in the rewordings' slot syntax (one per condition)
 CANONICAL = {
     "BinFill": {(): "put {cubes:words} into the bin, then press the button to stop"},
-    "PickXtimes": {("n", "1"): "pick up the {color} cube and place it on the target, then press the button to stop",
-                   ("n", ">1"): "pick up the {color} cube and place it on the target, repeating this action {n:word} "
-                                "times, then press the button to stop"},
-    "SwingXtimes": {("n", "1"): "pick up the {color} cube, move it to the top of the right-side target, then put it "
-                                "down on the left-side target, finally press the button to stop",
-                    ("n", ">1"): "pick up the {color} cube, move it to the top of the right-side target, then move it "
-                                 "to the top of the left-side target, repeating this back-and-forth motion {n:word} "
-                                 "times, finally press the button to stop"},
+    "PickXtimes": {
+        ("n", "1"): "pick up the {color} cube and place it on the target, then press the button to stop",
+        ("n", ">1"): "pick up the {color} cube and place it on the target, repeating this action {n:word} "
+        "times, then press the button to stop",
+    },
+    "SwingXtimes": {
+        ("n", "1"): "pick up the {color} cube, move it to the top of the right-side target, then put it "
+        "down on the left-side target, finally press the button to stop",
+        ("n", ">1"): "pick up the {color} cube, move it to the top of the right-side target, then move it "
+        "to the top of the left-side target, repeating this back-and-forth motion {n:word} "
+        "times, finally press the button to stop",
+    },
     "StopCube": {(): "press the button to stop the cube just as it reaches the target for the {k:ordinal} time"},
-    "ButtonUnmask": {("picks", 1): "first press the button, then pick up the container hiding the {first} cube",
-                     ("picks", 2): "first press the button, then pick up the container hiding the {first} cube, "
-                                   "finally pick up another container hiding the {second} cube"},
-    "ButtonUnmaskSwap": {("picks", 1): "first press both buttons on the table, then pick up the container hiding the "
-                                       "{first} cube",
-                         ("picks", 2): "first press both buttons on the table, then pick up the container hiding the "
-                                       "{first} cube, finally pick up another container hiding the {second} cube"},
-    "VideoUnmask": {("picks", 1): "watch the video carefully, then pick up the container hiding the {first} cube",
-                    ("picks", 2): "watch the video carefully, then pick up the container hiding the {first} cube, "
-                                  "finally pick up another container hiding the {second} cube"},
-    "PickHighlight": {("press_again", False): "first press the button, then pick up all cubes that have been "
-                                              "highlighteted with white areas on the table",
-                      ("press_again", True): "first press the button, then pick up all highlighted cubes, finally "
-                                             "press the button again to stop"},
-    "VideoPlaceButton": {("when", "before"): "watch the video carefully, then place the {color} cube on the target "
-                                             "right before the button was pressed",
-                         ("when", "after"): "watch the video carefully, then place the {color} cube on the target "
-                                            "right after the button was pressed"},
-    "VideoPlaceOrder": {(): "watch the video carefully, then place the {color} cube on the {k:ordinal} target it was "
-                            "previously placed on"},
-    "VideoRepick": {("n", "1"): "watch the video carefully, then pick up the same cube that was previously picked up "
-                                "again, finally press the button to stop",
-                    ("n", ">1"): "watch the video carefully, then pick up the same cube that was previously picked up "
-                                 "{n:times}, and finally press the button to stop"},
-    "InsertPeg": {(): "watch the video carefully, then grasp the same end of the same peg you've picked before and "
-                      "insert it into the same side of the box"},
+    "ButtonUnmask": {
+        ("picks", 1): "first press the button, then pick up the container hiding the {first} cube",
+        ("picks", 2): "first press the button, then pick up the container hiding the {first} cube, "
+        "finally pick up another container hiding the {second} cube",
+    },
+    "ButtonUnmaskSwap": {
+        ("picks", 1): "first press both buttons on the table, then pick up the container hiding the {first} cube",
+        ("picks", 2): "first press both buttons on the table, then pick up the container hiding the "
+        "{first} cube, finally pick up another container hiding the {second} cube",
+    },
+    "VideoUnmask": {
+        ("picks", 1): "watch the video carefully, then pick up the container hiding the {first} cube",
+        ("picks", 2): "watch the video carefully, then pick up the container hiding the {first} cube, "
+        "finally pick up another container hiding the {second} cube",
+    },
+    "PickHighlight": {
+        ("press_again", False): "first press the button, then pick up all cubes that have been "
+        "highlighteted with white areas on the table",
+        ("press_again", True): "first press the button, then pick up all highlighted cubes, finally "
+        "press the button again to stop",
+    },
+    "VideoPlaceButton": {
+        ("when", "before"): "watch the video carefully, then place the {color} cube on the target "
+        "right before the button was pressed",
+        ("when", "after"): "watch the video carefully, then place the {color} cube on the target "
+        "right after the button was pressed",
+    },
+    "VideoPlaceOrder": {
+        (): "watch the video carefully, then place the {color} cube on the {k:ordinal} target it was "
+        "previously placed on"
+    },
+    "VideoRepick": {
+        ("n", "1"): "watch the video carefully, then pick up the same cube that was previously picked up "
+        "again, finally press the button to stop",
+        ("n", ">1"): "watch the video carefully, then pick up the same cube that was previously picked up "
+        "{n:times}, and finally press the button to stop",
+    },
+    "InsertPeg": {
+        (): "watch the video carefully, then grasp the same end of the same peg you've picked before and "
+        "insert it into the same side of the box"
+    },
     "MoveCube": {(): "watch the video carefully, then move the cube to the target in the same manner as before"},
-    "PatternLock": {(): "watch the video carefully, then use the stick attached to the robot to retrace the same "
-                        "pattern"},
-    "RouteStick": {(): "watch the video carefully, then use the stick attached to the robot to navigate around the "
-                       "sticks on the table, following the same path"},
+    "PatternLock": {
+        (): "watch the video carefully, then use the stick attached to the robot to retrace the same pattern"
+    },
+    "RouteStick": {
+        (): "watch the video carefully, then use the stick attached to the robot to navigate around the "
+        "sticks on the table, following the same path"
+    },
     # beyond the sixteen: our own task, made by following docs/extending.md
-    "PickTally": {(): "pick up the {color} cube and place it on the target as many times as there were red discs "
-                      "on the table at the start, then press the button to stop"},
+    "PickTally": {
+        (): "pick up the {color} cube and place it on the target as many times as there were red discs "
+        "on the table at the start, then press the button to stop"
+    },
 }
 CANONICAL["VideoUnmaskSwap"] = CANONICAL["VideoUnmask"]
 
@@ -75,51 +100,123 @@ CANONICAL["VideoUnmaskSwap"] = CANONICAL["VideoUnmask"]
 #: read back by ``rewording_success.py``, which needs the values an episode's instruction was filled with
 ALTERNATES = {
     "BinFill": {(): ("put {cubes:words} into the bin and press the button to stop",)},
-    "PickXtimes": {("n", ">1"): ("pick up the {color} cube and place it on the target, repeating this pick-and-place "
-                                 "action {n:word} times, then press the button to stop",)},
-    "SwingXtimes": {("n", "1"): ("pick up the {color} cube, move it to the right-side target and then put it down on "
-                                 "the left-side target, then press the button to stop",),
-                    ("n", ">1"): ("pick up the {color} cube, move it to the right-side target and then to the "
-                                  "left-side target, repeating this right-to-left swing motion {n:word} times, "
-                                  "then put down the cube and press the button to stop",)},
+    "PickXtimes": {
+        ("n", ">1"): (
+            "pick up the {color} cube and place it on the target, repeating this pick-and-place "
+            "action {n:word} times, then press the button to stop",
+        )
+    },
+    "SwingXtimes": {
+        ("n", "1"): (
+            "pick up the {color} cube, move it to the right-side target and then put it down on "
+            "the left-side target, then press the button to stop",
+        ),
+        ("n", ">1"): (
+            "pick up the {color} cube, move it to the right-side target and then to the "
+            "left-side target, repeating this right-to-left swing motion {n:word} times, "
+            "then put down the cube and press the button to stop",
+        ),
+    },
     "StopCube": {(): ("press the button to stop the cube exactly at the target on its {k:ordinal} visit",)},
-    "VideoPlaceButton": {("when", w): (
-        "watch the video carefully, and place the {color} cube on the target where it was placed immediately " + w +
-        " the button was pressed",
-        "watch the video carefully, then place the {color} cube on the target where it was previously placed " + w +
-        " the button was pressed",
-        "watch the video carefully, then place the {color} cube on the target where it was " +
-        ("last placed before" if w == "before" else "first placed after") + " the button was pressed")
-        for w in ("before", "after")},
-    "VideoPlaceOrder": {(): ("watch the video carefully and place the {color} cube on the {k:ordinal} target where it "
-                             "was placed",)},
-    "VideoRepick": {("n", "1"): ("watch the video carefully, then pick up the same block that was previously picked up "
-                                 "again, finally put it down and press the button to stop",),
-                    ("n", ">1"): ("watch the video carefully, then repeatedly pick up and put down the same block that "
-                                  "was previously picked up for {n:word} times, finally put it down and press the "
-                                  "button to stop",
-                                  "watch the video carefully, identify the cube that was picked up, then pick up and "
-                                  "place down the same cube {n:times}, finally press the button to stop")},
-    "InsertPeg": {(): ("watch the video carefully, then grasp the same peg at the same end and insert it into the same "
-                       "side of the box as in the video",)},
-    "MoveCube": {(): ("watch the video carefully, then move the cube to the target in the same manner shown in the "
-                      "video",)},
-    "PatternLock": {(): ("watch the video carefully, then use the stick attached to the robot to retrace the same "
-                         "pattern shown in the video",)},
-    "RouteStick": {(): ("watch the video carefully, then use the stick attached to the robot to navigate around the "
-                        "sticks on the table, following the same path shown in the video",)},
+    "VideoPlaceButton": {
+        ("when", w): (
+            "watch the video carefully, and place the {color} cube on the target where it was placed immediately "
+            + w
+            + " the button was pressed",
+            "watch the video carefully, then place the {color} cube on the target where it was previously placed "
+            + w
+            + " the button was pressed",
+            "watch the video carefully, then place the {color} cube on the target where it was "
+            + ("last placed before" if w == "before" else "first placed after")
+            + " the button was pressed",
+        )
+        for w in ("before", "after")
+    },
+    "VideoPlaceOrder": {
+        (): ("watch the video carefully and place the {color} cube on the {k:ordinal} target where it was placed",)
+    },
+    "VideoRepick": {
+        ("n", "1"): (
+            "watch the video carefully, then pick up the same block that was previously picked up "
+            "again, finally put it down and press the button to stop",
+        ),
+        ("n", ">1"): (
+            "watch the video carefully, then repeatedly pick up and put down the same block that "
+            "was previously picked up for {n:word} times, finally put it down and press the "
+            "button to stop",
+            "watch the video carefully, identify the cube that was picked up, then pick up and "
+            "place down the same cube {n:times}, finally press the button to stop",
+        ),
+    },
+    "InsertPeg": {
+        (): (
+            "watch the video carefully, then grasp the same peg at the same end and insert it into the same "
+            "side of the box as in the video",
+        )
+    },
+    "MoveCube": {
+        (): ("watch the video carefully, then move the cube to the target in the same manner shown in the video",)
+    },
+    "PatternLock": {
+        (): (
+            "watch the video carefully, then use the stick attached to the robot to retrace the same "
+            "pattern shown in the video",
+        )
+    },
+    "RouteStick": {
+        (): (
+            "watch the video carefully, then use the stick attached to the robot to navigate around the "
+            "sticks on the table, following the same path shown in the video",
+        )
+    },
 }
 
 #: the values each rewording is filled with (every set whose conditions its ``applies`` allows)
 VALUE_SETS = [
-    dict(color="red", first="red", second="blue", n=1, k=1, picks=1, press_again=False, when="before",
-         cubes=(("red", 1),)),
-    dict(color="green", first="green", second="red", n=3, k=2, picks=2, press_again=True, when="after",
-         cubes=(("red", 2), ("blue", 1))),
-    dict(color="blue", first="blue", second="green", n=2, k=3, picks=2, press_again=False, when="before",
-         cubes=(("green", 3), ("red", 1), ("blue", 2))),
-    dict(color="red", first="green", second="blue", n=4, k=4, picks=1, press_again=True, when="after",
-         cubes=(("blue", 2),)),
+    dict(
+        color="red",
+        first="red",
+        second="blue",
+        n=1,
+        k=1,
+        picks=1,
+        press_again=False,
+        when="before",
+        cubes=(("red", 1),),
+    ),
+    dict(
+        color="green",
+        first="green",
+        second="red",
+        n=3,
+        k=2,
+        picks=2,
+        press_again=True,
+        when="after",
+        cubes=(("red", 2), ("blue", 1)),
+    ),
+    dict(
+        color="blue",
+        first="blue",
+        second="green",
+        n=2,
+        k=3,
+        picks=2,
+        press_again=False,
+        when="before",
+        cubes=(("green", 3), ("red", 1), ("blue", 2)),
+    ),
+    dict(
+        color="red",
+        first="green",
+        second="blue",
+        n=4,
+        k=4,
+        picks=1,
+        press_again=True,
+        when="after",
+        cubes=(("blue", 2),),
+    ),
 ]
 
 
@@ -218,12 +315,19 @@ def print_failures(entries, compile_fn) -> None:
 def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--half", choices=("dev", "test", "both"), default="both")
-    ap.add_argument("--compiler", default="simplearm_gym.memory.spec:compile_instruction",
-                    help="module:function taking an instruction, returning a StateSpec")
-    ap.add_argument("--file", type=Path, help="a later development set (its entries' own half), instead of the "
-                                              "benchmark's two halves")
-    ap.add_argument("--failures", action="store_true", help="print each failing filled instruction (never for the "
-                                                             "test half)")
+    ap.add_argument(
+        "--compiler",
+        default="simplearm_gym.memory.spec:compile_instruction",
+        help="module:function taking an instruction, returning a StateSpec",
+    )
+    ap.add_argument(
+        "--file",
+        type=Path,
+        help="a later development set (its entries' own half), instead of the benchmark's two halves",
+    )
+    ap.add_argument(
+        "--failures", action="store_true", help="print each failing filled instruction (never for the test half)"
+    )
     a = ap.parse_args(argv)
     module, _, name = a.compiler.partition(":")
     compile_fn = getattr(importlib.import_module(module), name)

@@ -15,6 +15,7 @@ that exists is resumed: a finished (task, episode, variant) is not rerun while t
 compiles its instruction to the specification recorded in the row (a rerun row replaces it).  The summary prints
 success per task and per suite for both variants.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -37,7 +38,7 @@ def _template_regex(template: str) -> tuple[re.Pattern, list[tuple[str, str]]]:
     """A regular expression for a canonical template, and its (slot, format) groups in order."""
     slots, parts, pos = [], [], 0
     for m in re.finditer(r"\{(\w+)(?::(\w+))?\}", template):
-        parts.append(re.escape(template[pos:m.start()]))
+        parts.append(re.escape(template[pos : m.start()]))
         name, spec = m.group(1), m.group(2) or ""
         if name == "cubes":
             parts.append(r"(.+?)")
@@ -73,8 +74,9 @@ def slot_values(task: str, instruction: str) -> dict | None:
         values = dict(ra.VALUE_SETS[0])
         for (name, spec), text in zip(slots, m.groups()):
             if name == "cubes":
-                values[name] = tuple((c, _number(n, "word"))
-                                     for n, c in re.findall(r"(\w+) (red|green|blue) cubes?", text))
+                values[name] = tuple(
+                    (c, _number(n, "word")) for n, c in re.findall(r"(\w+) (red|green|blue) cubes?", text)
+                )
             elif name in ("n", "k"):
                 values[name] = _number(text, spec)
             else:
@@ -103,16 +105,20 @@ def _comparable(spec: dict | None) -> dict | None:
     if spec is None:
         return None
     spec = {k: v for k, v in spec.items() if k != "readers"}
-    spec["counters"] = [{k: v for k, v in c.items() if (k, v) != ("target_source", "instruction")}
-                        for c in spec.get("counters", [])]
+    spec["counters"] = [
+        {k: v for k, v in c.items() if (k, v) != ("target_source", "instruction")} for c in spec.get("counters", [])
+    ]
     return spec
 
 
 def _still_valid(row: dict) -> bool:
     """A finished row counts as done while the compiler still reads its instruction the same way."""
     text = row.get("instruction") or row.get("canonical")
-    return row.get("status") != "error" and text is not None and \
-        _comparable(row.get("compiled")) == _comparable(_compiled(text))
+    return (
+        row.get("status") != "error"
+        and text is not None
+        and _comparable(row.get("compiled")) == _comparable(_compiled(text))
+    )
 
 
 def run_one(job: tuple) -> dict:
@@ -197,8 +203,13 @@ def main(argv=None):
     done = set()
     if a.out.exists():
         done = {(r["task"], r["episode"], r["variant"]) for r in map(json.loads, a.out.open()) if _still_valid(r)}
-    jobs = [(t, ep, v, a.half, a.split) for ep in range(a.first_episode, a.first_episode + a.episodes)
-            for t in expand_tasks(a.tasks) for v in ("canonical", "reworded") if (t, ep, v) not in done]
+    jobs = [
+        (t, ep, v, a.half, a.split)
+        for ep in range(a.first_episode, a.first_episode + a.episodes)
+        for t in expand_tasks(a.tasks)
+        for v in ("canonical", "reworded")
+        if (t, ep, v) not in done
+    ]
     a.out.parent.mkdir(parents=True, exist_ok=True)
     print(f"{len(jobs)} episodes to run ({len(done)} done)", flush=True)
     with a.out.open("a") as f, mp.get_context("spawn").Pool(a.workers, maxtasksperchild=8) as pool:

@@ -7,6 +7,7 @@ For each agent: build its vectorised environment (not timed), then time ``model.
 threads.  Prints one row per agent and its speed relative to the first agent, measured in this one
 run.  Run it on an otherwise idle machine.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -36,19 +37,26 @@ def main(argv=None):
         torch.set_num_threads(threads)
         for name in a.agents:
             agent = rl_agent(name)
-            vec = make_vec_env(make_rl_env, n_envs=a.envs, seed=0,
-                               env_kwargs={"task": a.task, "agent": name, "split": "train"},
-                               vec_env_cls=SubprocVecEnv if a.envs > 1 else DummyVecEnv)
-            model = _algorithm(agent)(agent.policy, vec, seed=0, verbose=0, policy_kwargs={"net_arch": NET_ARCH},
-                                      **HYPERPARAMETERS)
+            vec = make_vec_env(
+                make_rl_env,
+                n_envs=a.envs,
+                seed=0,
+                env_kwargs={"task": a.task, "agent": name, "split": "train"},
+                vec_env_cls=SubprocVecEnv if a.envs > 1 else DummyVecEnv,
+            )
+            model = _algorithm(agent)(
+                agent.policy, vec, seed=0, verbose=0, policy_kwargs={"net_arch": NET_ARCH}, **HYPERPARAMETERS
+            )
             t0 = time.time()
             model.learn(a.steps)
             seconds = time.time() - t0
             vec.close()
             rate = model.num_timesteps / seconds
             first = first or rate
-            print(f"| {name} | {threads} | {model.num_timesteps} | {seconds:.1f} | {rate:.2f} | {rate / first:.2f}x |",
-                  flush=True)
+            print(
+                f"| {name} | {threads} | {model.num_timesteps} | {seconds:.1f} | {rate:.2f} | {rate / first:.2f}x |",
+                flush=True,
+            )
 
 
 if __name__ == "__main__":

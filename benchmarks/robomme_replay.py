@@ -10,6 +10,7 @@ oracle's own commands.  "set right" counts the blind proposals the memory turned
 command; "overturned" counts the correct proposals (the oracle's, and the blind run's where nothing
 depends on history) it changed into something else.  Needs no simulator.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -59,8 +60,13 @@ def main():
     ap.add_argument("--seed", type=int, default=0, help="draw of the wrong alternatives")
     ap.add_argument("--out", help="write every decision as JSON lines")
     ap.add_argument("--cost", action="store_true", help="also time the memory per frame")
-    ap.add_argument("--ours", nargs="*", default=[], metavar="EPISODE.npz",
-                    help="with --cost, also time it on these recorded episodes of our tasks, in the same run")
+    ap.add_argument(
+        "--ours",
+        nargs="*",
+        default=[],
+        metavar="EPISODE.npz",
+        help="with --cost, also time it on these recorded episodes of our tasks, in the same run",
+    )
     ap.add_argument("--cost-only", action="store_true", help="only time the memory per frame (no scoring)")
     ap.add_argument("--quiet", action="store_true")
     a = ap.parse_args()
@@ -77,14 +83,18 @@ def main():
                     f.write(json.dumps({"proposer": p, **d.to_dict()}) + "\n")
     blind, oracle = rr.summarize(decisions["blind"]), rr.summarize(decisions["oracle"])
     print(f"\n{len(folders)} recorded {a.split} episodes")
-    print("| task | episodes | decisions | blind proposals set right | correct proposals overturned (blind run) "
-          "| oracle proposals overturned |")
+    print(
+        "| task | episodes | decisions | blind proposals set right | correct proposals overturned (blind run) "
+        "| oracle proposals overturned |"
+    )
     print("|---|---|---|---|---|---|")
     tot = np.zeros(5, int)
     for task in sorted(blind):
         b, o = blind[task], oracle[task]
-        print(f"| {task} | {b['episodes']} | {b['decisions']} | {b['set_right']}/{b['to_set_right']} | "
-              f"{b['overturned']}/{b['correct_proposals']} | {o['overturned']}/{o['correct_proposals']} |")
+        print(
+            f"| {task} | {b['episodes']} | {b['decisions']} | {b['set_right']}/{b['to_set_right']} | "
+            f"{b['overturned']}/{b['correct_proposals']} | {o['overturned']}/{o['correct_proposals']} |"
+        )
         tot += [b["set_right"], b["to_set_right"], b["overturned"], o["overturned"], o["correct_proposals"]]
     rate = 100 * tot[0] / max(1, tot[1])
     print(f"| **all** | {len(folders)} | | **{tot[0]}/{tot[1]} ({rate:.1f}%)** | {tot[2]} | {tot[3]}/{tot[4]} |")
@@ -96,8 +106,10 @@ def report_costs(folders, ours) -> None:
     robomme, mine = frame_costs(folders, ours)
     for name, ms in (("RoboMME", robomme), ("our", mine)):
         if len(ms):
-            print(f"memory cost on {name} frames: {len(ms)} frames, median {np.median(ms):.2f} ms, "
-                  f"p95 {np.percentile(ms, 95):.2f} ms (one core)")
+            print(
+                f"memory cost on {name} frames: {len(ms)} frames, median {np.median(ms):.2f} ms, "
+                f"p95 {np.percentile(ms, 95):.2f} ms (one core)"
+            )
     if len(robomme) and len(mine):
         print(f"RoboMME / ours, median: {np.median(robomme) / np.median(mine):.2f}x")
 

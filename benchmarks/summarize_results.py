@@ -9,6 +9,7 @@ episodes whose memory matched the oracle at every decisive read, mean decisions 
 ``--suites`` prints instead one row per task, by suite, with the oracle, the memoryless composer and
 the memory side by side (clean images; the files' episodes pooled per executor).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -49,8 +50,10 @@ def suite_table(rows) -> None:
                     continue
                 scored = [r["memory_accurate"] for r in mem if r.get("memory_accurate") is not None]
                 acc = f"{sum(scored)}/{len(scored)}" if scored else "-"
-                print(f"| {suite} | {t} | {cell(by.get((executor, t, 'oracle'), []))} | "
-                      f"{cell(by.get((executor, t, 'current_view'), []))} | {cell(mem)} | {acc} |")
+                print(
+                    f"| {suite} | {t} | {cell(by.get((executor, t, 'oracle'), []))} | "
+                    f"{cell(by.get((executor, t, 'current_view'), []))} | {cell(mem)} | {acc} |"
+                )
 
 
 def main():
@@ -80,9 +83,11 @@ def main():
         acc = f"{sum(scored)}/{len(scored)}" if scored else "-"
         fails = collections.Counter(r["status"] for r in rs if not r["success"])
         eps = sorted(r["episode"] for r in rs)
-        print(f"| {key[0]} | {key[1]} | {key[2]} | {key[3]} | {key[4]} | {k}/{len(rs)} = {100 * k / len(rs):.0f}% | "
-              f"[{100 * lo:.0f}, {100 * hi:.0f}] | {acc} | {sum(r['decisions'] for r in rs) / len(rs):.1f} | "
-              f"{dict(fails) or '-'} |" + ("" if eps == list(range(len(eps))) else f" episodes {eps[0]}-{eps[-1]}"))
+        print(
+            f"| {key[0]} | {key[1]} | {key[2]} | {key[3]} | {key[4]} | {k}/{len(rs)} = {100 * k / len(rs):.0f}% | "
+            f"[{100 * lo:.0f}, {100 * hi:.0f}] | {acc} | {sum(r['decisions'] for r in rs) / len(rs):.1f} | "
+            f"{dict(fails) or '-'} |" + ("" if eps == list(range(len(eps))) else f" episodes {eps[0]}-{eps[-1]}")
+        )
 
 
 if __name__ == "__main__":

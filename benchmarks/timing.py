@@ -5,6 +5,7 @@
 All figures come from one process run one after another, so the executor ratios compare like with
 like.  Episodes are val-split episodes 0..N-1 run with the oracle composer.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -43,8 +44,17 @@ def time_task(task: str, executor: str, episodes: int) -> dict:
         base.task.capture()
     render_s = (time.perf_counter() - t0) / n_render
     env.close()
-    return dict(task=task, executor=executor, make=make_s, reset=st.mean(resets), step=st.mean(steps),
-                episode=st.mean(eps), frames=frames / len(eps), clock=sim_steps / len(eps), render=render_s)
+    return dict(
+        task=task,
+        executor=executor,
+        make=make_s,
+        reset=st.mean(resets),
+        step=st.mean(steps),
+        episode=st.mean(eps),
+        frames=frames / len(eps),
+        clock=sim_steps / len(eps),
+        render=render_s,
+    )
 
 
 def main():
@@ -55,18 +65,24 @@ def main():
     a = ap.parse_args()
     rows = [time_task(t, x, a.episodes) for t in a.tasks for x in a.executors]
     print(f"\noracle composer, val episodes 0..{a.episodes - 1}, one process")
-    print("| task | executor | make (s) | reset (s) | subgoal step (s) | episode (s) | frames/episode | "
-          "control steps/episode | render both cameras (ms) | frames/s |")
+    print(
+        "| task | executor | make (s) | reset (s) | subgoal step (s) | episode (s) | frames/episode | "
+        "control steps/episode | render both cameras (ms) | frames/s |"
+    )
     print("|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
-        print(f"| {r['task']} | {r['executor']} | {r['make']:.1f} | {r['reset']:.2f} | {r['step']:.2f} | "
-              f"{r['episode']:.1f} | {r['frames']:.0f} | {r['clock']:.0f} | {1000 * r['render']:.0f} | "
-              f"{1 / r['render']:.1f} |")
+        print(
+            f"| {r['task']} | {r['executor']} | {r['make']:.1f} | {r['reset']:.2f} | {r['step']:.2f} | "
+            f"{r['episode']:.1f} | {r['frames']:.0f} | {r['clock']:.0f} | {1000 * r['render']:.0f} | "
+            f"{1 / r['render']:.1f} |"
+        )
     for t in a.tasks:
         by = {r["executor"]: r for r in rows if r["task"] == t}
         if "fast" in by and "motion_planning" in by:
-            print(f"{t}: motion planning / fast episode time = "
-                  f"{by['motion_planning']['episode'] / by['fast']['episode']:.1f}x")
+            print(
+                f"{t}: motion planning / fast episode time = "
+                f"{by['motion_planning']['episode'] / by['fast']['episode']:.1f}x"
+            )
 
 
 if __name__ == "__main__":

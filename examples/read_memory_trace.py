@@ -3,6 +3,7 @@ rewrites and abstentions, from ``info["memory"]`` live and from the exported JSO
 
     python examples/read_memory_trace.py --task SwingXtimes --episode 0 --out traces
 """
+
 from __future__ import annotations
 
 import argparse
@@ -29,8 +30,10 @@ def main(argv=None) -> dict:
     while not done:
         record = info["memory"]  # live: this step's proposal, what the memory did, its state
         if record["rewritten"]:
-            print(f"  step {len(env.records) - 1}: '{record['proposal']}' -> '{record['subgoal']}'  "
-                  f"state={record['state']}")
+            print(
+                f"  step {len(env.records) - 1}: '{record['proposal']}' -> '{record['subgoal']}'  "
+                f"state={record['state']}"
+            )
         obs, _, terminated, truncated, info = env.step(obs["subgoal"])
         done = terminated or truncated
     print(f"status: {info['status']}")

@@ -8,6 +8,7 @@ is the memory's rewrite of the proposal, and ``obs["memory"]`` its state vector.
 two CPU cores with the defaults (the memory renders every frame between decisions, so its steps
 cost more).  The runs are kept under ``--out``; running again reuses them.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -30,8 +31,10 @@ def main(argv=None) -> dict:
     for agent in ("ppo", "ppo-memory"):
         s = train_run(a.task, agent, a.seed, steps=a.steps, out=out, envs=a.envs, eval_episodes=a.eval_episodes)
         rates[agent] = s["eval_success_rate"]
-        print(f"{agent:>10}: {s['eval_successes']}/{s['eval_episodes']} test episodes solved after {s['steps']} "
-              f"steps ({s['steps_per_second']} steps/s)")
+        print(
+            f"{agent:>10}: {s['eval_successes']}/{s['eval_episodes']} test episodes solved after {s['steps']} "
+            f"steps ({s['steps_per_second']} steps/s)"
+        )
     print(f"runs in {out}; TensorBoard: tensorboard --logdir {out}")
     return rates
 

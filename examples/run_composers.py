@@ -1,7 +1,8 @@
 """Run one episode of a task with each built-in composer, print the outcome, save an mp4 of each.
 
-    python examples/run_composers.py --task ButtonUnmaskSwap --episode 0 --out videos
+python examples/run_composers.py --task ButtonUnmaskSwap --episode 0 --out videos
 """
+
 from __future__ import annotations
 
 import argparse
@@ -42,8 +43,10 @@ def main(argv=None):
         print(f"{a.task} episode {a.episode} ({a.split}), composer={composer}, executor={a.executor}")
         info, frames = run_episode(env, a.episode)
         path = write_video(frames, f"{a.out}/{a.task}_{a.split}{a.episode}_{composer}_{a.executor}.mp4")
-        print(f"  status={info['status']} decisions={info['decisions']} steps={info['elapsed_steps']} "
-              f"time={time.time() - t0:.1f}s video={path}")
+        print(
+            f"  status={info['status']} decisions={info['decisions']} steps={info['elapsed_steps']} "
+            f"time={time.time() - t0:.1f}s video={path}"
+        )
         results[composer] = info["status"]
         env.close()
     return results

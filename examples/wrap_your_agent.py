@@ -7,6 +7,7 @@ text); the environment is built with ``composer=None`` so it proposes nothing it
 executes the subgoal's structured fields (verb id and pixel) exactly as it would without memory.
 With the wrapper, the same composer and the same policy solve PatternLock, whose next move is history.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -59,8 +60,9 @@ def main(argv=None) -> dict:
         results["without"].append(run(plain, MyComposer(k), k, wrapped=False))
         wrapped = MemoryWrapper(plain, composer=MyComposer(k))
         results["with"].append(run(wrapped, wrapped.composer, k, wrapped=True))
-        print(f"episode {k}: your composer alone -> {results['without'][-1]}; "
-              f"with MemoryWrapper -> {results['with'][-1]}")
+        print(
+            f"episode {k}: your composer alone -> {results['without'][-1]}; with MemoryWrapper -> {results['with'][-1]}"
+        )
     for key, statuses in results.items():
         print(f"{key} MemoryWrapper: {statuses.count('success')}/{len(statuses)} succeeded")
     plain.close()

@@ -7,6 +7,7 @@ segmentation (which only this script and the oracle may use) and prints HSV perc
 (OpenCV convention: H in [0, 180), S and V in [0, 255]).  The memory layer's colour predicates in
 ``simplearm_gym/memory/colors.py`` were set from this output.
 """
+
 from __future__ import annotations
 
 import argparse

@@ -27,6 +27,7 @@ The oracle is RoboMME's: after each call, the task's current subgoal (``current_
 projected into the front image with RoboMME's ``project_world_to_pixel``, as [y, x].
 ``--max-steps`` caps the multi_choice steps (calls) of an episode. Never record ``test`` here.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -45,10 +46,17 @@ from simplearm_gym.eval.robomme_live import ROBOMME_TASKS as TASKS  # noqa: E402
 from simplearm_gym.eval.robomme_live import RoboMMEOracle, flag, front_camera, make_env, plain, sim_elapsed_steps  # noqa: E402
 
 #: RoboMME observation list -> frames.npz array
-OBS_KEYS = {"front_rgb_list": "front_rgb", "front_depth_list": "front_depth", "eef_state_list": "eef_state",
-            "gripper_state_list": "gripper_state", "joint_state_list": "joint_state",
-            "front_camera_extrinsic_list": "front_camera_extrinsic", "wrist_rgb_list": "wrist_rgb",
-            "wrist_depth_list": "wrist_depth", "wrist_camera_extrinsic_list": "wrist_camera_extrinsic"}
+OBS_KEYS = {
+    "front_rgb_list": "front_rgb",
+    "front_depth_list": "front_depth",
+    "eef_state_list": "eef_state",
+    "gripper_state_list": "gripper_state",
+    "joint_state_list": "joint_state",
+    "front_camera_extrinsic_list": "front_camera_extrinsic",
+    "wrist_rgb_list": "wrist_rgb",
+    "wrist_depth_list": "wrist_depth",
+    "wrist_camera_extrinsic_list": "wrist_camera_extrinsic",
+}
 WRIST = ("wrist_rgb", "wrist_depth", "wrist_camera_extrinsic")
 COMPLETE = "complete"
 
@@ -61,8 +69,9 @@ def plain_info(info: dict) -> tuple[dict, dict]:
     """The info entries JSON can hold (tensors and arrays as lists), and the type of each one left out."""
     out, skipped = {}, {}
     for key, value in (info or {}).items():
-        if hasattr(value, "detach") or isinstance(value, (np.ndarray, np.generic, dict, list, tuple, bool, int, float,
-                                                             str, type(None))):
+        if hasattr(value, "detach") or isinstance(
+            value, (np.ndarray, np.generic, dict, list, tuple, bool, int, float, str, type(None))
+        ):
             out[key] = plain(value)
         else:
             skipped[key] = type(value).__name__
@@ -99,9 +108,13 @@ def record_episode(task: str, split: str, episode: int, folder: Path, max_steps:
             line["info"], skipped = plain_info(info)
             if skipped:
                 line["info_skipped"] = skipped
-            line.update(sim_elapsed_steps=sim_elapsed_steps(env),
-                        sim_elapsed_steps_from="env.unwrapped.elapsed_steps",
-                        terminated=terminated, truncated=truncated, seconds=round(time.time() - t_call, 2))
+            line.update(
+                sim_elapsed_steps=sim_elapsed_steps(env),
+                sim_elapsed_steps_from="env.unwrapped.elapsed_steps",
+                terminated=terminated,
+                truncated=truncated,
+                seconds=round(time.time() - t_call, 2),
+            )
             done = terminated or truncated or status in ("success", "fail", "timeout", "error") or n == 0
             if not done and call >= max_steps:
                 status, done = "max_steps", True
@@ -131,11 +144,20 @@ def record_episode(task: str, split: str, episode: int, folder: Path, max_steps:
         for line in lines:
             fh.write(json.dumps(line) + "\n")
     seconds = time.time() - t0
-    summary = {"task": task, "split": split, "episode": episode, "seed": seed, "difficulty": difficulty,
-               "status": status, "calls": len(lines), "frames": len(step_of_frame), "wrist": wrist,
-               "sim_elapsed_steps": lines[-1]["sim_elapsed_steps"] if lines else None,
-               "seconds": round(seconds, 1),
-               "mb": round(sum(p.stat().st_size for p in tmp.iterdir()) / 1e6, 2)}
+    summary = {
+        "task": task,
+        "split": split,
+        "episode": episode,
+        "seed": seed,
+        "difficulty": difficulty,
+        "status": status,
+        "calls": len(lines),
+        "frames": len(step_of_frame),
+        "wrist": wrist,
+        "sim_elapsed_steps": lines[-1]["sim_elapsed_steps"] if lines else None,
+        "seconds": round(seconds, 1),
+        "mb": round(sum(p.stat().st_size for p in tmp.iterdir()) / 1e6, 2),
+    }
     (tmp / COMPLETE).write_text(json.dumps(summary) + "\n")
     shutil.rmtree(folder, ignore_errors=True)
     os.replace(tmp, folder)
@@ -182,14 +204,16 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--tasks", nargs="+", default=["all"], help="task names, or all (the sixteen)")
     ap.add_argument("--split", choices=("train", "val", "test"), default="val")
-    ap.add_argument("--allow-test", action="store_true",
-                    help="needed to record the test split (never for development)")
+    ap.add_argument("--allow-test", action="store_true", help="needed to record the test split (never for development)")
     ap.add_argument("--episodes", nargs="+", type=int, default=[0])
     ap.add_argument("--out", default="data/robomme")
-    ap.add_argument("--max-steps", type=int, default=60,
-                    help="most multi_choice steps (oracle commands) per episode")
-    ap.add_argument("--wrist", choices=("full", "last"), default="last",
-                    help="wrist camera at every frame, or only at each call's last frame")
+    ap.add_argument("--max-steps", type=int, default=60, help="most multi_choice steps (oracle commands) per episode")
+    ap.add_argument(
+        "--wrist",
+        choices=("full", "last"),
+        default="last",
+        help="wrist camera at every frame, or only at each call's last frame",
+    )
     a = ap.parse_args()
     if a.split == "test" and not a.allow_test:
         ap.error("refusing to record the test split (pass --allow-test if you really mean it)")
@@ -221,8 +245,10 @@ def main():
                 continue
             finally:
                 release(folder)
-            log(f"{task} ep{episode} {s['status']} frames={s['frames']} calls={s['calls']} "
-                f"sim_steps={s['sim_elapsed_steps']} {s['seconds']:.0f}s {s['mb']:.1f}MB")
+            log(
+                f"{task} ep{episode} {s['status']} frames={s['frames']} calls={s['calls']} "
+                f"sim_steps={s['sim_elapsed_steps']} {s['seconds']:.0f}s {s['mb']:.1f}MB"
+            )
     return 0
 
 

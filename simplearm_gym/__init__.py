@@ -5,6 +5,7 @@ no simulator: the memory core (``simplearm_gym.memory``, ``simplearm_gym.wrapper
 gymnasium, numpy and OpenCV.  Making a task needs the simulator stack, ``pip install
 'simplearm-gym[sim]'``; without it ``gym.make("SimpleARM/...")`` raises ``SimulatorNotInstalled``.
 """
+
 __version__ = "0.1.0"
 
 from .envs.registration import SUITES, TASK_MODULES, register_all

@@ -18,6 +18,7 @@ memory's trace as JSON lines).
 an mp4 with the memory's view drawn on it; ``rl train`` / ``rl report`` train and report the
 stable-baselines3 baselines at the subgoal level (``simplearm_gym.rl``).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -83,8 +84,10 @@ def demo(args) -> int:
         extra = ""
         if agent == "memory":
             extra = f"  trace: {env.export_trace(stem + '_trace.jsonl')}"
-        print(f"  status={info['status']}  decisions={info['decisions']}  control steps={info['elapsed_steps']}  "
-              f"{time.time() - t0:.1f} s  video: {path}{extra}")
+        print(
+            f"  status={info['status']}  decisions={info['decisions']}  control steps={info['elapsed_steps']}  "
+            f"{time.time() - t0:.1f} s  video: {path}{extra}"
+        )
         outcomes.append((agent, info["status"], info["decisions"]))
         env.close()
     print("\noutcomes: " + ", ".join(f"{a}={s} ({d} decisions)" for a, s, d in outcomes))
@@ -119,9 +122,13 @@ def main(argv=None) -> int:
     t.set_defaults(fn=tasks)
     from .eval import cli as eval_cli
 
-    e = sub.add_parser("eval", help="run the evaluation protocol into a resumable results file",
-                       description=eval_cli.__doc__, epilog=eval_cli.EPILOG,
-                       formatter_class=argparse.RawDescriptionHelpFormatter)
+    e = sub.add_parser(
+        "eval",
+        help="run the evaluation protocol into a resumable results file",
+        description=eval_cli.__doc__,
+        epilog=eval_cli.EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     eval_cli.add_eval_arguments(e)
     e.set_defaults(fn=eval_cli.run_eval)
     r = sub.add_parser("report", help="tables and figures from results files", add_help=False)

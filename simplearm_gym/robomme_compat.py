@@ -21,6 +21,7 @@ interpreters that never import RoboMME never import mani_skill. Our entry points
 also call ``install()`` explicitly. Nothing in ``simplearm_gym.memory`` or ``simplearm_gym.wrappers``
 imports this module: it belongs to the RoboMME venv only.
 """
+
 from __future__ import annotations
 
 import os
@@ -57,8 +58,9 @@ def install_on_robomme_import() -> None:
     """Arm a one-shot import hook that runs ``install()`` before ``robomme`` is first imported."""
     if "robomme" in sys.modules:
         install()
-    elif not any(isinstance(f, _RoboMMEImportHook) or type(f).__name__ == _RoboMMEImportHook.__name__
-                 for f in sys.meta_path):
+    elif not any(
+        isinstance(f, _RoboMMEImportHook) or type(f).__name__ == _RoboMMEImportHook.__name__ for f in sys.meta_path
+    ):
         sys.meta_path.insert(0, _RoboMMEImportHook())
 
 
@@ -73,6 +75,7 @@ class _RoboMMEImportHook:  # a meta path finder (importlib.abc.MetaPathFinder's 
 
 
 # -- agents ---------------------------------------------------------------------------------------
+
 
 def _register_agents() -> None:
     import copy
@@ -94,8 +97,16 @@ def _hand_camera(link):
     from mani_skill.sensors.camera import CameraConfig
 
     # as stock panda_wristcam mounts it, at RoboMME's size
-    return CameraConfig(uid="hand_camera", pose=sapien.Pose(p=[0, 0, 0], q=[1, 0, 0, 0]), width=CAMERA_SIZE,
-                        height=CAMERA_SIZE, fov=np.pi / 2, near=0.01, far=100, mount=link)
+    return CameraConfig(
+        uid="hand_camera",
+        pose=sapien.Pose(p=[0, 0, 0], q=[1, 0, 0, 0]),
+        width=CAMERA_SIZE,
+        height=CAMERA_SIZE,
+        fov=np.pi / 2,
+        near=0.01,
+        far=100,
+        mount=link,
+    )
 
 
 def _stick_with_camera(base):
@@ -211,6 +222,7 @@ def _write_atomic(path: Path, text: str) -> None:  # parallel recorders may crea
 
 # -- stick motion planner -------------------------------------------------------------------------
 
+
 def _fix_stick_solver() -> None:
     from mani_skill.examples.motionplanning.panda import motionplanner_stick
 
@@ -223,12 +235,27 @@ def _fix_stick_solver() -> None:
     base_init = Solver.__mro__[1].__init__
     accepted = set(inspect.signature(base_init).parameters) - {"self", "env"}
 
-    def __init__(self, env, debug=False, vis=True, base_pose=None, visualize_target_grasp_pose=True,
-                 print_env_info=True, joint_vel_limits=0.9, joint_acc_limits=0.9):
+    def __init__(
+        self,
+        env,
+        debug=False,
+        vis=True,
+        base_pose=None,
+        visualize_target_grasp_pose=True,
+        print_env_info=True,
+        joint_vel_limits=0.9,
+        joint_acc_limits=0.9,
+    ):
         # visualize_target_grasp_pose: a gripper's grasp preview, meaningless for the stick
-        given = dict(debug=debug, vis=vis, base_pose=base_pose,
-                     visualize_target_grasp_pose=visualize_target_grasp_pose, print_env_info=print_env_info,
-                     joint_vel_limits=joint_vel_limits, joint_acc_limits=joint_acc_limits)
+        given = dict(
+            debug=debug,
+            vis=vis,
+            base_pose=base_pose,
+            visualize_target_grasp_pose=visualize_target_grasp_pose,
+            print_env_info=print_env_info,
+            joint_vel_limits=joint_vel_limits,
+            joint_acc_limits=joint_acc_limits,
+        )
         base_init(self, env, **{k: v for k, v in given.items() if k in accepted})
 
     setattr(__init__, _MARK, True)

@@ -4,6 +4,7 @@ A subgoal's text follows RoboMME's grounded subgoals, ``"pick up the container a
 hides the red cube"``.  :class:`Subgoal` keeps the phrase with a ``<>`` slot where each point goes,
 so :func:`parse_subgoal` and :meth:`Subgoal.text` round-trip exactly.
 """
+
 from __future__ import annotations
 
 import re
@@ -54,11 +55,24 @@ DEFAULT_PHRASES: dict[str, str] = {
     "push": "close the gripper and push the cube at <> to the target",
     "insert_left": "insert the peg from the left side",
     "insert_right": "insert the peg from the right side",
-    **{f"move_{d}": f"move {d.replace('_', '-')}" for d in (
-        "forward", "backward", "left", "right",
-        "forward_left", "forward_right", "backward_left", "backward_right")},
-    **{f"route_{s}_{r}": f"move to the nearest {s} target by circling around the stick {r}"
-       for s in ("left", "right") for r in ("clockwise", "counterclockwise")},
+    **{
+        f"move_{d}": f"move {d.replace('_', '-')}"
+        for d in (
+            "forward",
+            "backward",
+            "left",
+            "right",
+            "forward_left",
+            "forward_right",
+            "backward_left",
+            "backward_right",
+        )
+    },
+    **{
+        f"route_{s}_{r}": f"move to the nearest {s} target by circling around the stick {r}"
+        for s in ("left", "right")
+        for r in ("clockwise", "counterclockwise")
+    },
 }
 
 SLOT = "<>"
@@ -87,7 +101,8 @@ class Subgoal:
         if pts and self.phrase.count(SLOT) != len(pts):
             raise ValueError(
                 f"Subgoal.phrase {self.phrase!r} has {self.phrase.count(SLOT)} '<>' slots "
-                f"but {len(pts)} points were given")
+                f"but {len(pts)} points were given"
+            )
 
     def point_outside(self, height: int, width: int) -> tuple[int, int] | None:
         """The first point that lies outside a ``height`` x ``width`` image, or None."""
@@ -126,8 +141,7 @@ class Subgoal:
         return self.text()
 
     def to_dict(self) -> dict[str, Any]:
-        return {"verb": self.verb, "phrase": self.phrase, "points": [list(p) for p in self.points],
-                "text": self.text()}
+        return {"verb": self.verb, "phrase": self.phrase, "points": [list(p) for p in self.points], "text": self.text()}
 
 
 def infer_verb(text: str) -> str:
@@ -149,14 +163,25 @@ def infer_verb(text: str) -> str:
         return "push"
     if t.startswith("insert"):
         return "insert_left" if "left" in t else "insert_right"
-    if t.startswith("move to the top of") or t.startswith("move it to the top of") \
-            or t.startswith("move to the") or t.startswith("carry"):
+    if (
+        t.startswith("move to the top of")
+        or t.startswith("move it to the top of")
+        or t.startswith("move to the")
+        or t.startswith("carry")
+    ):
         return "move_to"
     m = re.match(r"move\s+(forward|backward)?-?(left|right)?$", t.split(" at ")[0].strip())
     if m and (m.group(1) or m.group(2)):
         return "move_" + "_".join(g for g in m.groups() if g)
-    table = ("on the table", "onto the table", "put it down", "put down", "put the cube down",
-             "set it down", "drop the cube on the table")
+    table = (
+        "on the table",
+        "onto the table",
+        "put it down",
+        "put down",
+        "put the cube down",
+        "set it down",
+        "drop the cube on the table",
+    )
     if any(k in t for k in table) and not t.startswith(("pick", "grasp")):
         return "put_down"
     if t.startswith(("pick", "grasp", "lift")):
@@ -179,8 +204,10 @@ def from_verb_point(verb: int | str, point: Sequence[int] | None) -> Subgoal:
     """A subgoal from a verb (id or name) and an optional point, with the verb's default phrase."""
     if isinstance(verb, (int, np.integer)):
         if not 0 <= int(verb) < len(VERBS):
-            raise ValueError(f"action['verb']: verb id {int(verb)} out of range; accepted 0..{len(VERBS) - 1} "
-                             f"({', '.join(f'{i}={v}' for i, v in enumerate(VERBS))})")
+            raise ValueError(
+                f"action['verb']: verb id {int(verb)} out of range; accepted 0..{len(VERBS) - 1} "
+                f"({', '.join(f'{i}={v}' for i, v in enumerate(VERBS))})"
+            )
         verb = VERBS[int(verb)]
     if verb not in VERB_IDS:
         raise ValueError(f"action['verb']: unknown verb {verb!r}; accepted: {', '.join(VERBS)}")
@@ -205,7 +232,8 @@ def coerce_subgoal(action: Any, image_shape: tuple[int, int]) -> Subgoal:
         if "verb" not in action or unknown:
             raise ValueError(
                 "subgoal action dict must have keys 'verb' (int id or name) and 'point' ((y, x) ints)"
-                + (f"; unknown keys {sorted(unknown)}" if unknown else "; 'verb' is missing"))
+                + (f"; unknown keys {sorted(unknown)}" if unknown else "; 'verb' is missing")
+            )
         verb = action["verb"]
         if isinstance(verb, np.ndarray):
             verb = verb.item()
@@ -221,12 +249,14 @@ def coerce_subgoal(action: Any, image_shape: tuple[int, int]) -> Subgoal:
     else:
         raise ValueError(
             f"subgoal action of type {type(action).__name__} not accepted; accepted: a Subgoal, "
-            "its text (e.g. 'press the button at <40, 121>'), or a dict {'verb': int, 'point': (y, x)}")
+            "its text (e.g. 'press the button at <40, 121>'), or a dict {'verb': int, 'point': (y, x)}"
+        )
     outside = sg.point_outside(h, w)
     if outside is not None:
         y, x = outside
-        raise ValueError(f"action['point'] (y={y}, x={x}) lies outside the {h}x{w} front image; "
-                         f"accepted: 0 <= y < {h}, 0 <= x < {w}")
+        raise ValueError(
+            f"action['point'] (y={y}, x={x}) lies outside the {h}x{w} front image; accepted: 0 <= y < {h}, 0 <= x < {w}"
+        )
     if sg.verb in POINT_VERBS and not sg.points:
         raise ValueError(f"action['point']: verb {sg.verb!r} needs a (y, x) point; none was given")
     return sg

@@ -1,4 +1,5 @@
 """Episode videos: front and wrist views side by side, demonstration frames bordered."""
+
 from __future__ import annotations
 
 from pathlib import Path

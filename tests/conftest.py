@@ -18,6 +18,8 @@ DEFAULT_TIER_TASKS = ("SwingXtimes", "ButtonUnmaskSwap", "PickHighlight", "Patte
 def tiered(tasks=TASKS):
     """Pytest params of the tasks: those outside DEFAULT_TIER_TASKS marked slow."""
     return [t if t in DEFAULT_TIER_TASKS else pytest.param(t, marks=pytest.mark.slow) for t in tasks]
+
+
 _CACHE = {}
 
 
@@ -49,9 +51,22 @@ def run_episode(env, **reset_kwargs):
 
 #: test modules that need no simulator (``make test-fast`` runs them alone); every test elsewhere,
 #: and any test marked ``sim`` here, is marked ``sim``
-SIMULATOR_FREE = {"test_language", "test_registry", "test_layers", "test_spec", "test_rewordings", "test_subgoal",
-                  "test_llm_compiler", "test_eval_accuracy", "test_robomme_live", "test_robomme_replay",
-                  "test_robomme_adapter", "test_episodes", "test_module_registry", "test_manifest"}
+SIMULATOR_FREE = {
+    "test_language",
+    "test_registry",
+    "test_layers",
+    "test_spec",
+    "test_rewordings",
+    "test_subgoal",
+    "test_llm_compiler",
+    "test_eval_accuracy",
+    "test_robomme_live",
+    "test_robomme_replay",
+    "test_robomme_adapter",
+    "test_episodes",
+    "test_module_registry",
+    "test_manifest",
+}
 
 
 def pytest_collection_modifyitems(config, items):

@@ -5,6 +5,7 @@
 Refactors of the tasks, the control layer or the memory must leave these unchanged;
 ``test_refactors_leave_the_decisions_unchanged`` (slow tier) replays them and compares.
 """
+
 from __future__ import annotations
 
 import json

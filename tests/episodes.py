@@ -9,6 +9,7 @@ the memory answered at every decision goes to ``tests/data/episodes/answers.json
 in the default tier and checks the answers, so the memory is tested on every family without a
 simulator.
 """
+
 from __future__ import annotations
 
 import json
@@ -22,8 +23,16 @@ UNREAD = ("wrist_rgb", "wrist_depth")
 
 def answers(records: list[dict]) -> list[dict]:
     """The part of the memory's per-decision records that a refactor must keep."""
-    return [{"proposal": r["proposal"], "subgoal": r["subgoal"], "read": r["read"], "rewritten": r["rewritten"],
-             "state": r.get("state")} for r in records]
+    return [
+        {
+            "proposal": r["proposal"],
+            "subgoal": r["subgoal"],
+            "read": r["read"],
+            "rewritten": r["rewritten"],
+            "state": r.get("state"),
+        }
+        for r in records
+    ]
 
 
 def record(task: str, episode: int = 0) -> tuple[Path, list[dict], str]:
@@ -31,8 +40,7 @@ def record(task: str, episode: int = 0) -> tuple[Path, list[dict], str]:
     from simplearm_gym.memory.episode import save_episode
     from simplearm_gym.wrappers.memory import MemoryWrapper
 
-    env = MemoryWrapper(make_base_env(task, parse_agent("memory"), executor="fast", split="val"),
-                        record_episode=True)
+    env = MemoryWrapper(make_base_env(task, parse_agent("memory"), executor="fast", split="val"), record_episode=True)
     try:
         obs, info = env.reset(options={"episode": episode})
         while True:

@@ -1,4 +1,5 @@
 """Composers: the memoryless one keeps no record of the past; the oracle solves the tasks."""
+
 import ast
 import textwrap
 import inspect
@@ -91,7 +92,8 @@ def test_decision_frames_only_change_nothing_for_the_builtin_composers(env_facto
     for composer in ("current_view", "oracle"):
         runs = []
         for every in (None, 0):
-            infos, proposals = run_episode(env_factory(task, composer=composer, split="val", frame_interval=every),
-                                           options={"episode": 1})
+            infos, proposals = run_episode(
+                env_factory(task, composer=composer, split="val", frame_interval=every), options={"episode": 1}
+            )
             runs.append((proposals, [i["elapsed_steps"] for i in infos], infos[-1]["status"]))
         assert runs[0] == runs[1]

@@ -9,6 +9,7 @@ down over in the conditioning video), wrapped with ``MemoryWrapper(adapter="robo
 It uses only what gymnasium 0.29 offers, so the same file also checks a RoboMME-like environment
 (gymnasium 0.29.1, numpy 1.26.4, no mani-skill): run it there with pytest.
 """
+
 from __future__ import annotations
 
 import ast
@@ -23,8 +24,18 @@ import pytest
 ROOT = Path(__file__).resolve().parent.parent
 #: What the core must never import: the simulator stack and the packages only the tasks, executors,
 #: videos, progress bars, plots and Ray use.
-BLOCKED = ("mani_skill", "sapien", "torch", "mplib", "transforms3d", "imageio", "imageio_ffmpeg", "matplotlib",
-           "tqdm", "ray")
+BLOCKED = (
+    "mani_skill",
+    "sapien",
+    "torch",
+    "mplib",
+    "transforms3d",
+    "imageio",
+    "imageio_ffmpeg",
+    "matplotlib",
+    "tqdm",
+    "ray",
+)
 BLOCKER = f"""
 import sys
 class SimulatorBlocker:
@@ -43,14 +54,16 @@ INSTRUCTION = "first press the button, then pick up the container hiding the blu
 def run_blocked(body: str, timeout: int = 120) -> dict:
     """Run ``body`` (which sets ``result``, a JSON-able dict) under the blocker; return ``result``
     with ``attempts`` (the blocked imports tried) and ``leaked`` (blocked packages in sys.modules)."""
-    code = (BLOCKER + body + "\nimport json\n"
-            "result['attempts'] = BLOCK.attempts\n"
-            f"result['leaked'] = sorted(m for m in sys.modules if m.split('.')[0] in {BLOCKED!r})\n"
-            "print('RESULT ' + json.dumps(result))\n")
+    code = (
+        BLOCKER + body + "\nimport json\n"
+        "result['attempts'] = BLOCK.attempts\n"
+        f"result['leaked'] = sorted(m for m in sys.modules if m.split('.')[0] in {BLOCKED!r})\n"
+        "print('RESULT ' + json.dumps(result))\n"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=timeout, cwd=ROOT)
     lines = [ln for ln in out.stdout.splitlines() if ln.startswith("RESULT ")]
     assert out.returncode == 0 and lines, f"rc={out.returncode}\n{out.stdout[-2000:]}\n{out.stderr[-4000:]}"
-    return json.loads(lines[-1][len("RESULT "):])
+    return json.loads(lines[-1][len("RESULT ") :])
 
 
 # ------------------------------------------------------------------------------ the fake RoboMME scene
@@ -87,28 +100,37 @@ def _view(cube: bool, containers, ee=(0.0, 0.0, 0.5), fingers=0.04):
     disc = (ys - BUTTON[0]) ** 2 + (xs - BUTTON[1]) ** 2 <= 36
     rgb[disc], depth[disc] = 150, 970
     if cube:
-        rgb[CUBE[0]:CUBE[0] + 5, CUBE[1]:CUBE[1] + 5] = (20, 20, 220)
-        depth[CUBE[0]:CUBE[0] + 5, CUBE[1]:CUBE[1] + 5] = 960
+        rgb[CUBE[0] : CUBE[0] + 5, CUBE[1] : CUBE[1] + 5] = (20, 20, 220)
+        depth[CUBE[0] : CUBE[0] + 5, CUBE[1] : CUBE[1] + 5] = 960
     for y, x in containers:
-        rgb[y:y + 16, x:x + 16], depth[y:y + 16, x:x + 16] = 170, 940
+        rgb[y : y + 16, x : x + 16], depth[y : y + 16, x : x + 16] = 170, 940
     eef = np.array([*ee, np.pi, 0.0, 0.0])
     return rgb, depth[..., None], eef, np.array([fingers, fingers])
 
 
 def _robomme_obs(views):
     _, E = _camera()
-    return {"front_rgb_list": [v[0] for v in views], "front_depth_list": [v[1] for v in views],
-            "eef_state_list": [v[2] for v in views], "gripper_state_list": [v[3] for v in views],
-            "front_camera_extrinsic_list": [E for _ in views]}
+    return {
+        "front_rgb_list": [v[0] for v in views],
+        "front_depth_list": [v[1] for v in views],
+        "eef_state_list": [v[2] for v in views],
+        "gripper_state_list": [v[3] for v in views],
+        "front_camera_extrinsic_list": [E for _ in views],
+    }
 
 
 def _robomme_info():
     K, _ = _camera()
-    return {"task_goal": [INSTRUCTION, "another phrasing"], "status": "ongoing", "front_camera_intrinsic": K,
-            "available_multi_choices": [
-                {"label": "a", "action": "pick up the container", "need_parameter": True},
-                {"label": "b", "action": "press the button", "need_parameter": True},
-                {"label": "c", "action": "remain static", "need_parameter": False}]}
+    return {
+        "task_goal": [INSTRUCTION, "another phrasing"],
+        "status": "ongoing",
+        "front_camera_intrinsic": K,
+        "available_multi_choices": [
+            {"label": "a", "action": "pick up the container", "need_parameter": True},
+            {"label": "b", "action": "press the button", "need_parameter": True},
+            {"label": "c", "action": "remain static", "need_parameter": False},
+        ],
+    }
 
 
 def _fake_robomme(gym_env: bool):
@@ -168,21 +190,36 @@ def core_scenario(gym_env: bool) -> dict:
 
     env = MemoryWrapper(_fake_robomme(gym_env), adapter="robomme", composer=composer)
     obs, info = env.reset(seed=0)
-    first = {"subgoal": obs["subgoal"], "rewritten": info["memory"]["rewritten"],
-             "proposal": info["memory"]["proposal"], "verb": int(obs["subgoal_verb"]),
-             "point": [int(v) for v in obs["subgoal_point"]], "instruction": obs["instruction"],
-             "depth_dtype": str(obs["front_depth"].dtype),
-             "demonstration": [f["demonstration"] for f in info["frames"]]}
+    first = {
+        "subgoal": obs["subgoal"],
+        "rewritten": info["memory"]["rewritten"],
+        "proposal": info["memory"]["proposal"],
+        "verb": int(obs["subgoal_verb"]),
+        "point": [int(v) for v in obs["subgoal_point"]],
+        "instruction": obs["instruction"],
+        "depth_dtype": str(obs["front_depth"].dtype),
+        "demonstration": [f["demonstration"] for f in info["frames"]],
+    }
     obs, reward, terminated, truncated, info = env.step(obs["subgoal"])
-    second = {"subgoal": obs["subgoal"], "rewritten": info["memory"]["rewritten"],
-              "state": {k: info["memory"]["state"][k] for k in ("buttons_pressed", "target", "binding")}}
-    return {"gymnasium": gym.__version__, "numpy": np.__version__, "modules": modules,
-            "registered": sum(f"SimpleARM/{t}-v0" in gym.registry for t in simplearm_gym.IMPLEMENTED_TASKS),
-            "tasks": sum(len(v) for v in simplearm_gym.TASKS.values()),
-            "family": spec.family, "counter": [spec.counters[0].event, spec.counters[0].target],
-            "relation": [spec.relations[0].relation, list(spec.relations[0].colors)],
-            "wrapped_directly": not hasattr(env.env, "inner"),
-            "proposals": proposals, "reset": first, "step": second}
+    second = {
+        "subgoal": obs["subgoal"],
+        "rewritten": info["memory"]["rewritten"],
+        "state": {k: info["memory"]["state"][k] for k in ("buttons_pressed", "target", "binding")},
+    }
+    return {
+        "gymnasium": gym.__version__,
+        "numpy": np.__version__,
+        "modules": modules,
+        "registered": sum(f"SimpleARM/{t}-v0" in gym.registry for t in simplearm_gym.IMPLEMENTED_TASKS),
+        "tasks": sum(len(v) for v in simplearm_gym.TASKS.values()),
+        "family": spec.family,
+        "counter": [spec.counters[0].event, spec.counters[0].target],
+        "relation": [spec.relations[0].relation, list(spec.relations[0].colors)],
+        "wrapped_directly": not hasattr(env.env, "inner"),
+        "proposals": proposals,
+        "reset": first,
+        "step": second,
+    }
 
 
 def make_task_scenario() -> dict:
@@ -198,8 +235,9 @@ def make_task_scenario() -> dict:
 
 
 def _call(function: str, *args) -> str:
-    return (f"import runpy\nns = runpy.run_path({str(Path(__file__).resolve())!r})\n"
-            f"result = ns[{function!r}](*{args!r})\n")
+    return (
+        f"import runpy\nns = runpy.run_path({str(Path(__file__).resolve())!r})\nresult = ns[{function!r}](*{args!r})\n"
+    )
 
 
 # ------------------------------------------------------------------------------------------ tests
@@ -207,10 +245,17 @@ def _call(function: str, *args) -> str:
 def test_core_imports_and_rewrites_without_the_simulator(gym_env):
     r = run_blocked(_call("core_scenario", gym_env))
     assert r["attempts"] == [] and r["leaked"] == [], r  # nothing of the simulator stack was even looked for
-    assert {"simplearm_gym.memory.agent", "simplearm_gym.memory.spec", "simplearm_gym.memory.windows",
-            "simplearm_gym.wrappers.memory", "simplearm_gym.wrappers.robomme", "simplearm_gym.wrappers.baselines",
-            "simplearm_gym.eval.report", "simplearm_gym.eval.robomme",
-            "simplearm_gym.eval.accuracy"} <= set(r["modules"])
+    assert {
+        "simplearm_gym.memory.agent",
+        "simplearm_gym.memory.spec",
+        "simplearm_gym.memory.windows",
+        "simplearm_gym.wrappers.memory",
+        "simplearm_gym.wrappers.robomme",
+        "simplearm_gym.wrappers.baselines",
+        "simplearm_gym.eval.report",
+        "simplearm_gym.eval.robomme",
+        "simplearm_gym.eval.accuracy",
+    } <= set(r["modules"])
     assert r["tasks"] == 16 and r["registered"] == 17  # the ids are registered (PickTally too); making one needs [sim]
     assert r["family"] == "unmask" and r["counter"] == ["button_press", 1]
     assert r["relation"] == ["hidden_under", ["blue"]]

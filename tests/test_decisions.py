@@ -1,5 +1,6 @@
 """Refactors leave behaviour alone: the oracle's and the memory's decisions and clocks on the first
 val episode of every task match the fixture recorded by ``python -m tests.decisions``."""
+
 import json
 
 import pytest

@@ -1,4 +1,5 @@
 """The environment contract: spaces, determinism, observation content, options, errors, budget."""
+
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
@@ -7,9 +8,24 @@ from simplearm_gym.envs.splits import episodes
 
 from .conftest import tiered
 
-OBS_KEYS = {"front_rgb", "front_depth", "wrist_rgb", "wrist_depth", "front_intrinsic", "front_extrinsic",
-            "wrist_intrinsic", "wrist_extrinsic", "ee_pose", "joint_pos", "gripper", "instruction", "subgoal",
-            "subgoal_verb", "subgoal_point", "subgoal_has_point"}
+OBS_KEYS = {
+    "front_rgb",
+    "front_depth",
+    "wrist_rgb",
+    "wrist_depth",
+    "front_intrinsic",
+    "front_extrinsic",
+    "wrist_intrinsic",
+    "wrist_extrinsic",
+    "ee_pose",
+    "joint_pos",
+    "gripper",
+    "instruction",
+    "subgoal",
+    "subgoal_verb",
+    "subgoal_point",
+    "subgoal_has_point",
+}
 
 
 @pytest.mark.parametrize("task", tiered())
@@ -21,8 +37,9 @@ def test_check_env_passes_in_subgoal_mode(env_factory, task):
 def test_check_env_passes_with_the_memory_wrapper(env_factory):
     from simplearm_gym import MemoryWrapper
 
-    check_env(MemoryWrapper(env_factory("ButtonUnmask", composer="current_view", frame_interval=0)),
-              skip_render_check=True)
+    check_env(
+        MemoryWrapper(env_factory("ButtonUnmask", composer="current_view", frame_interval=0)), skip_render_check=True
+    )
 
 
 def test_the_reward_is_sparse_and_is_success_is_reported(env_factory):
@@ -121,8 +138,11 @@ def test_actions_as_text_dict_or_subgoal_run_the_same(env_factory):
     for kind in ("text", "dict", "subgoal"):
         obs, _ = env.reset(seed=11)
         text = obs["subgoal"]
-        action = {"text": text, "subgoal": parse_subgoal(text),
-                  "dict": {"verb": obs["subgoal_verb"], "point": obs["subgoal_point"]}}[kind]
+        action = {
+            "text": text,
+            "subgoal": parse_subgoal(text),
+            "dict": {"verb": obs["subgoal_verb"], "point": obs["subgoal_point"]},
+        }[kind]
         obs, _, _, _, info = env.step(action)
         outcomes.append((info["oracle"]["stage"], obs["front_rgb"].tobytes()))
     assert outcomes[0] == outcomes[1] == outcomes[2]

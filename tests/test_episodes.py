@@ -5,6 +5,7 @@ answers the memory gave live, decision by decision: the subgoal it emitted, whet
 rewrote, and its state.  A change to perception, events or modules that alters any of them shows
 here, in the default tier, without rendering a frame.
 """
+
 from __future__ import annotations
 
 import json
@@ -61,8 +62,16 @@ def test_the_detector_gives_the_blobs_of_detect_on_every_frame(task):
             carried = detector(frame["front_rgb"], frame["front_depth"], camera, kinds, exclude=hand)
             assert len(carried) == len(fresh)
             for a, b in zip(fresh, carried):
-                assert (a.kind, a.color, a.centroid, a.bbox, a.area, a.top, a.extent, a.middle) == \
-                       (b.kind, b.color, b.centroid, b.bbox, b.area, b.top, b.extent, b.middle)
+                assert (a.kind, a.color, a.centroid, a.bbox, a.area, a.top, a.extent, a.middle) == (
+                    b.kind,
+                    b.color,
+                    b.centroid,
+                    b.bbox,
+                    b.area,
+                    b.top,
+                    b.extent,
+                    b.middle,
+                )
                 assert np.array_equal(a.position, b.position) and np.array_equal(a.anchor, b.anchor)
                 if _beside_fingers(a, hand):
                     assert a.occluded == b.occluded
@@ -76,13 +85,21 @@ def test_the_episode_format_keeps_every_value_bit_for_bit(tmp_path):
 
     depth = np.full((2, 3, 1), 0.5, np.float32)
     depth[0, 0, 0] = -0.0
-    frames = [{"front_depth": depth, "front_rgb": np.full((2, 3, 3), k, np.uint8), "elapsed_steps": k,
-               "mixed": np.zeros(2) if k else 3.5} for k in range(3)]
+    frames = [
+        {
+            "front_depth": depth,
+            "front_rgb": np.full((2, 3, 3), k, np.uint8),
+            "elapsed_steps": k,
+            "mixed": np.zeros(2) if k else 3.5,
+        }
+        for k in range(3)
+    ]
     steps = [{"obs": {"instruction": "press the button"}, "frames": frames, "proposal": "wait", "executed": None}]
     back = load_episode(save_episode(tmp_path / "e.npz", steps))[0]["frames"]
     assert back[0]["front_depth"].view(np.uint32)[0, 0, 0] == np.float32(-0.0).view(np.uint32)
     assert all(np.array_equal(b["front_rgb"], f["front_rgb"]) for b, f in zip(back, frames))
     assert back[0]["mixed"] == 3.5 and isinstance(back[0]["mixed"], float) and back[1]["mixed"].shape == (2,)
     with pytest.raises(TypeError, match="'broken' holds"):
-        save_episode(tmp_path / "x.npz", [{"obs": {"broken": [None, 1]}, "frames": [], "proposal": "wait",
-                                           "executed": None}])
+        save_episode(
+            tmp_path / "x.npz", [{"obs": {"broken": [None, 1]}, "frames": [], "proposal": "wait", "executed": None}]
+        )

@@ -1,4 +1,5 @@
 """The evaluation harness: agents, statistics, resumable results, backends, report and videos."""
+
 from __future__ import annotations
 
 import json
@@ -136,8 +137,9 @@ def test_protocol_validates_and_orders_its_jobs():
     p = Protocol(tasks=("Counting",), agents=("nomem", "oracle"), seeds=(7, 11), episodes=2)
     jobs = p.jobs()
     assert len(jobs) == 4 * 2 * 2 * 2 and jobs[0].task == "BinFill"
-    assert {j.key for j in jobs[:4]} == {("BinFill", a, s, "test", "fast", 0, "clean") for a in ("nomem", "oracle")
-                                         for s in (7, 11)}
+    assert {j.key for j in jobs[:4]} == {
+        ("BinFill", a, s, "test", "fast", 0, "clean") for a in ("nomem", "oracle") for s in (7, 11)
+    }
     with pytest.raises(ValueError, match="accepted: 'all'"):
         Protocol(tasks=("Nope",), agents=("nomem",))
     with pytest.raises(ValueError, match="do not fit"):
@@ -163,14 +165,33 @@ def test_results_file_skips_a_line_cut_short_and_keeps_appending(tmp_path):
 
 
 def _eval(out, *extra):
-    return [sys.executable, "-m", "simplearm_gym.eval", "--tasks", "SwingXtimes", "--agents", "nomem", "oracle",
-            "--seeds", "7", "--episodes", "4", "--workers", "1", "--quiet", "--out", str(out), *extra]
+    return [
+        sys.executable,
+        "-m",
+        "simplearm_gym.eval",
+        "--tasks",
+        "SwingXtimes",
+        "--agents",
+        "nomem",
+        "oracle",
+        "--seeds",
+        "7",
+        "--episodes",
+        "4",
+        "--workers",
+        "1",
+        "--quiet",
+        "--out",
+        str(out),
+        *extra,
+    ]
 
 
 def test_a_run_killed_halfway_resumes_with_exactly_one_result_per_episode(tmp_path):
     out = tmp_path / "results.jsonl"
-    proc = subprocess.Popen(_eval(out), cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                            start_new_session=True)
+    proc = subprocess.Popen(
+        _eval(out), cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True
+    )
     deadline = time.time() + 240
     while time.time() < deadline and (not out.exists() or len(out.read_text().splitlines()) < 3):
         time.sleep(0.2)
@@ -184,11 +205,12 @@ def test_a_run_killed_halfway_resumes_with_exactly_one_result_per_episode(tmp_pa
     rows = ResultsFile(out).rows()
     keys = [row_key(r) for r in rows]
     assert len(keys) == len(set(keys)) == 8
-    assert rows[:len(first)] == first  # finished episodes were neither redone nor lost
+    assert rows[: len(first)] == first  # finished episodes were neither redone nor lost
     # another machine's file: its episodes count as done, and none is copied or run here
     other = tmp_path / "other.jsonl"
-    merged = subprocess.run(_eval(other, "--skip-done", str(out)), cwd=ROOT, capture_output=True, text=True,
-                            timeout=400)
+    merged = subprocess.run(
+        _eval(other, "--skip-done", str(out)), cwd=ROOT, capture_output=True, text=True, timeout=400
+    )
     assert merged.returncode == 0 and "8 episodes are already in" in merged.stdout, merged.stdout + merged.stderr
     assert "0/8 episodes recorded" in merged.stdout and ResultsFile(other).rows() == []
 
@@ -213,18 +235,38 @@ def test_ray_backend_gives_the_local_backend_outcomes(tmp_path):
 def _rows():
     rng = np.random.default_rng(0)
     rows = []
-    rates = {"nomem": 0.2, "recent16": 0.5, "memory": 0.9, "memory-no-count": 0.3, "memory-no-route": 0.9,
-             "oracle": 1.0}
-    for task, suite, mech in (("SwingXtimes", "Counting", ["count", "gates"]),
-                              ("PatternLock", "Imitation", ["route", "gates"])):
+    rates = {
+        "nomem": 0.2,
+        "recent16": 0.5,
+        "memory": 0.9,
+        "memory-no-count": 0.3,
+        "memory-no-route": 0.9,
+        "oracle": 1.0,
+    }
+    for task, suite, mech in (
+        ("SwingXtimes", "Counting", ["count", "gates"]),
+        ("PatternLock", "Imitation", ["route", "gates"]),
+    ):
         for agent, p in rates.items():
             for seed in (7, 11, 23):
                 for ep in range(10):
                     ok = bool(rng.random() < p)
-                    rows.append(dict(task=task, suite=suite, agent=agent, seed=seed, split="test", executor="fast",
-                                     episode=ep, noise="clean", success=ok, status="success" if ok else "fail",
-                                     required_state="counter swing" if suite == "Counting" else "procedure grid_route",
-                                     mechanisms=mech if agent.startswith("memory") else None))
+                    rows.append(
+                        dict(
+                            task=task,
+                            suite=suite,
+                            agent=agent,
+                            seed=seed,
+                            split="test",
+                            executor="fast",
+                            episode=ep,
+                            noise="clean",
+                            success=ok,
+                            status="success" if ok else "fail",
+                            required_state="counter swing" if suite == "Counting" else "procedure grid_route",
+                            mechanisms=mech if agent.startswith("memory") else None,
+                        )
+                    )
     return rows
 
 
@@ -242,8 +284,9 @@ def test_report_tables_and_figures(tmp_path):
     assert "| suite | task | required state | nomem | recent16 | memory | oracle |" in md
     m = report.matched(rows, "nomem")["Counting"]
     ours = {(r["seed"], r["episode"]): r["success"] for r in cell}
-    base = {(r["seed"], r["episode"]): r["success"]
-            for r in rows if r["task"] == "SwingXtimes" and r["agent"] == "nomem"}
+    base = {
+        (r["seed"], r["episode"]): r["success"] for r in rows if r["task"] == "SwingXtimes" and r["agent"] == "nomem"
+    }
     assert m["ours_only"] == sum(ours[e] and not base[e] for e in ours)
     assert m["baseline_only"] == sum(base[e] and not ours[e] for e in ours)
     assert m["lo"] <= m["diff"] <= m["hi"]
@@ -251,41 +294,55 @@ def test_report_tables_and_figures(tmp_path):
     ablation = md.split("## Ablations")[1].split("## Figures")[0]
     swing = next(line for line in ablation.splitlines() if line.startswith("| SwingXtimes"))
     lock = next(line for line in ablation.splitlines() if line.startswith("| PatternLock"))
-    assert (swing.split("|")[3].strip().endswith(report.PREDICTED)
-            and not swing.split("|")[4].strip().endswith(report.PREDICTED))
-    assert (lock.split("|")[4].strip().endswith(report.PREDICTED)
-            and not lock.split("|")[3].strip().endswith(report.PREDICTED))
+    assert swing.split("|")[3].strip().endswith(report.PREDICTED) and not swing.split("|")[4].strip().endswith(
+        report.PREDICTED
+    )
+    assert lock.split("|")[4].strip().endswith(report.PREDICTED) and not lock.split("|")[3].strip().endswith(
+        report.PREDICTED
+    )
     for png in ("success_by_suite.png", "ablation_matrix.png", "paired_differences.png"):
         data = (tmp_path / "out" / png).read_bytes()
         assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 5000
     per_seed = md.split("## Per seed")[1].split("##")[0]
-    mem = [np.mean([np.mean([r["success"] for r in rows
-                             if r["agent"] == "memory" and r["seed"] == s and r["task"] == t])
-                    for t in ("SwingXtimes", "PatternLock")]) for s in (7, 11, 23)]
+    mem = [
+        np.mean(
+            [
+                np.mean([r["success"] for r in rows if r["agent"] == "memory" and r["seed"] == s and r["task"] == t])
+                for t in ("SwingXtimes", "PatternLock")
+            ]
+        )
+        for s in (7, 11, 23)
+    ]
     mean, sd = mean_std(mem)
-    assert (f"| memory | {100 * mem[0]:.1f} | {100 * mem[1]:.1f} | {100 * mem[2]:.1f} | "
-            f"{100 * mean:.1f} ± {100 * sd:.1f} |") in per_seed
+    assert (
+        f"| memory | {100 * mem[0]:.1f} | {100 * mem[1]:.1f} | {100 * mem[2]:.1f} | {100 * mean:.1f} ± {100 * sd:.1f} |"
+    ) in per_seed
     # a seed that holds fewer of an agent's tasks is marked and left out of its mean and sd
     partial = [r for r in rows if not (r["agent"] == "memory" and r["seed"] == 23 and r["task"] == "SwingXtimes")]
-    lone = np.mean([r["success"] for r in rows
-                    if r["agent"] == "memory" and r["seed"] == 23 and r["task"] == "PatternLock"])
+    lone = np.mean(
+        [r["success"] for r in rows if r["agent"] == "memory" and r["seed"] == 23 and r["task"] == "PatternLock"]
+    )
     mean, sd = mean_std(mem[:2])
-    assert (f"| memory | {100 * mem[0]:.1f} | {100 * mem[1]:.1f} | {100 * lone:.1f} (1/2 tasks) | "
-            f"{100 * mean:.1f} ± {100 * sd:.1f} |") in report.seed_table(partial, ["memory"])
+    assert (
+        f"| memory | {100 * mem[0]:.1f} | {100 * mem[1]:.1f} | {100 * lone:.1f} (1/2 tasks) | "
+        f"{100 * mean:.1f} ± {100 * sd:.1f} |"
+    ) in report.seed_table(partial, ["memory"])
 
 
 def test_cli_errors_name_what_is_accepted(tmp_path):
     def run(*args):
-        return subprocess.run([sys.executable, "-m", "simplearm_gym.cli", *args], cwd=ROOT, capture_output=True,
-                              text=True, timeout=120)
+        return subprocess.run(
+            [sys.executable, "-m", "simplearm_gym.cli", *args], cwd=ROOT, capture_output=True, text=True, timeout=120
+        )
 
     bad = run("eval", "--agents", "memroy", "--out", str(tmp_path / "x.jsonl"))
     assert bad.returncode != 0 and "accepted: nomem" in bad.stderr
     missing = run("report", str(tmp_path / "none.jsonl"), "--out", str(tmp_path))
     assert missing.returncode != 0 and "no such results file" in missing.stderr
     assert "--agent" in run("record", "--help").stdout
-    absent = run("eval", "--agents", "nomem", "--skip-done", str(tmp_path / "gone.jsonl"),
-                 "--out", str(tmp_path / "x.jsonl"))
+    absent = run(
+        "eval", "--agents", "nomem", "--skip-done", str(tmp_path / "gone.jsonl"), "--out", str(tmp_path / "x.jsonl")
+    )
     assert absent.returncode != 0 and "--skip-done: no such results file" in absent.stderr
 
 
@@ -353,14 +410,18 @@ def test_an_ablation_of_an_unused_mechanism_is_the_memory_itself_and_is_not_run(
     off changes no write, read or decision, which is why the protocol skips such ablations."""
     from simplearm_gym.eval.runner import run_episode, unused_ablation_keys
 
-    rows = {a: run_episode(Job("SwingXtimes", a, 7, 1), str(tmp_path / a)) for a in
-            ("memory", "memory-no-route", "memory-no-binding")}
+    rows = {
+        a: run_episode(Job("SwingXtimes", a, 7, 1), str(tmp_path / a))
+        for a in ("memory", "memory-no-route", "memory-no-binding")
+    }
     assert rows["memory"]["mechanisms"] == ["count", "gates"]
     traces = {a: (tmp_path / a).rglob("*.jsonl").__next__().read_text() for a in rows}
     for a in ("memory-no-route", "memory-no-binding"):
         assert traces[a] == traces["memory"]
-        assert {k: rows[a][k] for k in ("status", "decisions", "steps")} == \
-            {k: rows["memory"][k] for k in ("status", "decisions", "steps")}
-    jobs = [Job("SwingXtimes", a, 7, e) for a in ("memory-no-route", "memory-no-count", "memory-always")
-            for e in (1, 2)]
+        assert {k: rows[a][k] for k in ("status", "decisions", "steps")} == {
+            k: rows["memory"][k] for k in ("status", "decisions", "steps")
+        }
+    jobs = [
+        Job("SwingXtimes", a, 7, e) for a in ("memory-no-route", "memory-no-count", "memory-always") for e in (1, 2)
+    ]
     assert unused_ablation_keys(jobs, [rows["memory"]]) == {Job("SwingXtimes", "memory-no-route", 7, 1).key}

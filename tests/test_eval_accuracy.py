@@ -1,18 +1,24 @@
 """Scoring the memory against the oracle at decisive reads (evaluation code: it may read the oracle)."""
+
 import numpy as np
 import pytest
 
 from simplearm_gym.eval.accuracy import AccuracyMeter, score_read
 from simplearm_gym.wrappers.noise import ImageNoise, parse_noise
 
-BUS_ORACLE = {"buttons_pressed": ["a", "b"], "bindings": {"red": "container_0", "blue": "container_1"},
-              "container_positions": {"container_0": [0.10, -0.02], "container_1": [0.13, 0.15],
-                                      "container_2": [0.04, 0.10]}}
+BUS_ORACLE = {
+    "buttons_pressed": ["a", "b"],
+    "bindings": {"red": "container_0", "blue": "container_1"},
+    "container_positions": {"container_0": [0.10, -0.02], "container_1": [0.13, 0.15], "container_2": [0.04, 0.10]},
+}
 
 
 def bus_read(binding, tracks, picks_done=0, pressed=2):
-    return {"read": True, "subgoal": "pick up the container at <1, 2> that hides the red cube",
-            "state": {"buttons_pressed": pressed, "binding": binding, "tracks": tracks, "picks_done": picks_done}}
+    return {
+        "read": True,
+        "subgoal": "pick up the container at <1, 2> that hides the red cube",
+        "state": {"buttons_pressed": pressed, "binding": binding, "tracks": tracks, "picks_done": picks_done},
+    }
 
 
 def test_binding_is_scored_for_the_colour_due_now():
@@ -23,25 +29,36 @@ def test_binding_is_scored_for_the_colour_due_now():
     # after the red pick, only blue's cover matters; red's lifted container may have moved anywhere
     later = bus_read({"red": 0, "blue": 1}, {"0": [0.30, 0.30], "1": [0.13, 0.14]}, picks_done=1)
     assert score_read("ButtonUnmaskSwap", later, BUS_ORACLE) is True
-    assert score_read("ButtonUnmaskSwap", bus_read({"red": 0, "blue": 1}, {"0": [0.11, -0.02]}, pressed=1),
-                      BUS_ORACLE) is False  # the press count is part of the decision
+    assert (
+        score_read("ButtonUnmaskSwap", bus_read({"red": 0, "blue": 1}, {"0": [0.11, -0.02]}, pressed=1), BUS_ORACLE)
+        is False
+    )  # the press count is part of the decision
     not_decisive = {**good, "subgoal": "press the first button at <3, 4>"}
     assert score_read("ButtonUnmaskSwap", not_decisive, BUS_ORACLE) is None
 
 
 def test_counting_comparators_score_tally_cycles_and_timing():
-    cycles = {"read": True, "subgoal": "pick up the red cube at <1, 2> for the third time",
-              "state": {"placements": 2, "target": 4}}
+    cycles = {
+        "read": True,
+        "subgoal": "pick up the red cube at <1, 2> for the third time",
+        "state": {"placements": 2, "target": 4},
+    }
     assert score_read("PickXtimes", cycles, {"subgoal_verb": "pick", "placements_done": 2}) is True
     assert score_read("PickXtimes", cycles, {"subgoal_verb": "press", "placements_done": 3}) is False
     assert score_read("PickXtimes", cycles, {"subgoal_verb": "place", "placements_done": 2}) is None
-    tally = {"read": True, "subgoal": "pick up the second red cube at <1, 2>",
-             "state": {"tally": {"red": 1, "blue": 0}, "quota": {"red": 2, "blue": 1}}}
+    tally = {
+        "read": True,
+        "subgoal": "pick up the second red cube at <1, 2>",
+        "state": {"tally": {"red": 1, "blue": 0}, "quota": {"red": 2, "blue": 1}},
+    }
     bin_oracle = {"subgoal_verb": "pick", "tally": {"red": 1, "blue": 0, "green": 0}, "quota": {"red": 2, "blue": 1}}
     assert score_read("BinFill", tally, bin_oracle) is True
     assert score_read("BinFill", tally, {**bin_oracle, "tally": {"red": 1, "blue": 1, "green": 0}}) is False
-    timed = {"read": True, "subgoal": "press the button at <60, 90> to stop the cube on the target at step 180",
-             "state": {"visits": 1, "target": 2, "next_visit_step": 180.4}}
+    timed = {
+        "read": True,
+        "subgoal": "press the button at <60, 90> to stop the cube on the target at step 180",
+        "state": {"visits": 1, "target": 2, "next_visit_step": 180.4},
+    }
     stop = {"visits_done": 1, "press_window": [172.0, 188.0]}
     assert score_read("StopCube", timed, stop) is True
     assert score_read("StopCube", {**timed, "subgoal": timed["subgoal"].replace("180", "190")}, stop) is False
@@ -62,9 +79,12 @@ def test_count_and_route_comparators():
     assert score_read("PatternLock", route, {**pl, "route_index": 2}) is None  # route finished
     assert score_read("NoSuchTask", route, pl) is None
     legs = ["route_left_clockwise", "route_right_counterclockwise"]
-    stick = {"read": True, "proposal": "move to the nearest right target by circling around the stick clockwise",
-             "subgoal": "move to the nearest right target by circling around the stick counterclockwise",
-             "state": {"route": legs, "route_index": 1}}
+    stick = {
+        "read": True,
+        "proposal": "move to the nearest right target by circling around the stick clockwise",
+        "subgoal": "move to the nearest right target by circling around the stick counterclockwise",
+        "state": {"route": legs, "route_index": 1},
+    }
     rs = {"legs": legs, "route_index": 1}
     assert score_read("RouteStick", stick, rs) is True
     assert score_read("RouteStick", stick, {**rs, "legs": legs[:1] + ["route_right_clockwise"]}) is False
@@ -75,9 +95,12 @@ def test_count_and_route_comparators():
 def test_insertion_comparator_scores_the_end_and_the_side():
     ends = {"peg_0_head": [0.0, 0.0], "peg_0_tail": [-0.05, 0.0], "peg_1_head": [0.1, 0.2], "peg_1_tail": [0.05, 0.2]}
     oracle = {"grasp_link": "peg_0_tail", "side": "left", "end_positions": ends}
-    read = {"read": True, "proposal": "Pick up the peg by grasping the far end at <80, 58>",
-            "subgoal": "Pick up the peg by grasping the near end at <119, 71>",
-            "state": {"grasped_end_xy": [-0.04, 0.01], "insertion_side": "left"}}
+    read = {
+        "read": True,
+        "proposal": "Pick up the peg by grasping the far end at <80, 58>",
+        "subgoal": "Pick up the peg by grasping the near end at <119, 71>",
+        "state": {"grasped_end_xy": [-0.04, 0.01], "insertion_side": "left"},
+    }
     assert score_read("InsertPeg", read, oracle) is True
     assert score_read("InsertPeg", read, {**oracle, "grasp_link": "peg_0_head"}) is False  # the other end
     assert score_read("InsertPeg", read, {**oracle, "side": "right"}) is False

@@ -1,4 +1,5 @@
 """Examples are run so that they never rot."""
+
 import importlib.util
 from pathlib import Path
 
@@ -52,7 +53,8 @@ def test_demo_runs_one_episode_three_ways(tmp_path, capsys):
 def test_rl_example_trains_ppo_with_and_without_memory(tmp_path, capsys):
     pytest.importorskip("stable_baselines3", reason="stable-baselines3 is not installed: pip install -e .[rl]")
     rates = load("rl_ppo_with_and_without_memory").main(
-        ["--task", "SwingXtimes", "--steps", "64", "--envs", "1", "--eval-episodes", "1", "--out", str(tmp_path)])
+        ["--task", "SwingXtimes", "--steps", "64", "--envs", "1", "--eval-episodes", "1", "--out", str(tmp_path)]
+    )
     assert set(rates) == {"ppo", "ppo-memory"} and all(r in (0.0, 1.0) for r in rates.values())
     out = capsys.readouterr().out
     assert "ppo-memory: " in out and "after 64 steps" in out

@@ -1,5 +1,6 @@
 """The instruction reader (no simulator): typing slips, lemmas, counts, ordinals, buttons, and that
 every composer takes its slots from it rather than parsing the instruction itself."""
+
 import re
 from pathlib import Path
 
@@ -10,8 +11,18 @@ from hypothesis import strategies as st
 from simplearm_gym.memory.language import correct, read_instruction
 
 
-@pytest.mark.parametrize("slip,word", [("buton", "button"), ("teh", "the"), ("frist", "first"), ("vidoe", "video"),
-                                       ("contianer", "container"), ("hidng", "hiding"), ("rigth", "right")])
+@pytest.mark.parametrize(
+    "slip,word",
+    [
+        ("buton", "button"),
+        ("teh", "the"),
+        ("frist", "first"),
+        ("vidoe", "video"),
+        ("contianer", "container"),
+        ("hidng", "hiding"),
+        ("rigth", "right"),
+    ],
+)
 def test_typing_slips_are_read_as_the_word_meant(slip, word):
     assert correct(slip) == word
 
@@ -21,20 +32,36 @@ def test_known_and_unrelated_words_are_left_alone(word):
     assert correct(word) == word
 
 
-@pytest.mark.parametrize("text,n", [
-    ("pick it up three times", 3), ("pick it up 4 times", 4), ("do it twice", 2), ("place it once", 1),
-    ("complete three right-to-left swings", 3), ("until there have been five placements in total", 5),
-    ("a single time", 1), ("pick up the cube", None),
-    ("once the cube is on the target, press the button", None),  # "once" as a conjunction counts nothing
-])
+@pytest.mark.parametrize(
+    "text,n",
+    [
+        ("pick it up three times", 3),
+        ("pick it up 4 times", 4),
+        ("do it twice", 2),
+        ("place it once", 1),
+        ("complete three right-to-left swings", 3),
+        ("until there have been five placements in total", 5),
+        ("a single time", 1),
+        ("pick up the cube", None),
+        ("once the cube is on the target, press the button", None),  # "once" as a conjunction counts nothing
+    ],
+)
 def test_repetition_counts(text, n):
     assert read_instruction(text).repetitions == n
 
 
-@pytest.mark.parametrize("text,k", [
-    ("for the third time", 3), ("on its 2nd visit", 2), ("at visit number 4", 4), ("the fifth target", 5),
-    ("on the 3rd of those targets", 3), ("first press the button", None), ("press the button first,", None),
-])
+@pytest.mark.parametrize(
+    "text,k",
+    [
+        ("for the third time", 3),
+        ("on its 2nd visit", 2),
+        ("at visit number 4", 4),
+        ("the fifth target", 5),
+        ("on the 3rd of those targets", 3),
+        ("first press the button", None),
+        ("press the button first,", None),
+    ],
+)
 def test_ordinals(text, k):
     assert read_instruction(text).ordinal == k
 
@@ -44,8 +71,16 @@ def test_counts_per_colour_in_words_digits_and_short_lists():
     assert read_instruction("2 red, 1 green in the bin").color_counts == {"red": 2, "green": 1}
 
 
-@pytest.mark.parametrize("text,n", [("press the button", 1), ("press both buttons", 2), ("hit the two buttons", 2),
-                                    ("press each of the two buttons", 2), ("pick up the cup", 0)])
+@pytest.mark.parametrize(
+    "text,n",
+    [
+        ("press the button", 1),
+        ("press both buttons", 2),
+        ("hit the two buttons", 2),
+        ("press each of the two buttons", 2),
+        ("pick up the cup", 0),
+    ],
+)
 def test_button_counts(text, n):
     assert read_instruction(text).button_count == n
 

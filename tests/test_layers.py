@@ -1,5 +1,6 @@
 """The package's layers point one way: no import cycle between its subpackages (any import, in a
 function too), and none between its modules at import time."""
+
 import ast
 from pathlib import Path
 
@@ -23,7 +24,7 @@ def _imports(name, path, top_level_only):
     for node in nodes:
         if isinstance(node, ast.ImportFrom):
             if node.level:
-                base = package[:len(package) - node.level + 1]
+                base = package[: len(package) - node.level + 1]
                 target = ".".join(base + ([node.module] if node.module else []))
             else:
                 target = node.module or ""
@@ -46,7 +47,7 @@ def _cycle(graph):
         stack.append(n)
         for m in sorted(graph.get(n, ())):
             if state.get(m) == 1:
-                return stack[stack.index(m):] + [m]
+                return stack[stack.index(m) :] + [m]
             if m not in state:
                 found = visit(m)
                 if found:

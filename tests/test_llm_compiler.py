@@ -1,14 +1,18 @@
 """The language-model compiler's vote, with scripted readings (no model is loaded)."""
+
 import itertools
 import json
 
 from simplearm_gym.memory.llm import LanguageModelCompiler, parse_reading, vote
 from simplearm_gym.memory.spec import EMPTY_SPEC
 
-UNMASK = json.dumps({"relations": [{"relation": "hidden_under", "colors": ["red"], "source": "live",
-                                    "track_motion": True}],
-                     "counters": [{"event": "button_press", "target": 2}],
-                     "readers": [{"field": "object", "record": "relation"}]})
+UNMASK = json.dumps(
+    {
+        "relations": [{"relation": "hidden_under", "colors": ["red"], "source": "live", "track_motion": True}],
+        "counters": [{"event": "button_press", "target": 2}],
+        "readers": [{"field": "object", "record": "relation"}],
+    }
+)
 OTHER = json.dumps({"counters": [{"event": "swing", "target": 3}], "readers": [{"field": "stop", "record": "counter"}]})
 
 
@@ -23,8 +27,9 @@ def test_two_agreeing_readings_are_adopted():
 
 
 def test_three_different_readings_give_the_empty_spec():
-    third = json.dumps({"procedures": [{"kind": "grid_route"}],
-                        "readers": [{"field": "waypoint", "record": "procedure"}]})
+    third = json.dumps(
+        {"procedures": [{"kind": "grid_route"}], "readers": [{"field": "waypoint", "record": "procedure"}]}
+    )
     assert LanguageModelCompiler(scripted(UNMASK, OTHER, third))("anything") == EMPTY_SPEC
 
 

@@ -1,4 +1,5 @@
 """The results manifest: every published table's files exist, and `simplearm report` reads them."""
+
 import json
 from pathlib import Path
 

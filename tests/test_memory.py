@@ -1,4 +1,5 @@
 """MemoryWrapper: it earns state from observations alone and rewrites what history determines."""
+
 import subprocess
 import sys
 import warnings
@@ -9,8 +10,16 @@ import numpy as np
 import pytest
 
 from simplearm_gym.memory.agent import MECHANISMS, SimpleARMMemory
-from simplearm_gym.memory.stores import CANDIDATE, REACQUIRED, UNCERTAIN, VERIFIED, EntityStore, ProgressStore, \
-    Trace, TrajectoryStore
+from simplearm_gym.memory.stores import (
+    CANDIDATE,
+    REACQUIRED,
+    UNCERTAIN,
+    VERIFIED,
+    EntityStore,
+    ProgressStore,
+    Trace,
+    TrajectoryStore,
+)
 from simplearm_gym.wrappers.memory import MemoryWrapper
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -63,13 +72,25 @@ def run(env, **reset):
 #: module is also replayed there from its recorded episode, tests/test_episodes.py), the slow tier
 #: the rest
 MEMORY_EPISODES = (("SwingXtimes", 3), ("ButtonUnmaskSwap", 3), ("PickHighlight", 3), ("PatternLock", 3))
-SLOW_MEMORY_EPISODES = (("VideoUnmaskSwap", 3), ("PickXtimes", 3), ("BinFill", 7), ("StopCube", 3),
-                        ("VideoRepick", 1), ("VideoPlaceOrder", 7), ("MoveCube", 2), ("InsertPeg", 3),
-                        ("RouteStick", 3), ("VideoUnmask", 3), ("ButtonUnmask", 7), ("VideoPlaceButton", 7))
+SLOW_MEMORY_EPISODES = (
+    ("VideoUnmaskSwap", 3),
+    ("PickXtimes", 3),
+    ("BinFill", 7),
+    ("StopCube", 3),
+    ("VideoRepick", 1),
+    ("VideoPlaceOrder", 7),
+    ("MoveCube", 2),
+    ("InsertPeg", 3),
+    ("RouteStick", 3),
+    ("VideoUnmask", 3),
+    ("ButtonUnmask", 7),
+    ("VideoPlaceButton", 7),
+)
 
 
-@pytest.mark.parametrize("task,episode", [*MEMORY_EPISODES, *(pytest.param(*p, marks=pytest.mark.slow)
-                                                              for p in SLOW_MEMORY_EPISODES)])
+@pytest.mark.parametrize(
+    "task,episode", [*MEMORY_EPISODES, *(pytest.param(*p, marks=pytest.mark.slow) for p in SLOW_MEMORY_EPISODES)]
+)
 def test_memory_solves_a_hard_episode_without_the_oracle(env_factory, task, episode):
     base = env_factory(task, composer="current_view", split="val")
     hidden = HideOracle(base)
@@ -118,14 +139,16 @@ def test_memory_solves_a_hard_episode_without_the_oracle(env_factory, task, epis
 
 
 def test_memory_code_imports_no_simulator_and_names_no_task():
-    code = ("import sys\n"
-            "class Block:\n"
-            "    def find_spec(self, name, path=None, target=None):\n"
-            "        if name.split('.')[0] in ('mani_skill', 'sapien', 'mplib'):\n"
-            "            raise ImportError('blocked: ' + name)\n"
-            "sys.meta_path.insert(0, Block())\n"
-            "import simplearm_gym.memory.agent, simplearm_gym.wrappers.memory\n"
-            "print('ok')\n")
+    code = (
+        "import sys\n"
+        "class Block:\n"
+        "    def find_spec(self, name, path=None, target=None):\n"
+        "        if name.split('.')[0] in ('mani_skill', 'sapien', 'mplib'):\n"
+        "            raise ImportError('blocked: ' + name)\n"
+        "sys.meta_path.insert(0, Block())\n"
+        "import simplearm_gym.memory.agent, simplearm_gym.wrappers.memory\n"
+        "print('ok')\n"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert out.stdout.strip() == "ok", out.stderr[-2000:]
     import simplearm_gym
@@ -142,8 +165,12 @@ def test_empty_spec_passes_everything_through_and_says_so_once(env_factory):
         obs, info = env.reset(seed=8, options={"instruction": "do something nice"})
     assert info["memory"]["subgoal"] == info["memory"]["proposal"]
     assert "not understood" in info["memory"]["note"]
-    assert info["memory"]["spec"] == {"family": "", "summary": "none", "understood": False,
-                                      "missing": "no task family matched"}
+    assert info["memory"]["spec"] == {
+        "family": "",
+        "summary": "none",
+        "understood": False,
+        "missing": "no task family matched",
+    }
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # said once for the episode, at reset
         obs, _, _, _, info = env.step(obs["subgoal"])
@@ -295,8 +322,14 @@ def test_recorded_episode_loads_without_pickle_and_rejects_other_files(tmp_path)
     from simplearm_gym.memory.episode import load_episode, save_episode
 
     frame = {"front_rgb": np.zeros((4, 4, 3), np.uint8), "demonstration": True, "elapsed_steps": 3}
-    steps = [{"obs": {"instruction": "press the button", "gripper": np.array([0.04], np.float32)},
-              "frames": [frame], "proposal": "press the button at <1, 2>", "executed": None}]
+    steps = [
+        {
+            "obs": {"instruction": "press the button", "gripper": np.array([0.04], np.float32)},
+            "frames": [frame],
+            "proposal": "press the button at <1, 2>",
+            "executed": None,
+        }
+    ]
     back = load_episode(save_episode(tmp_path / "e.npz", steps))
     assert back[0]["obs"]["instruction"] == "press the button" and back[0]["frames"][0]["demonstration"] is True
     assert back[0]["frames"][0]["elapsed_steps"] == 3 and back[0]["proposal"] == steps[0]["proposal"]

@@ -1,5 +1,6 @@
 """The memory modules' registry (no simulator): one place per module, unique names, typed frozen
 state, an append-only memory vector."""
+
 from __future__ import annotations
 
 import dataclasses
@@ -14,19 +15,52 @@ from tests.episodes import ANSWERS, FOLDER
 
 #: the memory vector's first 24 slots, as published with the RL results: fixed forever
 PUBLISHED_VECTOR = (
-    "family:", "family:bin_fill", "family:pick_times", "family:swing", "family:stop_cube", "family:unmask",
-    "family:highlight", "family:repick", "family:placement_button", "family:placement_sequence", "family:manner",
-    "family:insertion", "family:grid_route", "family:stick_route", "count_progress", "count_done",
-    "route_progress", "route_active", "bound:0", "bound:1", "bound:2", "picks_progress", "rewritten", "read")
+    "family:",
+    "family:bin_fill",
+    "family:pick_times",
+    "family:swing",
+    "family:stop_cube",
+    "family:unmask",
+    "family:highlight",
+    "family:repick",
+    "family:placement_button",
+    "family:placement_sequence",
+    "family:manner",
+    "family:insertion",
+    "family:grid_route",
+    "family:stick_route",
+    "count_progress",
+    "count_done",
+    "route_progress",
+    "route_active",
+    "bound:0",
+    "bound:1",
+    "bound:2",
+    "picks_progress",
+    "rewritten",
+    "read",
+)
 
 #: which modules each task's instruction builds, in reading order
 MODULES_OF = {
-    "BinFill": ["deposit_count"], "PickXtimes": ["pick_place_count"], "SwingXtimes": ["swing_count"],
-    "StopCube": ["visit_count"], "ButtonUnmask": ["press_count", "binding"],
-    "ButtonUnmaskSwap": ["press_count", "binding"], "VideoUnmask": ["binding"], "VideoUnmaskSwap": ["binding"],
-    "PickHighlight": ["press_count", "marks"], "VideoRepick": ["handled"], "VideoPlaceButton": ["placements"],
-    "VideoPlaceOrder": ["placements"], "MoveCube": ["manner"], "InsertPeg": ["insertion"],
-    "PatternLock": ["grid_route"], "RouteStick": ["stick_route"], "PickTally": ["pick_place_count", "shown_count"]}
+    "BinFill": ["deposit_count"],
+    "PickXtimes": ["pick_place_count"],
+    "SwingXtimes": ["swing_count"],
+    "StopCube": ["visit_count"],
+    "ButtonUnmask": ["press_count", "binding"],
+    "ButtonUnmaskSwap": ["press_count", "binding"],
+    "VideoUnmask": ["binding"],
+    "VideoUnmaskSwap": ["binding"],
+    "PickHighlight": ["press_count", "marks"],
+    "VideoRepick": ["handled"],
+    "VideoPlaceButton": ["placements"],
+    "VideoPlaceOrder": ["placements"],
+    "MoveCube": ["manner"],
+    "InsertPeg": ["insertion"],
+    "PatternLock": ["grid_route"],
+    "RouteStick": ["stick_route"],
+    "PickTally": ["pick_place_count", "shown_count"],
+}
 
 
 def test_names_and_orders_are_unique_and_every_state_is_a_frozen_record():
@@ -42,7 +76,7 @@ def test_names_and_orders_are_unique_and_every_state_is_a_frozen_record():
 
 
 def test_the_vector_layout_is_append_only():
-    assert registry.VECTOR_LAYOUT[:len(PUBLISHED_VECTOR)] == PUBLISHED_VECTOR
+    assert registry.VECTOR_LAYOUT[: len(PUBLISHED_VECTOR)] == PUBLISHED_VECTOR
     assert len(set(registry.VECTOR_LAYOUT)) == len(registry.VECTOR_LAYOUT)
 
 
@@ -63,8 +97,12 @@ def test_disabling_a_mechanism_removes_the_modules_it_builds():
     from simplearm_gym.memory.episode import load_episode
 
     first = load_episode(FOLDER / "ButtonUnmask.npz")[0]
-    for disable, left in (((), ["press_count", "binding"]), (("count",), ["binding"]),
-                          (("binding",), ["press_count"]), (("count", "binding"), [])):
+    for disable, left in (
+        ((), ["press_count", "binding"]),
+        (("count",), ["binding"]),
+        (("binding",), ["press_count"]),
+        (("count", "binding"), []),
+    ):
         memory = SimpleARMMemory(disable=disable)
         memory.reset(first["obs"], [])
         assert [m.name for m in memory.modules] == left, disable
@@ -78,6 +116,7 @@ class _KnockState:
 def test_a_module_registered_in_its_own_file_is_built_and_fills_its_slots():
     """What a new family adds: one class, registered with its state and vector slots; the builder and
     the vector need no other edit."""
+
     class KnockModule(Module):
         name = "knock_count_test"
         State = _KnockState

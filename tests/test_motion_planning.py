@@ -1,4 +1,5 @@
 """The motion-planning executor (mplib, physics at every step) on one episode of each task."""
+
 import pytest
 
 from .conftest import TASKS, run_episode

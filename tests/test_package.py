@@ -1,4 +1,5 @@
 """The package registers its environments and keeps its layers apart."""
+
 import subprocess
 import sys
 from importlib.metadata import entry_points
@@ -23,8 +24,7 @@ def test_gymnasium_entry_point_is_declared():
 
 
 def test_module_prefixed_id_imports_the_package():
-    code = ("import gymnasium as gym, sys; gym.make('simplearm_gym:SimpleARM/SwingXtimes-v0'); "
-            "print('ok')")
+    code = "import gymnasium as gym, sys; gym.make('simplearm_gym:SimpleARM/SwingXtimes-v0'); print('ok')"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
     assert out.stdout.strip().endswith("ok"), out.stderr[-2000:]
 
@@ -37,20 +37,23 @@ def test_importing_the_package_does_not_import_the_simulator():
 
 def test_setup_script_is_idempotent():
     for _ in range(2):  # the first run brings the environment up to date; the second changes nothing
-        out = subprocess.run(["bash", str(ROOT / "scripts" / "setup.sh")], capture_output=True, text=True,
-                             timeout=900, cwd=ROOT)
+        out = subprocess.run(
+            ["bash", str(ROOT / "scripts" / "setup.sh")], capture_output=True, text=True, timeout=900, cwd=ROOT
+        )
         assert out.returncode == 0, out.stderr[-2000:]
     assert "already installed" in out.stdout and "up to date" in out.stdout, out.stdout
 
 
 def test_cli_lists_tasks_and_documents_demo():
-    out = subprocess.run([sys.executable, "-m", "simplearm_gym.cli", "tasks"], capture_output=True, text=True,
-                         timeout=120)
+    out = subprocess.run(
+        [sys.executable, "-m", "simplearm_gym.cli", "tasks"], capture_output=True, text=True, timeout=120
+    )
     names = [t for suite in simplearm_gym.TASKS.values() for t in suite]
     assert len(names) == 16 and all(t in out.stdout for t in names)
     assert "(planned)" not in out.stdout  # all sixteen are implemented
-    out = subprocess.run([sys.executable, "-m", "simplearm_gym.cli", "demo", "--help"], capture_output=True,
-                         text=True, timeout=120)
+    out = subprocess.run(
+        [sys.executable, "-m", "simplearm_gym.cli", "demo", "--help"], capture_output=True, text=True, timeout=120
+    )
     assert "--executor" in out.stdout and "--agents" in out.stdout
 
 

@@ -1,4 +1,5 @@
 """Perception tools on rendered frames, checked against the simulator's ground truth."""
+
 import cv2
 import numpy as np
 import pytest
@@ -72,8 +73,9 @@ def test_hue_mask_is_the_circular_hue_interval():
     from simplearm_gym.memory.perception import hue_mask
 
     rng = np.random.default_rng(0)
-    hsv = np.stack([rng.integers(0, 180, (64, 64)), rng.integers(0, 256, (64, 64)),
-                    rng.integers(0, 256, (64, 64))], -1).astype(np.uint8)
+    hsv = np.stack(
+        [rng.integers(0, 180, (64, 64)), rng.integers(0, 256, (64, 64)), rng.integers(0, 256, (64, 64))], -1
+    ).astype(np.uint8)
     for centre, half, smin, vmin in [(0, 6, 190, 90), (60, 10, 190, 90), (175, 10, 0, 0), (3, 10, 5, 5)]:
         dh = np.abs(((hsv[..., 0].astype(int) - centre + 90) % 180) - 90)
         expected = (dh <= half) & (hsv[..., 1] >= smin) & (hsv[..., 2] >= vmin)
@@ -113,8 +115,9 @@ def test_flat_or_standing_is_told_by_shape_and_fingers_hide_a_cube_top():
     from simplearm_gym.memory.perception import Blob, hidden_by_fingers
 
     def blob(top, extent, middle, occluded=False, xy=(0.0, 0.0)):
-        return Blob("cube", "red", (0.0, 0.0), (0, 0, 1, 1), 50, np.array([*xy, middle]), None, top, extent, middle,
-                    occluded)
+        return Blob(
+            "cube", "red", (0.0, 0.0), (0, 0, 1, 1), 50, np.array([*xy, middle]), None, top, extent, middle, occluded
+        )
 
     assert not blob(0.041, 0.034, 0.040).flat  # a 4 cm cube (ours)
     assert not blob(0.021, 0.018, 0.020).flat  # a 2 cm cube (RoboMME)

@@ -4,6 +4,7 @@ Most tests run on a numpy-drawn RoboMME observation (through RoboMMEAdapter.conv
 front camera of our tasks: an orange table plane, grey containers 6 cm tall, a grey button, cubes,
 and the robot's grey hand hovering low over the table, gripper open, closed or holding.
 """
+
 import ast
 import subprocess
 import sys
@@ -12,8 +13,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from simplearm_gym.control.pixel_composer import (FAMILY_ACTIONS, GRIPPER_RANGE, HELD_OPENING_FRACTION,
-                                                  PixelComposer, holds_object, slot_kinds)
+from simplearm_gym.control.pixel_composer import (
+    FAMILY_ACTIONS,
+    GRIPPER_RANGE,
+    HELD_OPENING_FRACTION,
+    PixelComposer,
+    holds_object,
+    slot_kinds,
+)
 from simplearm_gym.memory.perception import Camera
 from simplearm_gym.subgoal import parse_subgoal
 from simplearm_gym.wrappers.robomme import RoboMMEAdapter, choice_verb
@@ -25,12 +32,22 @@ E = np.array([[0.0, 1, 0, 0], [0.8944272, 0, -0.4472136, -0.0894427], [-0.447213
 CAMERA = Camera(K, E)
 RAYS = CAMERA.rays((256, 256))
 TABLE_RGB, GREY = (196, 108, 58), (150, 150, 150)
-CHOICES = [{"label": "a", "action": "pick up the container", "need_parameter": True},
-           {"label": "b", "action": "put down the container", "need_parameter": False},
-           {"label": "c", "action": "press the button", "need_parameter": True}]
+CHOICES = [
+    {"label": "a", "action": "pick up the container", "need_parameter": True},
+    {"label": "b", "action": "put down the container", "need_parameter": False},
+    {"label": "c", "action": "press the button", "need_parameter": True},
+]
 #: the keys a pixel composer may read (wrist views, joints, info, oracle: none)
-READABLE = {"front_rgb", "front_depth", "front_intrinsic", "front_extrinsic", "ee_pose", "gripper", "instruction",
-            "available_choices"}
+READABLE = {
+    "front_rgb",
+    "front_depth",
+    "front_intrinsic",
+    "front_extrinsic",
+    "ee_pose",
+    "gripper",
+    "instruction",
+    "available_choices",
+}
 
 
 def _on_plane(z):
@@ -71,14 +88,26 @@ def draw_scene(containers=((0.0, -0.12), (0.05, 0.12)), cubes=(), button=None, h
     return rgb, depth[..., None].astype(np.float32), masks
 
 
-def robomme_obs(rgb, depth, *, finger=0.04, hand=(0.22, 0.0), choices=CHOICES,
-                instruction="pick up the container that hides the red cube"):
+def robomme_obs(
+    rgb,
+    depth,
+    *,
+    finger=0.04,
+    hand=(0.22, 0.0),
+    choices=CHOICES,
+    instruction="pick up the container that hides the red cube",
+):
     """Our observation of a RoboMME frame, through the adapter (depth in int16 mm, each finger's
     opening, the end effector as xyz + rpy); ``finger`` is each finger's opening."""
-    frame = dict(front_rgb_list=[rgb], front_depth_list=[np.round(depth * 1000).astype(np.int16)],
-                 eef_state_list=[np.array([*hand, 0.07, np.pi, 0.0, 0.0])],
-                 gripper_state_list=[np.array([finger, finger])], front_camera_extrinsic_list=[E],
-                 wrist_rgb_list=[np.zeros_like(rgb)], joint_state_list=[np.zeros(7)])
+    frame = dict(
+        front_rgb_list=[rgb],
+        front_depth_list=[np.round(depth * 1000).astype(np.int16)],
+        eef_state_list=[np.array([*hand, 0.07, np.pi, 0.0, 0.0])],
+        gripper_state_list=[np.array([finger, finger])],
+        front_camera_extrinsic_list=[E],
+        wrist_rgb_list=[np.zeros_like(rgb)],
+        joint_state_list=[np.zeros(7)],
+    )
     info = {"task_goal": [instruction], "front_camera_intrinsic": K, "available_multi_choices": choices}
     adapter = RoboMMEAdapter()
     obs, _ = adapter.convert(frame, info, reset=True)
@@ -132,11 +161,13 @@ def test_proposals_are_admissible_grounded_on_the_drawn_containers_and_accepted_
 
 def test_every_option_maps_back_to_its_own_choice():
     rgb, depth, _ = draw_scene(button=(-0.15, 0.0))
-    choices = [{"label": "a", "action": "press the first button", "need_parameter": False},
-               {"label": "b", "action": "press the second button", "need_parameter": False},
-               {"label": "c", "action": "pick up the container", "need_parameter": True},
-               {"label": "d", "action": "put down the container", "need_parameter": False},
-               {"label": "e", "action": "remain static", "need_parameter": False}]
+    choices = [
+        {"label": "a", "action": "press the first button", "need_parameter": False},
+        {"label": "b", "action": "press the second button", "need_parameter": False},
+        {"label": "c", "action": "pick up the container", "need_parameter": True},
+        {"label": "d", "action": "put down the container", "need_parameter": False},
+        {"label": "e", "action": "remain static", "need_parameter": False},
+    ]
     for finger in (0.0, 0.01, 0.04):
         obs, adapter = robomme_obs(rgb, depth, finger=finger, choices=choices)
         options = PixelComposer().options(obs)
@@ -159,10 +190,13 @@ def test_a_point_choice_is_grounded_on_the_kind_its_text_names():
 
 def test_the_cube_choice_keeps_to_the_colour_the_instruction_names():
     rgb, depth, masks = draw_scene(containers=(), cubes=(("red", (0.0, -0.1)), ("blue", (0.05, 0.1))))
-    choices = [{"label": "a", "action": "pick up the cube", "need_parameter": True},
-               {"label": "b", "action": "put it into the bin", "need_parameter": False}]
-    obs, _ = robomme_obs(rgb, depth, finger=0.04, choices=choices,
-                         instruction="put two blue cubes into the bin, then press the button")
+    choices = [
+        {"label": "a", "action": "pick up the cube", "need_parameter": True},
+        {"label": "b", "action": "put it into the bin", "need_parameter": False},
+    ]
+    obs, _ = robomme_obs(
+        rgb, depth, finger=0.04, choices=choices, instruction="put two blue cubes into the bin, then press the button"
+    )
     points = {PixelComposer(s)(obs).point for s in range(8)}
     assert points and all(masks["cube_blue"][p] for p in points)
     obs, _ = robomme_obs(rgb, depth, finger=0.04, choices=choices, instruction="pick up the same cube again")
@@ -173,10 +207,12 @@ def test_the_cube_choice_keeps_to_the_colour_the_instruction_names():
 def test_a_drop_onto_choice_is_grounded_on_a_flat_target():
     rgb, depth, _ = draw_scene(containers=())
     pts, d = _on_plane(0.001)
-    disc = (np.hypot(pts[..., 0] - 0.05, pts[..., 1] + 0.05) < 0.04)
+    disc = np.hypot(pts[..., 0] - 0.05, pts[..., 1] + 0.05) < 0.04
     rgb[disc], depth[disc, 0] = (235, 235, 235), d[disc]
-    choices = [{"label": "a", "action": "pick up the cube", "need_parameter": True},
-               {"label": "b", "action": "drop onto", "need_parameter": True}]
+    choices = [
+        {"label": "a", "action": "pick up the cube", "need_parameter": True},
+        {"label": "b", "action": "drop onto", "need_parameter": True},
+    ]
     obs, _ = robomme_obs(rgb, depth, finger=0.02, choices=choices)  # holding a 4 cm cube
     sg = PixelComposer()(obs)
     assert sg.verb == "place" and sg.phrase == "drop onto at <>" and disc[sg.point]
@@ -193,8 +229,10 @@ def test_slot_kinds_read_the_object_each_point_designates():
 
 
 # ------------------------------------------------------------------------------------- (b) holding
-@pytest.mark.parametrize("opening, held", [(0.0, False), (0.005, False), (0.02, True), (0.04, True),
-                                           (0.07, True), (0.078, False), (0.08, False)])
+@pytest.mark.parametrize(
+    "opening, held",
+    [(0.0, False), (0.005, False), (0.02, True), (0.04, True), (0.07, True), (0.078, False), (0.08, False)],
+)
 def test_holding_is_read_from_the_opening_alone(opening, held):
     lo, hi = HELD_OPENING_FRACTION
     assert (lo * GRIPPER_RANGE, hi * GRIPPER_RANGE) == pytest.approx((0.01, 0.075))
@@ -261,13 +299,29 @@ def test_the_same_observation_gives_the_same_proposal_and_the_composer_reads_onl
 
 def test_the_module_imports_no_simulator():
     tree = ast.parse(SRC.read_text())
-    imported = {(n.module if isinstance(n, ast.ImportFrom) else a.name)
-                for n in ast.walk(tree) if isinstance(n, (ast.Import, ast.ImportFrom))
-                for a in n.names}
-    assert imported <= {"__future__", "re", "zlib", "dataclasses", "typing", "numpy", "cv2", "subgoal",
-                        "memory.perception", "memory.spec", "wrappers.robomme"}, imported
-    code = ("import sys, simplearm_gym.control.pixel_composer; "
-            "print(sorted(m for m in ('sapien', 'mani_skill', 'torch', 'mplib') if m in sys.modules))")
+    imported = {
+        (n.module if isinstance(n, ast.ImportFrom) else a.name)
+        for n in ast.walk(tree)
+        if isinstance(n, (ast.Import, ast.ImportFrom))
+        for a in n.names
+    }
+    assert imported <= {
+        "__future__",
+        "re",
+        "zlib",
+        "dataclasses",
+        "typing",
+        "numpy",
+        "cv2",
+        "subgoal",
+        "memory.perception",
+        "memory.spec",
+        "wrappers.robomme",
+    }, imported
+    code = (
+        "import sys, simplearm_gym.control.pixel_composer; "
+        "print(sorted(m for m in ('sapien', 'mani_skill', 'torch', 'mplib') if m in sys.modules))"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"
 

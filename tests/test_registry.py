@@ -1,13 +1,29 @@
 """The one table of tasks (no simulator): names, suites and seed order come from it, append-only."""
+
 import pytest
 
 from simplearm_gym.envs import registration as reg
 from simplearm_gym.envs.splits import SEED_ORDER, split_base
 
 #: the seed order of the first sixteen tasks: fixed forever (every published episode depends on it)
-FIRST_SIXTEEN = ("PickXtimes", "StopCube", "SwingXtimes", "BinFill", "VideoUnmaskSwap", "VideoUnmask",
-                 "ButtonUnmaskSwap", "ButtonUnmask", "VideoRepick", "VideoPlaceButton", "VideoPlaceOrder",
-                 "PickHighlight", "InsertPeg", "MoveCube", "PatternLock", "RouteStick")
+FIRST_SIXTEEN = (
+    "PickXtimes",
+    "StopCube",
+    "SwingXtimes",
+    "BinFill",
+    "VideoUnmaskSwap",
+    "VideoUnmask",
+    "ButtonUnmaskSwap",
+    "ButtonUnmask",
+    "VideoRepick",
+    "VideoPlaceButton",
+    "VideoPlaceOrder",
+    "PickHighlight",
+    "InsertPeg",
+    "MoveCube",
+    "PatternLock",
+    "RouteStick",
+)
 
 
 def test_the_seed_order_is_append_only():

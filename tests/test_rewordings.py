@@ -1,5 +1,6 @@
 """The rewording benchmark's data and filler (no simulator): every entry fills with its task's slots,
 and every canonical instruction it is compared with compiles to a full specification."""
+
 import sys
 from pathlib import Path
 
@@ -115,23 +116,35 @@ def test_every_robomme_phrasing_compiles_to_the_same_specification_as_the_first(
     groups = []
     for c, other in (("red", "blue"), ("green", "red"), ("blue", "green")):
         for n in (1, 2, 3, 5):
-            groups += [_robomme_goals(module, "PickXtimes", num_repeats=n, target_color_name=c),
-                       _robomme_goals(module, "SwingXtimes", num_repeats=n, target_color_name=c),
-                       _robomme_goals(module, "VideoRepick", num_repeats=n),
-                       _robomme_goals(module, "StopCube", stop_time=n),
-                       _robomme_goals(module, "VideoPlaceOrder", target_color_name=c, which_in_subset=n)]
-        groups += [_robomme_goals(module, "VideoPlaceButton", target_color_name=c, target_target_language=w)
-                   for w in ("before", "after")]
+            groups += [
+                _robomme_goals(module, "PickXtimes", num_repeats=n, target_color_name=c),
+                _robomme_goals(module, "SwingXtimes", num_repeats=n, target_color_name=c),
+                _robomme_goals(module, "VideoRepick", num_repeats=n),
+                _robomme_goals(module, "StopCube", stop_time=n),
+                _robomme_goals(module, "VideoPlaceOrder", target_color_name=c, which_in_subset=n),
+            ]
+        groups += [
+            _robomme_goals(module, "VideoPlaceButton", target_color_name=c, target_target_language=w)
+            for w in ("before", "after")
+        ]
         for p in (1, 2):
-            groups += [_robomme_goals(module, t, color_names=[c, other, "green"], pick=p)
-                       for t in ("VideoUnmask", "ButtonUnmask")]
-            groups += [_robomme_goals(module, t, color_names=[c, other, "green"], pick_times=p)
-                       for t in ("VideoUnmaskSwap", "ButtonUnmaskSwap")]
+            groups += [
+                _robomme_goals(module, t, color_names=[c, other, "green"], pick=p)
+                for t in ("VideoUnmask", "ButtonUnmask")
+            ]
+            groups += [
+                _robomme_goals(module, t, color_names=[c, other, "green"], pick_times=p)
+                for t in ("VideoUnmaskSwap", "ButtonUnmaskSwap")
+            ]
     for r, g, b in ((1, 0, 0), (2, 1, 0), (0, 3, 2), (1, 1, 1)):
-        groups.append(_robomme_goals(module, "BinFill", red_cubes_target_number=r, green_cubes_target_number=g,
-                                     blue_cubes_target_number=b))
-    groups += [_robomme_goals(module, t) for t in ("PickHighlight", "InsertPeg", "MoveCube", "PatternLock",
-                                                  "RouteStick")]
+        groups.append(
+            _robomme_goals(
+                module, "BinFill", red_cubes_target_number=r, green_cubes_target_number=g, blue_cubes_target_number=b
+            )
+        )
+    groups += [
+        _robomme_goals(module, t) for t in ("PickHighlight", "InsertPeg", "MoveCube", "PatternLock", "RouteStick")
+    ]
     for phrasings in groups:
         first = compile_instruction(phrasings[0])
         assert first.understood, phrasings[0]

@@ -1,4 +1,5 @@
 """Subgoal-level discrete choices for RL (the offer and the wrapper's spaces)."""
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -15,8 +16,12 @@ def test_every_draw_sequence_of_a_proposal_is_enumerated():
         return Subgoal("put_down", "put down the container")
 
     options = composer_options(propose)
-    assert {o.text() for o in options} == {"pick up the container at <0, 5>", "pick up the container at <10, 5>",
-                                           "pick up the container at <20, 5>", "put down the container"}
+    assert {o.text() for o in options} == {
+        "pick up the container at <0, 5>",
+        "pick up the container at <10, 5>",
+        "pick up the container at <20, 5>",
+        "put down the container",
+    }
     rng = EnumeratingRng((2, 1))
     assert rng.integers(1, 4) == 3 and rng.random() == 0.75 and rng.integers(5) == 0 and rng.sizes == [3, 2, 5]
 
@@ -36,8 +41,9 @@ def test_choice_wrapper_spaces_pass_sb3_check_env():
     from simplearm_gym.rl.wrappers import SubgoalChoiceWrapper
     from simplearm_gym.wrappers.memory import MemoryWrapper
 
-    env = SubgoalChoiceWrapper(MemoryWrapper(gym.make("SimpleARM/SwingXtimes-v0", frame_views="front"),
-                                             memory_vector=True))
+    env = SubgoalChoiceWrapper(
+        MemoryWrapper(gym.make("SimpleARM/SwingXtimes-v0", frame_views="front"), memory_vector=True)
+    )
     check_env(env, warn=True)
     obs, info = env.reset(options={"episode": 0})
     assert obs["mask"][0] == 1 and info["options"][0] == info["memory"]["subgoal"]

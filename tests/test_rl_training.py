@@ -1,4 +1,5 @@
 """RL baselines: a short SB3 training run end to end, resuming, the agents' spaces, the report's numbers."""
+
 import csv
 import json
 
@@ -91,16 +92,34 @@ def test_unknown_agent_and_bad_budgets_are_refused():
         main(["train", "--image-size", "8", "--out", "unused"])
     with pytest.raises(SystemExit, match="not offered for ppo-stack4, ppo-stack16"):
         main(["train", "--image-size", "64", "--out", "unused"])
-    assert set(RL_AGENTS) == {"ppo", "ppo-stack4", "ppo-stack16", "recurrent", "ppo-memory", "nomem", "memory",
-                              "oracle"}
+    assert set(RL_AGENTS) == {
+        "ppo",
+        "ppo-stack4",
+        "ppo-stack16",
+        "recurrent",
+        "ppo-memory",
+        "nomem",
+        "memory",
+        "oracle",
+    }
 
 
 def _fake_run(root, task, agent, seed, outcomes, curve, steps=100):
     folder = run_dir(root, task, agent, seed)
     folder.mkdir(parents=True)
-    summary = {"task": task, "agent": agent, "seed": seed, "steps": steps, "envs": 2, "eval_episodes": len(outcomes),
-               "eval_outcomes": outcomes, "eval_successes": sum(outcomes),
-               "eval_success_rate": sum(outcomes) / len(outcomes), "machine": "m", "cpus": 2}
+    summary = {
+        "task": task,
+        "agent": agent,
+        "seed": seed,
+        "steps": steps,
+        "envs": 2,
+        "eval_episodes": len(outcomes),
+        "eval_outcomes": outcomes,
+        "eval_successes": sum(outcomes),
+        "eval_success_rate": sum(outcomes) / len(outcomes),
+        "machine": "m",
+        "cpus": 2,
+    }
     if steps:
         summary.update(algorithm="PPO", steps_per_second=10.0 * (seed + 1))
     (folder / "summary.json").write_text(json.dumps(summary))

@@ -4,6 +4,7 @@ RoboMME itself is not installed here (it needs gymnasium 0.29), so these tests b
 its format from one of our episodes, served by a minimal environment that uses no gymnasium 1.x
 behaviour: plain ``reset``/``step`` methods and two space attributes.
 """
+
 import numpy as np
 import pytest
 
@@ -22,6 +23,7 @@ def quat_to_rpy(q):
 
 def to_robomme(frames, current_obs):
     """Our frames (the last one being the current view) in RoboMME's list-valued observation."""
+
     def depth_mm(d):
         return np.round(np.asarray(d) * 1000).astype(np.int16)
 
@@ -72,12 +74,27 @@ class RecordedRoboMME:
 
     def _emit(self, step, reset):
         frames = [f for f in step["frames"] if not (not reset and f.get("demonstration"))]
-        cur = {k: step["obs"][k] for k in ("front_rgb", "front_depth", "wrist_rgb", "wrist_depth", "ee_pose",
-                                           "joint_pos", "gripper", "wrist_extrinsic")}
+        cur = {
+            k: step["obs"][k]
+            for k in (
+                "front_rgb",
+                "front_depth",
+                "wrist_rgb",
+                "wrist_depth",
+                "ee_pose",
+                "joint_pos",
+                "gripper",
+                "wrist_extrinsic",
+            )
+        }
         obs = to_robomme(frames + [cur], step["obs"])
-        info = {"task_goal": [self.instruction, "another phrasing"], "status": "ongoing",
-                "front_camera_intrinsic": step["obs"]["front_intrinsic"],
-                "simple_subgoal_online": SECRET, "grounded_subgoal_online": SECRET}
+        info = {
+            "task_goal": [self.instruction, "another phrasing"],
+            "status": "ongoing",
+            "front_camera_intrinsic": step["obs"]["front_intrinsic"],
+            "simple_subgoal_online": SECRET,
+            "grounded_subgoal_online": SECRET,
+        }
         return obs, info
 
     def reset(self, seed=None, options=None):
@@ -147,11 +164,13 @@ def test_adapter_converts_units_and_marks_the_conditioning_video():
     K = np.array([[100.0, 0, 64], [0, 100.0, 64], [0, 0, 1]])
     E = np.hstack([np.eye(3), [[0.0], [0.0], [1.0]]])
     n = 3
-    raw = {"front_rgb_list": [np.full((128, 128, 3), i, np.uint8) for i in range(n)],
-           "front_depth_list": [np.full((128, 128, 1), 1234, np.int16)] * n,
-           "eef_state_list": [np.array([0.1, 0.2, 0.3, 0.0, 0.0, np.pi / 2])] * n,
-           "gripper_state_list": [np.array([0.02, 0.03])] * n,
-           "front_camera_extrinsic_list": [E] * n}
+    raw = {
+        "front_rgb_list": [np.full((128, 128, 3), i, np.uint8) for i in range(n)],
+        "front_depth_list": [np.full((128, 128, 1), 1234, np.int16)] * n,
+        "eef_state_list": [np.array([0.1, 0.2, 0.3, 0.0, 0.0, np.pi / 2])] * n,
+        "gripper_state_list": [np.array([0.02, 0.03])] * n,
+        "front_camera_extrinsic_list": [E] * n,
+    }
     adapter = RoboMMEAdapter(intrinsic=K, goal_index=1)
     obs, info = adapter.convert(raw, {"task_goal": ["first", "second"]}, reset=True)
     assert obs["instruction"] == "second"
@@ -178,16 +197,21 @@ def test_bad_robomme_input_names_what_is_expected():
     adapter = RoboMMEAdapter()
     with pytest.raises(KeyError, match="front_depth_list"):
         adapter.convert({"front_rgb_list": [np.zeros((4, 4, 3), np.uint8)]}, {"task_goal": ["x"]}, reset=True)
-    raw = {"front_rgb_list": [np.zeros((4, 4, 3), np.uint8)], "front_depth_list": [np.zeros((4, 4), np.int16)],
-           "eef_state_list": [np.zeros(6)], "gripper_state_list": [np.zeros(2)],
-           "front_camera_extrinsic_list": [np.zeros((3, 4))]}
+    raw = {
+        "front_rgb_list": [np.zeros((4, 4, 3), np.uint8)],
+        "front_depth_list": [np.zeros((4, 4), np.int16)],
+        "eef_state_list": [np.zeros(6)],
+        "gripper_state_list": [np.zeros(2)],
+        "front_camera_extrinsic_list": [np.zeros((3, 4))],
+    }
     with pytest.raises(KeyError, match="intrinsic"):
         adapter.convert(raw, {"task_goal": ["x"]}, reset=True)
     with pytest.raises(KeyError, match="task_goal"):
         RoboMMEAdapter(intrinsic=np.eye(3)).convert(raw, {}, reset=True)
     with pytest.raises(ValueError, match="differ in length"):
-        RoboMMEAdapter(intrinsic=np.eye(3)).convert({**raw, "eef_state_list": [np.zeros(6)] * 2},
-                                                    {"task_goal": ["x"]}, reset=True)
+        RoboMMEAdapter(intrinsic=np.eye(3)).convert(
+            {**raw, "eef_state_list": [np.zeros(6)] * 2}, {"task_goal": ["x"]}, reset=True
+        )
     fake = RecordedRoboMME([], "x")
     with pytest.raises(ValueError, match="composer="):
         MemoryWrapper(fake, adapter="robomme")
@@ -206,21 +230,27 @@ def test_memory_without_the_adapter_says_which_option_to_pass():
 # ---------------------------------------------------------------------------------------- the bridge
 K_TEST = np.array([[100.0, 0, 64], [0, 100.0, 64], [0, 0, 1]])
 E_TEST = np.hstack([np.eye(3), [[0.0], [0.0], [1.0]]])
-SWAP_CHOICES = [{"label": "a", "action": "press the first button", "need_parameter": False},
-                {"label": "b", "action": "press the second button", "need_parameter": False},
-                {"label": "c", "action": "pick up the container", "need_parameter": True},
-                {"label": "d", "action": "put down the container", "need_parameter": False}]
-STOP_CHOICES = [{"label": "a", "action": "move to the top of the button to prepare", "need_parameter": False},
-                {"label": "b", "action": "remain static", "need_parameter": False},
-                {"label": "c", "action": "press button to stop the cube", "need_parameter": False}]
+SWAP_CHOICES = [
+    {"label": "a", "action": "press the first button", "need_parameter": False},
+    {"label": "b", "action": "press the second button", "need_parameter": False},
+    {"label": "c", "action": "pick up the container", "need_parameter": True},
+    {"label": "d", "action": "put down the container", "need_parameter": False},
+]
+STOP_CHOICES = [
+    {"label": "a", "action": "move to the top of the button to prepare", "need_parameter": False},
+    {"label": "b", "action": "remain static", "need_parameter": False},
+    {"label": "c", "action": "press button to stop the cube", "need_parameter": False},
+]
 
 
 def robomme_frames(n, size=32, **override):
-    raw = {"front_rgb_list": [np.full((size, size, 3), i, np.uint8) for i in range(n)],
-           "front_depth_list": [np.full((size, size, 1), 1000, np.int16)] * n,
-           "eef_state_list": [np.zeros(6)] * n,
-           "gripper_state_list": [np.array([0.04, 0.04])] * n,
-           "front_camera_extrinsic_list": [E_TEST] * n}
+    raw = {
+        "front_rgb_list": [np.full((size, size, 3), i, np.uint8) for i in range(n)],
+        "front_depth_list": [np.full((size, size, 1), 1000, np.int16)] * n,
+        "eef_state_list": [np.zeros(6)] * n,
+        "gripper_state_list": [np.array([0.04, 0.04])] * n,
+        "front_camera_extrinsic_list": [E_TEST] * n,
+    }
     raw.update(override)
     return raw
 
@@ -241,18 +271,23 @@ def test_clock_follows_the_simulator_when_the_env_reports_its_steps():
 
 def test_both_intrinsics_come_from_the_info():
     wrist = np.array([[50.0, 0, 16], [0, 50.0, 16], [0, 0, 1]])
-    obs, _ = RoboMMEAdapter().convert(robomme_frames(1), {"task_goal": ["x"], "front_camera_intrinsic": K_TEST,
-                                                          "wrist_camera_intrinsic": wrist}, reset=True)
+    obs, _ = RoboMMEAdapter().convert(
+        robomme_frames(1),
+        {"task_goal": ["x"], "front_camera_intrinsic": K_TEST, "wrist_camera_intrinsic": wrist},
+        reset=True,
+    )
     assert np.allclose(obs["front_intrinsic"], K_TEST) and np.allclose(obs["wrist_intrinsic"], wrist)
-    obs, _ = RoboMMEAdapter().convert(robomme_frames(1), {"task_goal": ["x"], "front_camera_intrinsic": K_TEST},
-                                      reset=True)
+    obs, _ = RoboMMEAdapter().convert(
+        robomme_frames(1), {"task_goal": ["x"], "front_camera_intrinsic": K_TEST}, reset=True
+    )
     assert np.allclose(obs["wrist_intrinsic"], K_TEST)  # none given: the front one stands in
 
 
 def test_robomme_commands_read_back_as_the_subgoals_they_execute():
     adapter = RoboMMEAdapter(intrinsic=K_TEST)
-    obs, _ = adapter.convert(robomme_frames(1), {"task_goal": ["x"], "available_multi_choices": SWAP_CHOICES},
-                             reset=True)
+    obs, _ = adapter.convert(
+        robomme_frames(1), {"task_goal": ["x"], "available_multi_choices": SWAP_CHOICES}, reset=True
+    )
     assert [c["label"] for c in obs["available_choices"]] == ["a", "b", "c", "d"]
     sg = adapter.read_command({"choice": "C", "point": [40, 12]})
     assert (sg.verb, sg.point, sg.text()) == ("pick", (40, 12), "pick up the container at <40, 12>")
@@ -267,8 +302,10 @@ def test_subgoals_become_the_matching_robomme_command():
     adapter.convert(robomme_frames(1), {"task_goal": ["x"], "available_multi_choices": SWAP_CHOICES}, reset=True)
     assert adapter.to_command("press the second button at <20, 30>") == {"choice": "B"}
     assert adapter.to_command("press the first button") == {"choice": "A"}
-    assert adapter.to_command("pick up the container at <99, 168> that hides the blue cube") == \
-        {"choice": "C", "point": [99, 168]}
+    assert adapter.to_command("pick up the container at <99, 168> that hides the blue cube") == {
+        "choice": "C",
+        "point": [99, 168],
+    }
     assert adapter.to_command("put down the container") == {"choice": "D"}
     with pytest.raises(ValueError, match="needs a point"):
         adapter.to_command(Subgoal("pick", "pick up the container", ()))
@@ -276,20 +313,29 @@ def test_subgoals_become_the_matching_robomme_command():
         adapter.to_command("move left")
     # a timed press: remain static until the press must start
     timed = RoboMMEAdapter(intrinsic=K_TEST, press_lead_steps=30)
-    timed.convert(robomme_frames(1), {"task_goal": ["x"], "available_multi_choices": STOP_CHOICES,
-                                      "elapsed_steps": 100}, reset=True)
+    timed.convert(
+        robomme_frames(1),
+        {"task_goal": ["x"], "available_multi_choices": STOP_CHOICES, "elapsed_steps": 100},
+        reset=True,
+    )
     press = "press the button at <10, 10> to stop the cube on the target at step 200"
     assert timed.to_command(press) == {"choice": "B"}
-    timed.convert(robomme_frames(1), {"task_goal": ["x"], "available_multi_choices": STOP_CHOICES,
-                                      "elapsed_steps": 175}, reset=False)
+    timed.convert(
+        robomme_frames(1),
+        {"task_goal": ["x"], "available_multi_choices": STOP_CHOICES, "elapsed_steps": 175},
+        reset=False,
+    )
     assert timed.to_command(press) == {"choice": "C"}
     assert timed.to_command("move to the top of the button at <10, 10>") == {"choice": "A"}
 
 
 def test_a_timed_press_waits_only_while_a_wait_lands_it_nearer_its_time():
     def at(adapter, step, reset=False):
-        adapter.convert(robomme_frames(1), {"task_goal": ["x"], "available_multi_choices": STOP_CHOICES,
-                                            "elapsed_steps": step}, reset=reset)
+        adapter.convert(
+            robomme_frames(1),
+            {"task_goal": ["x"], "available_multi_choices": STOP_CHOICES, "elapsed_steps": step},
+            reset=reset,
+        )
 
     press = "press the button at <10, 10> to stop the cube on the target at step 200"
     adapter = RoboMMEAdapter(intrinsic=K_TEST, press_lead_steps=30)
@@ -316,9 +362,12 @@ class ChoiceEnv:
         self.sent = []
 
     def _out(self):
-        return robomme_frames(2), {"task_goal": ["press the first button, then pick up the container"],
-                                   "front_camera_intrinsic": K_TEST, "available_multi_choices": SWAP_CHOICES,
-                                   "elapsed_steps": 10 * len(self.sent)}
+        return robomme_frames(2), {
+            "task_goal": ["press the first button, then pick up the container"],
+            "front_camera_intrinsic": K_TEST,
+            "available_multi_choices": SWAP_CHOICES,
+            "elapsed_steps": 10 * len(self.sent),
+        }
 
     def reset(self, seed=None, options=None):
         self.sent = []
@@ -340,21 +389,25 @@ def test_memory_wrapper_closes_the_loop_on_robomme_commands():
     assert env.records[-1]["proposal"] == "press the first button"
 
 
-@pytest.mark.parametrize("override, message", [
-    ({"front_rgb_list": [np.zeros((32, 32), np.uint8)]}, r"front_rgb_list\[0\] must be \(H, W, 3\)"),
-    ({"front_rgb_list": [np.full((32, 32, 3), 300.0)]}, r"front_rgb_list\[0\] must be uint8"),
-    ({"front_depth_list": [np.full((32, 32), np.nan, np.float32)]}, r"front_depth_list\[0\] has non-finite"),
-    ({"front_depth_list": [np.zeros((16, 16), np.int16)]}, r"front_depth_list\[0\] must be \(32, 32\)"),
-    ({"eef_state_list": [np.zeros(3)]}, r"eef_state_list\[0\] must be 6 finite numbers"),
-    ({"front_camera_extrinsic_list": [np.zeros((3, 3))]}, r"front_camera_extrinsic_list\[0\] must be a finite 3x4"),
-    ({"gripper_state_list": [np.array([np.inf, 0.0])]}, r"gripper_state_list\[0\] must be finite"),
-])
+@pytest.mark.parametrize(
+    "override, message",
+    [
+        ({"front_rgb_list": [np.zeros((32, 32), np.uint8)]}, r"front_rgb_list\[0\] must be \(H, W, 3\)"),
+        ({"front_rgb_list": [np.full((32, 32, 3), 300.0)]}, r"front_rgb_list\[0\] must be uint8"),
+        ({"front_depth_list": [np.full((32, 32), np.nan, np.float32)]}, r"front_depth_list\[0\] has non-finite"),
+        ({"front_depth_list": [np.zeros((16, 16), np.int16)]}, r"front_depth_list\[0\] must be \(32, 32\)"),
+        ({"eef_state_list": [np.zeros(3)]}, r"eef_state_list\[0\] must be 6 finite numbers"),
+        ({"front_camera_extrinsic_list": [np.zeros((3, 3))]}, r"front_camera_extrinsic_list\[0\] must be a finite 3x4"),
+        ({"gripper_state_list": [np.array([np.inf, 0.0])]}, r"gripper_state_list\[0\] must be finite"),
+    ],
+)
 def test_malformed_robomme_observations_name_the_key_and_what_is_expected(override, message):
     with pytest.raises(ValueError, match=message):
         RoboMMEAdapter(intrinsic=K_TEST).convert(robomme_frames(1, **override), {"task_goal": ["x"]}, reset=True)
     with pytest.raises(ValueError, match="available_multi_choices.*'label'"):
-        RoboMMEAdapter(intrinsic=K_TEST).convert(robomme_frames(1), {"task_goal": ["x"],
-                                                                     "available_multi_choices": ["a"]}, reset=True)
+        RoboMMEAdapter(intrinsic=K_TEST).convert(
+            robomme_frames(1), {"task_goal": ["x"], "available_multi_choices": ["a"]}, reset=True
+        )
 
 
 def test_an_env_without_frames_is_read_one_observation_per_step_with_a_warning():

@@ -6,6 +6,7 @@ simulator's clock only on ``env.unwrapped.elapsed_steps`` (never in its info: th
 there), and RoboMME's FailAwareWrapper way of reporting an error (``obs`` None, status ``error``).
 The last test runs one real episode and needs RoboMME (its own venv).
 """
+
 import json
 
 import numpy as np
@@ -48,15 +49,24 @@ class FakeRoboMME:
         rgb = [np.full((64, 64, 3), (200, 110, 60), np.uint8) for _ in range(n)]
         for i, im in enumerate(rgb):
             im[0, 0] = (tag, i, 0)  # every frame differs (the composer's draw is seeded by the image)
-        return {"front_rgb_list": rgb, "front_depth_list": [np.full((64, 64, 1), 800, np.int16)] * n,
-                "eef_state_list": [np.array([0.0, 0.0, 0.3, np.pi, 0.0, 0.0])] * n,
-                "gripper_state_list": [np.zeros(2)] * n, "joint_state_list": [np.zeros(7)] * n,
-                "front_camera_extrinsic_list": [E] * n}
+        return {
+            "front_rgb_list": rgb,
+            "front_depth_list": [np.full((64, 64, 1), 800, np.int16)] * n,
+            "eef_state_list": [np.array([0.0, 0.0, 0.3, np.pi, 0.0, 0.0])] * n,
+            "gripper_state_list": [np.zeros(2)] * n,
+            "joint_state_list": [np.zeros(7)] * n,
+            "front_camera_extrinsic_list": [E] * n,
+        }
 
     def _info(self, status="ongoing"):
-        return {"task_goal": [INSTRUCTION, "another phrasing"], "front_camera_intrinsic": K,
-                "available_multi_choices": [dict(c) for c in CHOICES], "status": status,
-                "simple_subgoal_online": "move left", "grounded_subgoal_online": "move left"}
+        return {
+            "task_goal": [INSTRUCTION, "another phrasing"],
+            "front_camera_intrinsic": K,
+            "available_multi_choices": [dict(c) for c in CHOICES],
+            "status": status,
+            "simple_subgoal_online": "move left",
+            "grounded_subgoal_online": "move left",
+        }
 
     def reset(self, **kwargs):
         assert not kwargs, "RoboMME's episode is fixed by the builder: reset takes nothing"
@@ -116,9 +126,31 @@ def job(agent="nomem", episode=0, **kw):
     return live.RoboMMEJob("PatternLock", agent, 7, episode, "val", live.EXECUTOR, "clean", **kw)
 
 
-ROW_KEYS = {"env", "task", "suite", "agent", "seed", "split", "executor", "episode", "noise", "action_space",
-            "max_decisions", "episode_seed", "difficulty", "status", "success", "decisions", "steps", "frames",
-            "seconds", "rewritten", "read", "commands", "instruction"}
+ROW_KEYS = {
+    "env",
+    "task",
+    "suite",
+    "agent",
+    "seed",
+    "split",
+    "executor",
+    "episode",
+    "noise",
+    "action_space",
+    "max_decisions",
+    "episode_seed",
+    "difficulty",
+    "status",
+    "success",
+    "decisions",
+    "steps",
+    "frames",
+    "seconds",
+    "rewritten",
+    "read",
+    "commands",
+    "instruction",
+}
 
 
 def test_rows_have_the_format_and_the_simulators_clock(fake):
@@ -227,15 +259,17 @@ def test_a_killed_run_resumes_with_only_the_missing_episodes(fake, tmp_path):
     rows = execute(protocol, out, workers=1, progress=False, episode_fn=live.run_robomme_episode)
     assert [e.episode for e in fake.envs] == [0, 1, 2]  # only the two missing episodes ran again
     assert ResultsFile(out).rows()[:1] == first and len({row_key(r) for r in rows}) == len(rows) == 3
-    assert execute(protocol, out, workers=1, progress=False, episode_fn=live.run_robomme_episode) and \
-        len(fake.envs) == 3  # a finished protocol runs nothing
+    assert (
+        execute(protocol, out, workers=1, progress=False, episode_fn=live.run_robomme_episode) and len(fake.envs) == 3
+    )  # a finished protocol runs nothing
 
 
 def test_worker_processes_run_the_robomme_episodes(tmp_path):
     """The local pool (spawned workers) runs run_robomme_episode; without RoboMME here, every
     episode is an error row that says where RoboMME lives, and the run goes on."""
-    protocol = live.RoboMMEProtocol(tasks=("PatternLock",), agents=("oracle", "nomem"), seeds=(7,), episodes=2,
-                                    split="val")
+    protocol = live.RoboMMEProtocol(
+        tasks=("PatternLock",), agents=("oracle", "nomem"), seeds=(7,), episodes=2, split="val"
+    )
     rows = execute(protocol, tmp_path / "r.jsonl", workers=2, progress=False, episode_fn=live.run_robomme_episode)
     assert sorted(row_key(r) for r in rows) == sorted(j.key for j in protocol.jobs())
     if not live.robomme_available():
@@ -251,7 +285,7 @@ def test_protocol_jobs_and_clear_errors():
     assert all(j.executor == "robomme" and j.max_decisions == 60 for j in jobs)
     # episode-major: a run cut short has as many episodes of every task
     assert [j.episode for j in jobs] == sorted(j.episode for j in jobs)
-    assert {j.task for j in jobs[:len(jobs) // 2]} == set(p.tasks)
+    assert {j.task for j in jobs[: len(jobs) // 2]} == set(p.tasks)
     with pytest.raises(ValueError, match="not available on RoboMME"):
         live.RoboMMEProtocol(tasks=("PatternLock",), agents=("recent4",))
     with pytest.raises(ValueError, match="not a RoboMME task"):
@@ -266,16 +300,50 @@ def test_cli_and_report_give_robomme_its_own_table(fake, tmp_path, capsys):
 
     out = tmp_path / "robomme.jsonl"
     fake.options = {1: {"error_at": 1}}
-    rc = cli.main(["--env", "robomme", "--tasks", "PatternLock", "--agents", "main", "--split", "val",
-                   "--episodes", "2", "--seeds", "7", "--workers", "1", "--quiet", "--out", str(out)])
+    rc = cli.main(
+        [
+            "--env",
+            "robomme",
+            "--tasks",
+            "PatternLock",
+            "--agents",
+            "main",
+            "--split",
+            "val",
+            "--episodes",
+            "2",
+            "--seeds",
+            "7",
+            "--workers",
+            "1",
+            "--quiet",
+            "--out",
+            str(out),
+        ]
+    )
     printed = capsys.readouterr().out
     assert rc == 0 and "6/6 episodes recorded" in printed and "develop on" not in printed
     rows = ResultsFile(out).rows()
     assert {r["agent"] for r in rows} == {"nomem", "memory", "oracle"} and all(r["env"] == "robomme" for r in rows)
     # our own tasks' rows in the same report keep their table; RoboMME's are in their own
-    own = [dict(task="SwingXtimes", suite="Counting", agent=a, seed=7, split="test", executor="fast", episode=e,
-                noise="clean", success=e == 0, status="success" if e == 0 else "fail", required_state="counter swing",
-                mechanisms=None) for a in ("nomem", "memory") for e in range(2)]
+    own = [
+        dict(
+            task="SwingXtimes",
+            suite="Counting",
+            agent=a,
+            seed=7,
+            split="test",
+            executor="fast",
+            episode=e,
+            noise="clean",
+            success=e == 0,
+            status="success" if e == 0 else "fail",
+            required_state="counter swing",
+            mechanisms=None,
+        )
+        for a in ("nomem", "memory")
+        for e in range(2)
+    ]
     mine = tmp_path / "own.jsonl"
     mine.write_text("".join(json.dumps(r) + "\n" for r in own))
     md = report.write_report([mine, out], tmp_path / "rep").read_text()
@@ -293,8 +361,11 @@ def test_cli_and_report_give_robomme_its_own_table(fake, tmp_path, capsys):
 def test_one_real_robomme_episode_for_the_oracle():
     """Needs RoboMME (its venv, with pytest: .venv-robomme/bin/python -m pytest tests/test_robomme_live.py);
     about five minutes on two busy cores."""
-    pytest.importorskip("robomme", reason="RoboMME is not importable here: it lives in its own venv "
-                                          "(gymnasium 0.29); run this test with .venv-robomme/bin/python")
+    pytest.importorskip(
+        "robomme",
+        reason="RoboMME is not importable here: it lives in its own venv "
+        "(gymnasium 0.29); run this test with .venv-robomme/bin/python",
+    )
     row = live.run_robomme_episode(job("oracle", 0, max_decisions=20))
     assert row["status"] == "success", row
     assert row["decisions"] >= 1 and row["steps"] > 0 and row["episode_seed"] is not None

@@ -1,5 +1,6 @@
 """The offline RoboMME replay: recordings load back into RoboMME's format, decisions are scored
 against the oracle's commands, and the wrong alternatives differ only where history decides."""
+
 import json
 
 import numpy as np
@@ -9,36 +10,53 @@ from simplearm_gym.eval import robomme_replay as rr
 
 K = np.array([[100.0, 0, 16], [0, 100.0, 16], [0, 0, 1]])
 E = np.hstack([np.eye(3), [[0.0], [0.0], [1.0]]])
-SWAP = [{"label": "a", "action": "press the first button", "need_parameter": False},
-        {"label": "b", "action": "press the second button", "need_parameter": False},
-        {"label": "c", "action": "pick up the container", "need_parameter": True},
-        {"label": "d", "action": "put down the container", "need_parameter": False}]
+SWAP = [
+    {"label": "a", "action": "press the first button", "need_parameter": False},
+    {"label": "b", "action": "press the second button", "need_parameter": False},
+    {"label": "c", "action": "pick up the container", "need_parameter": True},
+    {"label": "d", "action": "put down the container", "need_parameter": False},
+]
 
 
-def write_recording(root, task="ButtonUnmaskSwap", commands=({"choice": "A", "point": []},
-                                                             {"choice": "C", "point": [10, 20]})):
+def write_recording(
+    root, task="ButtonUnmaskSwap", commands=({"choice": "A", "point": []}, {"choice": "C", "point": [10, 20]})
+):
     folder = root / "val" / task / "ep0"
     folder.mkdir(parents=True)
     n_calls = len(commands) + 1
     frames = [1] + [2] * len(commands)
     total = sum(frames)
-    np.savez_compressed(folder / "frames.npz",
-                        front_rgb=np.zeros((total, 32, 32, 3), np.uint8),
-                        front_depth=np.full((total, 32, 32, 1), 1000, np.int16),
-                        eef_state=np.zeros((total, 6)), gripper_state=np.full((total, 2), 0.04, np.float32),
-                        front_camera_extrinsic=np.repeat(E[None], total, 0).astype(np.float32),
-                        step_of_frame=np.repeat(np.arange(n_calls), frames).astype(np.int32))
+    np.savez_compressed(
+        folder / "frames.npz",
+        front_rgb=np.zeros((total, 32, 32, 3), np.uint8),
+        front_depth=np.full((total, 32, 32, 1), 1000, np.int16),
+        eef_state=np.zeros((total, 6)),
+        gripper_state=np.full((total, 2), 0.04, np.float32),
+        front_camera_extrinsic=np.repeat(E[None], total, 0).astype(np.float32),
+        step_of_frame=np.repeat(np.arange(n_calls), frames).astype(np.int32),
+    )
     lines = []
     for k in range(n_calls):
-        lines.append({"call": k, "command": commands[k - 1] if k else None, "frames": frames[k],
-                      "info": {"task_goal": ["press the first button, then the second, then pick up the container "
-                                             "that hides the red cube"],
-                               "available_multi_choices": SWAP, "front_camera_intrinsic": K.tolist(),
-                               "status": "ongoing" if k < n_calls - 1 else "success",
-                               "grounded_subgoal_online": "the oracle's text"},
-                      "sim_elapsed_steps": 10 * k, "candidates": {"c": [[10, 20], [10, 5]]},
-                      "oracle": {"candidate_names": {"c": ["container_0", "container_1"]}},
-                      "terminated": k == n_calls - 1})
+        lines.append(
+            {
+                "call": k,
+                "command": commands[k - 1] if k else None,
+                "frames": frames[k],
+                "info": {
+                    "task_goal": [
+                        "press the first button, then the second, then pick up the container that hides the red cube"
+                    ],
+                    "available_multi_choices": SWAP,
+                    "front_camera_intrinsic": K.tolist(),
+                    "status": "ongoing" if k < n_calls - 1 else "success",
+                    "grounded_subgoal_online": "the oracle's text",
+                },
+                "sim_elapsed_steps": 10 * k,
+                "candidates": {"c": [[10, 20], [10, 5]]},
+                "oracle": {"candidate_names": {"c": ["container_0", "container_1"]}},
+                "terminated": k == n_calls - 1,
+            }
+        )
     (folder / "steps.jsonl").write_text("".join(json.dumps(x) + "\n" for x in lines))
     (folder / rr.COMPLETE).write_text("{}\n")
     return folder
@@ -69,8 +87,10 @@ def test_wrong_alternatives_change_only_what_history_decides(tmp_path):
     call = rr.load_recording(write_recording(tmp_path)).calls[1]
     rng = np.random.default_rng(0)
     assert rr.wrong_alternative("ButtonUnmaskSwap", call, {"choice": "A"}, rng) == {"choice": "B"}
-    assert rr.wrong_alternative("ButtonUnmaskSwap", call, {"choice": "C", "point": [10, 20]}, rng) == \
-        {"choice": "C", "point": [10, 5]}
+    assert rr.wrong_alternative("ButtonUnmaskSwap", call, {"choice": "C", "point": [10, 20]}, rng) == {
+        "choice": "C",
+        "point": [10, 5],
+    }
     assert rr.wrong_alternative("ButtonUnmaskSwap", call, {"choice": "D"}, rng) is None
 
 

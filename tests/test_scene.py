@@ -1,4 +1,5 @@
 """Scene builders and timed events, in a small scene of one object of each kind."""
+
 import numpy as np
 import pytest
 
@@ -30,17 +31,26 @@ class SceneZoo(SimpleARMTask):
         self.place_on_table("c0", (0.1, -0.15))
         self.place_on_table("c1", (0.1, 0.15))
         from simplearm_gym.envs.events import set_actor_pose
+
         set_actor_pose(self.objects["button"].entity, [-0.2, 0.0, 0.0])
         set_actor_pose(self.objects["target"].entity, [-0.1, 0.2, 0.0])
         self.instruction = "look at the objects"
 
     def build_plan(self):
-        return [PlanStep("press the button", "press the button at <>", "press",
-                         success=lambda: self.button_pressed("button"), ground=("button",))]
+        return [
+            PlanStep(
+                "press the button",
+                "press the button at <>",
+                "press",
+                success=lambda: self.button_pressed("button"),
+                ground=("button",),
+            )
+        ]
 
     def build_events(self):
-        self.swap = SwapObjects(5, 25, blocking=True,
-                                choose_pair=lambda t: (t.objects["c0"].entity, t.objects["c1"].entity))
+        self.swap = SwapObjects(
+            5, 25, blocking=True, choose_pair=lambda t: (t.objects["c0"].entity, t.objects["c1"].entity)
+        )
         self.hide = HideObjects(30, 34, objects=[self.objects["cube"].entity])
         self.light = HighlightObject(0, 10, marker=self.objects["disc"].entity, target=self.objects["cube"].entity)
         return [self.swap, self.hide, self.light]
@@ -48,8 +58,13 @@ class SceneZoo(SimpleARMTask):
 
 @pytest.fixture(scope="module")
 def zoo():
-    task = SceneZoo(obs_mode="rgb+depth+segmentation", control_mode="pd_joint_pos", render_mode="rgb_array",
-                    sim_backend="physx_cpu", num_envs=1)
+    task = SceneZoo(
+        obs_mode="rgb+depth+segmentation",
+        control_mode="pd_joint_pos",
+        render_mode="rgb_array",
+        sim_backend="physx_cpu",
+        num_envs=1,
+    )
     task.reset(seed=0)
     yield task
     task.close()
@@ -144,5 +159,5 @@ def test_footprint_gaps_and_sampling():
     assert gap(a, rot) < 0.07 - 0.06  # a rotated box reaches further
     rng = np.random.default_rng(0)
     feet = sample_placements(rng, [lambda r: Footprint(r.uniform(-0.1, 0.1, 2), half=(0.02, 0.02))] * 5, min_gap=0.02)
-    assert all(gap(x, y) >= 0.02 for i, x in enumerate(feet) for y in feet[i + 1:])
+    assert all(gap(x, y) >= 0.02 for i, x in enumerate(feet) for y in feet[i + 1 :])
     assert smoothstep(0) == 0 and smoothstep(1) == 1 and smoothstep(0.5) == 0.5

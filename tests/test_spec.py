@@ -1,4 +1,5 @@
 """The instruction compiler: every task's instruction templates, rewordings, and never raising."""
+
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -8,80 +9,193 @@ from simplearm_gym.memory.spec import EMPTY_SPEC, FAMILIES, compile_instruction
 W = "watch the video carefully, then "
 CASES = [
     # (instruction, family, check)
-    ("put two red cubes and one green cube into the bin, then press the button to stop", "bin_fill",
-     lambda s: dict(s.counters[0].per_color) == {"red": 2, "green": 1}),
-    ("put one blue cube, two red cubes and 3 green cubes into the bin and press the button to stop", "bin_fill",
-     lambda s: dict(s.counters[0].per_color) == {"blue": 1, "red": 2, "green": 3}),
-    ("pick up the red cube and place it on the target, repeating this action three times, then press the button "
-     "to stop", "pick_times", lambda s: s.counters[0].target == 3),
-    ("pick up the blue cube and place it on the target, repeating this pick-and-place action four times, then "
-     "press the button to stop", "pick_times", lambda s: s.counters[0].target == 4),
-    ("pick up the green cube and place it on the target, then press the button to stop", "pick_times",
-     lambda s: s.counters[0].target == 1),
-    ("pick up the red cube, move it to the top of the right-side target, then move it to the top of the left-side "
-     "target, repeating this back-and-forth motion two times, finally press the button to stop", "swing",
-     lambda s: s.counters[0].target == 2),
-    ("pick up the red cube, move it to the right-side target and then to the left-side target, repeating this "
-     "right-to-left swing motion three times, then put down the cube and press the button to stop", "swing",
-     lambda s: s.counters[0].target == 3),
-    ("pick up the blue cube, move it to the top of the right-side target, then put it down on the left-side "
-     "target, finally press the button to stop", "swing", lambda s: s.counters[0].target == 1),
-    ("pick up the green cube, move it to the right-side target and then put it down on the left-side target, then "
-     "press the button to stop", "swing", lambda s: s.counters[0].target == 1),
-    ("press the button to stop the cube just as it reaches the target for the third time", "stop_cube",
-     lambda s: s.counters[0].target == 3),
-    ("press the button to stop the cube exactly at the target on its fifth visit", "stop_cube",
-     lambda s: s.counters[0].target == 5),
-    (W + "pick up the container hiding the red cube", "unmask",
-     lambda s: s.relations[0].colors == ("red",) and s.relations[0].source == "demonstration"),
-    (W + "pick up the container hiding the green cube, finally pick up another container hiding the blue cube",
-     "unmask", lambda s: s.relations[0].colors == ("green", "blue")),
-    ("first press the button, then pick up the container hiding the blue cube", "unmask",
-     lambda s: s.relations[0].source == "live" and s.counters[0].target == 1),
-    ("first press both buttons on the table, then pick up the container hiding the red cube, finally pick up "
-     "another container hiding the green cube", "unmask",
-     lambda s: s.counters[0].target == 2 and s.relations[0].colors == ("red", "green") and s.relations[0].track_motion),
-    ("first press the button, then pick up all cubes that have been highlighteted with white areas on the table",
-     "highlight", lambda s: s.relations[0].relation == "highlighted"),
-    ("first press the button, then pick up all highlighted cubes, finally press the button again to stop",
-     "highlight", lambda s: s.counters[-1].then == "press_button"),
-    (W + "repeatedly pick up and put down the same block that was previously picked up for three times, finally "
-     "put it down and press the button to stop", "repick", lambda s: s.counters[0].target == 3),
-    (W + "pick up the same cube that was previously picked up twice, and finally press the button to stop",
-     "repick", lambda s: s.counters[0].target == 2),
-    ("watch the video carefully, identify the cube that was picked up, then pick up and place down the same cube "
-     "three times, finally press the button to stop", "repick", lambda s: s.counters[0].target == 3),
-    (W + "pick up the same block that was previously picked up again, finally put it down and press the button to "
-     "stop", "repick", lambda s: s.counters[0].target == 1),
-    (W + "pick up the same cube that was previously picked up again, finally press the button to stop", "repick",
-     lambda s: s.counters[0].target == 1),
-    (W + "place the red cube on the target right before the button was pressed", "placement_button",
-     lambda s: s.procedures[0].relative == "before"),
-    ("watch the video carefully, and place the blue cube on the target where it was placed immediately after the "
-     "button was pressed", "placement_button", lambda s: s.procedures[0].relative == "after"),
-    (W + "place the green cube on the target where it was previously placed before the button was pressed",
-     "placement_button", lambda s: s.procedures[0].relative == "before"),
-    (W + "place the red cube on the target where it was last placed before the button was pressed",
-     "placement_button", lambda s: s.procedures[0].relative == "before"),
-    (W + "place the red cube on the target where it was first placed after the button was pressed",
-     "placement_button", lambda s: s.procedures[0].relative == "after"),
-    (W + "place the blue cube on the third target it was previously placed on", "placement_sequence",
-     lambda s: s.procedures[0].ordinal == 3),
-    ("watch the video carefully and place the red cube on the second target where it was placed",
-     "placement_sequence", lambda s: s.procedures[0].ordinal == 2),
+    (
+        "put two red cubes and one green cube into the bin, then press the button to stop",
+        "bin_fill",
+        lambda s: dict(s.counters[0].per_color) == {"red": 2, "green": 1},
+    ),
+    (
+        "put one blue cube, two red cubes and 3 green cubes into the bin and press the button to stop",
+        "bin_fill",
+        lambda s: dict(s.counters[0].per_color) == {"blue": 1, "red": 2, "green": 3},
+    ),
+    (
+        "pick up the red cube and place it on the target, repeating this action three times, then press the button "
+        "to stop",
+        "pick_times",
+        lambda s: s.counters[0].target == 3,
+    ),
+    (
+        "pick up the blue cube and place it on the target, repeating this pick-and-place action four times, then "
+        "press the button to stop",
+        "pick_times",
+        lambda s: s.counters[0].target == 4,
+    ),
+    (
+        "pick up the green cube and place it on the target, then press the button to stop",
+        "pick_times",
+        lambda s: s.counters[0].target == 1,
+    ),
+    (
+        "pick up the red cube, move it to the top of the right-side target, then move it to the top of the left-side "
+        "target, repeating this back-and-forth motion two times, finally press the button to stop",
+        "swing",
+        lambda s: s.counters[0].target == 2,
+    ),
+    (
+        "pick up the red cube, move it to the right-side target and then to the left-side target, repeating this "
+        "right-to-left swing motion three times, then put down the cube and press the button to stop",
+        "swing",
+        lambda s: s.counters[0].target == 3,
+    ),
+    (
+        "pick up the blue cube, move it to the top of the right-side target, then put it down on the left-side "
+        "target, finally press the button to stop",
+        "swing",
+        lambda s: s.counters[0].target == 1,
+    ),
+    (
+        "pick up the green cube, move it to the right-side target and then put it down on the left-side target, then "
+        "press the button to stop",
+        "swing",
+        lambda s: s.counters[0].target == 1,
+    ),
+    (
+        "press the button to stop the cube just as it reaches the target for the third time",
+        "stop_cube",
+        lambda s: s.counters[0].target == 3,
+    ),
+    (
+        "press the button to stop the cube exactly at the target on its fifth visit",
+        "stop_cube",
+        lambda s: s.counters[0].target == 5,
+    ),
+    (
+        W + "pick up the container hiding the red cube",
+        "unmask",
+        lambda s: s.relations[0].colors == ("red",) and s.relations[0].source == "demonstration",
+    ),
+    (
+        W + "pick up the container hiding the green cube, finally pick up another container hiding the blue cube",
+        "unmask",
+        lambda s: s.relations[0].colors == ("green", "blue"),
+    ),
+    (
+        "first press the button, then pick up the container hiding the blue cube",
+        "unmask",
+        lambda s: s.relations[0].source == "live" and s.counters[0].target == 1,
+    ),
+    (
+        "first press both buttons on the table, then pick up the container hiding the red cube, finally pick up "
+        "another container hiding the green cube",
+        "unmask",
+        lambda s: (
+            s.counters[0].target == 2 and s.relations[0].colors == ("red", "green") and s.relations[0].track_motion
+        ),
+    ),
+    (
+        "first press the button, then pick up all cubes that have been highlighteted with white areas on the table",
+        "highlight",
+        lambda s: s.relations[0].relation == "highlighted",
+    ),
+    (
+        "first press the button, then pick up all highlighted cubes, finally press the button again to stop",
+        "highlight",
+        lambda s: s.counters[-1].then == "press_button",
+    ),
+    (
+        W + "repeatedly pick up and put down the same block that was previously picked up for three times, finally "
+        "put it down and press the button to stop",
+        "repick",
+        lambda s: s.counters[0].target == 3,
+    ),
+    (
+        W + "pick up the same cube that was previously picked up twice, and finally press the button to stop",
+        "repick",
+        lambda s: s.counters[0].target == 2,
+    ),
+    (
+        "watch the video carefully, identify the cube that was picked up, then pick up and place down the same cube "
+        "three times, finally press the button to stop",
+        "repick",
+        lambda s: s.counters[0].target == 3,
+    ),
+    (
+        W + "pick up the same block that was previously picked up again, finally put it down and press the button to "
+        "stop",
+        "repick",
+        lambda s: s.counters[0].target == 1,
+    ),
+    (
+        W + "pick up the same cube that was previously picked up again, finally press the button to stop",
+        "repick",
+        lambda s: s.counters[0].target == 1,
+    ),
+    (
+        W + "place the red cube on the target right before the button was pressed",
+        "placement_button",
+        lambda s: s.procedures[0].relative == "before",
+    ),
+    (
+        "watch the video carefully, and place the blue cube on the target where it was placed immediately after the "
+        "button was pressed",
+        "placement_button",
+        lambda s: s.procedures[0].relative == "after",
+    ),
+    (
+        W + "place the green cube on the target where it was previously placed before the button was pressed",
+        "placement_button",
+        lambda s: s.procedures[0].relative == "before",
+    ),
+    (
+        W + "place the red cube on the target where it was last placed before the button was pressed",
+        "placement_button",
+        lambda s: s.procedures[0].relative == "before",
+    ),
+    (
+        W + "place the red cube on the target where it was first placed after the button was pressed",
+        "placement_button",
+        lambda s: s.procedures[0].relative == "after",
+    ),
+    (
+        W + "place the blue cube on the third target it was previously placed on",
+        "placement_sequence",
+        lambda s: s.procedures[0].ordinal == 3,
+    ),
+    (
+        "watch the video carefully and place the red cube on the second target where it was placed",
+        "placement_sequence",
+        lambda s: s.procedures[0].ordinal == 2,
+    ),
     (W + "move the cube to the target in the same manner as before", "manner", lambda s: True),
     (W + "move the cube to the target in the same manner shown in the video", "manner", lambda s: True),
-    (W + "grasp the same end of the same peg you've picked before and insert it into the same side of the box",
-     "insertion", lambda s: True),
-    (W + "grasp the same peg at the same end and insert it into the same side of the box as in the video",
-     "insertion", lambda s: True),
+    (
+        W + "grasp the same end of the same peg you've picked before and insert it into the same side of the box",
+        "insertion",
+        lambda s: True,
+    ),
+    (
+        W + "grasp the same peg at the same end and insert it into the same side of the box as in the video",
+        "insertion",
+        lambda s: True,
+    ),
     (W + "use the stick attached to the robot to retrace the same pattern", "grid_route", lambda s: True),
-    (W + "use the stick attached to the robot to retrace the same pattern shown in the video", "grid_route",
-     lambda s: True),
-    (W + "use the stick attached to the robot to navigate around the sticks on the table, following the same path",
-     "stick_route", lambda s: True),
-    (W + "use the stick attached to the robot to navigate around the sticks on the table, following the same path "
-     "shown in the video", "stick_route", lambda s: True),
+    (
+        W + "use the stick attached to the robot to retrace the same pattern shown in the video",
+        "grid_route",
+        lambda s: True,
+    ),
+    (
+        W + "use the stick attached to the robot to navigate around the sticks on the table, following the same path",
+        "stick_route",
+        lambda s: True,
+    ),
+    (
+        W + "use the stick attached to the robot to navigate around the sticks on the table, following the same path "
+        "shown in the video",
+        "stick_route",
+        lambda s: True,
+    ),
 ]
 
 
@@ -93,24 +207,33 @@ def test_every_template_compiles_to_its_state(text, family, check):
     assert check(spec), spec
 
 
-@pytest.mark.parametrize("text,family", [
-    ("Lift the cup that conceals the blue cube after pressing both buttons first", "unmask"),
-    ("press the two buttons, then pick up the bin covering the green cube", "unmask"),
-    ("swing the red cube from the right-side target to the left side target 2 times then put it down and press "
-     "the button", "swing"),
-    ("Put 2 blue cubes into the bin and then press the button to stop", "bin_fill"),
-    ("stop the cube by pressing the button on its 4th visit to the target", "stop_cube"),
-    ("Retrace the pattern from the video with the stick", "grid_route"),
-])
+@pytest.mark.parametrize(
+    "text,family",
+    [
+        ("Lift the cup that conceals the blue cube after pressing both buttons first", "unmask"),
+        ("press the two buttons, then pick up the bin covering the green cube", "unmask"),
+        (
+            "swing the red cube from the right-side target to the left side target 2 times then put it down and press "
+            "the button",
+            "swing",
+        ),
+        ("Put 2 blue cubes into the bin and then press the button to stop", "bin_fill"),
+        ("stop the cube by pressing the button on its 4th visit to the target", "stop_cube"),
+        ("Retrace the pattern from the video with the stick", "grid_route"),
+    ],
+)
 def test_rewordings_compile_to_the_same_family(text, family):
     assert compile_instruction(text).family == family
 
 
 def test_counts_as_digits_or_words_agree():
-    a = compile_instruction("pick up the red cube and place it on the target, repeating this action 3 times, "
-                            "then press the button to stop")
-    b = compile_instruction("pick up the red cube and place it on the target, repeating this action three times, "
-                            "then press the button to stop")
+    a = compile_instruction(
+        "pick up the red cube and place it on the target, repeating this action 3 times, then press the button to stop"
+    )
+    b = compile_instruction(
+        "pick up the red cube and place it on the target, repeating this action three times, "
+        "then press the button to stop"
+    )
     assert a == b
 
 
@@ -127,23 +250,41 @@ def test_compiler_never_raises(text):
 
 
 @settings(max_examples=200, deadline=None)
-@given(st.lists(st.sampled_from("pick up the red green blue container hiding cube press both buttons times "
-                                "twice target left right side video pattern stick peg manner bin first "
-                                "second before after highlighted same".split()), max_size=25))
+@given(
+    st.lists(
+        st.sampled_from(
+            "pick up the red green blue container hiding cube press both buttons times "
+            "twice target left right side video pattern stick peg manner bin first "
+            "second before after highlighted same".split()
+        ),
+        max_size=25,
+    )
+)
 def test_compiler_never_raises_on_word_salad(words):
     compile_instruction(" ".join(words))
 
 
-@pytest.mark.parametrize("text,relative", [
-    # "that press" names the press of the video, not one asked for
-    ("The button was pressed in the video. Place the red cube on the target where it was right after that press.",
-     "after"),
-    # the placement that is not wanted names the other one
-    ("Watch the video, then put the red cube on the target it was placed on, not the one before the button press.",
-     "after"),
-    ("watch the video, then put the red cube where it was placed right before the button press, not after it",
-     "before"),
-])
+@pytest.mark.parametrize(
+    "text,relative",
+    [
+        # "that press" names the press of the video, not one asked for
+        (
+            "The button was pressed in the video. Place the red cube on the target where it was right after that "
+            "press.",
+            "after",
+        ),
+        # the placement that is not wanted names the other one
+        (
+            "Watch the video, then put the red cube on the target it was placed on, not the one before the button "
+            "press.",
+            "after",
+        ),
+        (
+            "watch the video, then put the red cube where it was placed right before the button press, not after it",
+            "before",
+        ),
+    ],
+)
 def test_the_press_anchor_of_a_placement_survives_that_and_not(text, relative):
     spec = compile_instruction(text)
     assert spec.family == "placement_button"
@@ -160,19 +301,41 @@ def test_grammar_rules_register_with_unique_priorities():
     assert "knock" not in GRAMMAR
 
 
-@pytest.mark.parametrize("text,family,target", [
-    ("pick up the red cube and place it on the target as many times as there were red discs on the table at "
-     "the start, then press the button to stop", "tally", None),
-    ("put the blue cube on the goal once for every red dot shown at the beginning, then push the button", "tally",
-     None),
-    # counts of something else, or told, are no tally
-    ("pick up the red cube and place it on the target 3 times. Match the cube to the target spot each time, then "
-     "press the button", "pick_times", 3),
-    ("for every placement on the marker, lift the red cube first; do it three times, then press the button to stop",
-     "pick_times", 3),
-    ("in one go, pick up the red cube and place it on the target three times, then press the button", "pick_times", 3),
-    ("first press the button, then pick up each cube marked with a white spot, one at a time", "highlight", 1),
-])
+@pytest.mark.parametrize(
+    "text,family,target",
+    [
+        (
+            "pick up the red cube and place it on the target as many times as there were red discs on the table at "
+            "the start, then press the button to stop",
+            "tally",
+            None,
+        ),
+        (
+            "put the blue cube on the goal once for every red dot shown at the beginning, then push the button",
+            "tally",
+            None,
+        ),
+        # counts of something else, or told, are no tally
+        (
+            "pick up the red cube and place it on the target 3 times. Match the cube to the target spot each time, "
+            "then press the button",
+            "pick_times",
+            3,
+        ),
+        (
+            "for every placement on the marker, lift the red cube first; do it three times, then press the button "
+            "to stop",
+            "pick_times",
+            3,
+        ),
+        (
+            "in one go, pick up the red cube and place it on the target three times, then press the button",
+            "pick_times",
+            3,
+        ),
+        ("first press the button, then pick up each cube marked with a white spot, one at a time", "highlight", 1),
+    ],
+)
 def test_a_tally_is_a_count_of_marks_on_show(text, family, target):
     spec = compile_instruction(text)
     assert spec.family == family, spec

@@ -52,18 +52,21 @@ def test_unknown_verb_text_is_rejected_with_the_accepted_values():
         infer_verb("dance around the table")
 
 
-@pytest.mark.parametrize("action,field", [
-    ({"verb": 99, "point": (1, 2)}, "action\\['verb'\\]"),
-    ({"verb": "juggle", "point": (1, 2)}, "action\\['verb'\\]"),
-    ({"verb": 5, "point": (300, 2)}, "action\\['point'\\].*outside"),
-    ({"verb": 5, "point": (-1, 2)}, "action\\['point'\\].*outside"),
-    ({"verb": 5, "point": (1, 2, 3)}, "action\\['point'\\]"),
-    ({"verb": 5}, "action\\['point'\\]: verb 'press' needs"),
-    ({"point": (1, 2)}, "'verb' is missing"),
-    ({"verb": 5, "point": (1, 2), "colour": 3}, "unknown keys"),
-    (3.5, "not accepted; accepted: a Subgoal"),
-    ("press the button at <999, 1>", "outside"),
-])
+@pytest.mark.parametrize(
+    "action,field",
+    [
+        ({"verb": 99, "point": (1, 2)}, "action\\['verb'\\]"),
+        ({"verb": "juggle", "point": (1, 2)}, "action\\['verb'\\]"),
+        ({"verb": 5, "point": (300, 2)}, "action\\['point'\\].*outside"),
+        ({"verb": 5, "point": (-1, 2)}, "action\\['point'\\].*outside"),
+        ({"verb": 5, "point": (1, 2, 3)}, "action\\['point'\\]"),
+        ({"verb": 5}, "action\\['point'\\]: verb 'press' needs"),
+        ({"point": (1, 2)}, "'verb' is missing"),
+        ({"verb": 5, "point": (1, 2), "colour": 3}, "unknown keys"),
+        (3.5, "not accepted; accepted: a Subgoal"),
+        ("press the button at <999, 1>", "outside"),
+    ],
+)
 def test_malformed_actions_name_the_field(action, field):
     with pytest.raises(ValueError, match=field):
         coerce_subgoal(action, (256, 256))

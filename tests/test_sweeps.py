@@ -1,4 +1,5 @@
 """Slow tier: the oracle over 30 val episodes per task (``pytest -m slow``)."""
+
 import pytest
 
 from .conftest import TASKS, run_episode

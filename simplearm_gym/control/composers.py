@@ -8,6 +8,7 @@
 * :class:`OracleComposer`: the task's privileged current subgoal (the ceiling).
 * :class:`CallableComposer`: a user's ``obs -> Subgoal | str``.
 """
+
 from __future__ import annotations
 
 from typing import Callable

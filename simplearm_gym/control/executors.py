@@ -8,6 +8,7 @@
 
 Both take the same motion scripts (:mod:`simplearm_gym.control.skills`).
 """
+
 from __future__ import annotations
 
 from typing import Callable
@@ -36,10 +37,12 @@ def _make_planner(task) -> mplib.Planner:
     robot = task.agent.robot
     urdf = task.agent.urdf_path
     planner = mplib.Planner(
-        urdf=urdf, srdf=urdf.replace(".urdf", ".srdf"),
+        urdf=urdf,
+        srdf=urdf.replace(".urdf", ".srdf"),
         user_link_names=[link.get_name() for link in robot.get_links()],
         user_joint_names=[j.get_name() for j in robot.get_active_joints()],
-        move_group="panda_hand_tcp")
+        move_group="panda_hand_tcp",
+    )
     planner.set_base_pose(np.concatenate([robot.pose.p[0].cpu().numpy(), robot.pose.q[0].cpu().numpy()]))
     return planner
 
@@ -224,8 +227,10 @@ class FastExecutor(Executor):
             if obj.kind == "container":
                 ref[2] += 0.012
             elif obj.kind == "peg":  # pinched at one of its links
-                ref = min((task.peg_end_centre(obj.name, e) for e in ("head", "tail")),
-                          key=lambda c: float(np.linalg.norm(c - tcp[:3])))
+                ref = min(
+                    (task.peg_end_centre(obj.name, e) for e in ("head", "tail")),
+                    key=lambda c: float(np.linalg.norm(c - tcp[:3])),
+                )
             d = np.linalg.norm(ref - tcp[:3])
             if d < best_d:
                 best, best_d = obj, d
@@ -297,8 +302,14 @@ class MotionPlanningExecutor(Executor):
         proxy = _PlannerEnvProxy(self)
         base_pose = self.task.agent.robot.pose
         if self.task.has_gripper:
-            return PandaArmMotionPlanningSolver(proxy, debug=False, vis=False, base_pose=base_pose,
-                                                visualize_target_grasp_pose=False, print_env_info=False)
+            return PandaArmMotionPlanningSolver(
+                proxy,
+                debug=False,
+                vis=False,
+                base_pose=base_pose,
+                visualize_target_grasp_pose=False,
+                print_env_info=False,
+            )
 
         # PandaStickMotionPlanningSolver forwards an argument its base does not take (mani-skill 3.0.1)
         class StickSolver(BaseMotionPlanningSolver):
@@ -320,7 +331,7 @@ class MotionPlanningExecutor(Executor):
         if seg.event_z is None:
             return len(plan["position"])
         planner = self.solver.planner  # forward kinematics of the planned joint path
-        rest = self.task.qpos()[len(plan["position"][0]):]
+        rest = self.task.qpos()[len(plan["position"][0]) :]
         base_z = float(self.task.agent.robot.pose.p[0, 2])
         for i, q in enumerate(plan["position"]):
             planner.pinocchio_model.compute_forward_kinematics(np.concatenate([q, rest]))

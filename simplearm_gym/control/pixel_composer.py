@@ -43,6 +43,7 @@ Example (a camera 0.5 m above the table looking straight down, one grey containe
     >>> PixelComposer()({**obs, "gripper": np.array([0.04])}).text()  # half open: it holds one
     'put down the container'
 """
+
 from __future__ import annotations
 
 import re
@@ -53,8 +54,7 @@ from typing import Mapping
 import cv2
 import numpy as np
 
-from ..memory.perception import (GREY_MAX_SAT, WORKSPACE, Blob, Camera, components, denoise,
-                                 detect)
+from ..memory.perception import GREY_MAX_SAT, WORKSPACE, Blob, Camera, components, denoise, detect
 from ..memory.spec import compile_instruction
 from ..subgoal import POINT_VERBS, SLOT, Subgoal
 from ..wrappers.robomme import choice_verb
@@ -69,55 +69,116 @@ HELD_OPENING_FRACTION = (0.125, 0.9375)
 
 #: Verbs admissible while an object is held (they let go of it, or use it), and while none is.
 RELEASING_VERBS = frozenset({"place", "put_down", "move_to", "insert_left", "insert_right", "hook"})
-ACQUIRING_VERBS = frozenset({"pick", "press", "push", "wait", "move_to"}
-                            | {f"move_{d}" for d in ("forward", "backward", "left", "right", "forward_left",
-                                                     "forward_right", "backward_left", "backward_right")}
-                            | {f"route_{s}_{r}" for s in ("left", "right") for r in ("clockwise", "counterclockwise")})
+ACQUIRING_VERBS = frozenset(
+    {"pick", "press", "push", "wait", "move_to"}
+    | {
+        f"move_{d}"
+        for d in (
+            "forward",
+            "backward",
+            "left",
+            "right",
+            "forward_left",
+            "forward_right",
+            "backward_left",
+            "backward_right",
+        )
+    }
+    | {f"route_{s}_{r}" for s in ("left", "right") for r in ("clockwise", "counterclockwise")}
+)
 STATIC_ACTION = "remain static"
 
 
 def _actions(*texts: str) -> tuple[dict, ...]:
     """RoboMME-style choices; on our tasks a choice takes a point where our executor needs one (at the
     end of its text, or in the text's own ``<>`` slots)."""
-    return tuple({"label": chr(ord("a") + i), "action": text, "need_parameter": choice_verb(text) in POINT_VERBS}
-                 for i, text in enumerate(texts))
+    return tuple(
+        {"label": chr(ord("a") + i), "action": text, "need_parameter": choice_verb(text) in POINT_VERBS}
+        for i, text in enumerate(texts)
+    )
 
 
-_ROUTES = [f"move to the nearest {s} target by circling around the stick {r}"
-           for r in ("clockwise", "counterclockwise") for s in ("left", "right")]
+_ROUTES = [
+    f"move to the nearest {s} target by circling around the stick {r}"
+    for r in ("clockwise", "counterclockwise")
+    for s in ("left", "right")
+]
 #: The actions offered on our own tasks, by instruction family: RoboMME's own texts for its tasks of
 #: that family.  Hook and push take the cube and the target, so their texts carry both slots.
 FAMILY_ACTIONS: dict[str, tuple[dict, ...]] = {
     "unmask": _actions("press the button", "pick up the container", "put down the container"),
     "stop_cube": _actions("move to the top of the button to prepare", STATIC_ACTION, "press button to stop the cube"),
     "bin_fill": _actions("pick up the cube", "put it into the bin", "press the button"),
-    "swing": _actions("pick up the cube", "move to the top of the target", "put the cube on the table",
-                      "press the button"),
+    "swing": _actions(
+        "pick up the cube", "move to the top of the target", "put the cube on the table", "press the button"
+    ),
     "pick_times": _actions("pick up the cube", "place the cube onto the target", "press the button to stop"),
     "highlight": _actions("press button", "pick up the highlighted cube", "place the cube onto the table"),
     "repick": _actions("pick up the cube", "put it down", "press the button to finish"),
     "placement_sequence": _actions("pick up the cube", "drop onto", "press the button"),
     "placement_button": _actions("pick up the cube", "drop onto", "press the button"),
-    "insertion": _actions("pick up the peg by grasping one end", "insert the peg from the right side",
-                          "insert the peg from the left side"),
-    "manner": _actions("pick up the peg", "hook the cube at <> to the target at <> with the peg",
-                       "close the gripper and push the cube at <> to the target at <>", "pick up the cube",
-                       "place the cube onto the target"),
-    "grid_route": _actions(*(f"move {d}" for d in ("forward", "backward", "left", "right", "forward-left",
-                                                   "forward-right", "backward-left", "backward-right"))),
+    "insertion": _actions(
+        "pick up the peg by grasping one end", "insert the peg from the right side", "insert the peg from the left side"
+    ),
+    "manner": _actions(
+        "pick up the peg",
+        "hook the cube at <> to the target at <> with the peg",
+        "close the gripper and push the cube at <> to the target at <>",
+        "pick up the cube",
+        "place the cube onto the target",
+    ),
+    "grid_route": _actions(
+        *(
+            f"move {d}"
+            for d in (
+                "forward",
+                "backward",
+                "left",
+                "right",
+                "forward-left",
+                "forward-right",
+                "backward-left",
+                "backward-right",
+            )
+        )
+    ),
     "stick_route": _actions(*_ROUTES),
 }
 
 #: Object words of action texts -> what is detected for them ("fixture": a bin, board or box).
-OBJECT_WORDS = {"container": "container", "cup": "container", "bowl": "container", "lid": "container",
-                "cover": "container", "cube": "cube", "block": "cube", "peg": "peg", "target": "target",
-                "goal": "target", "button": "button", "bin": "fixture", "board": "fixture", "hole": "fixture",
-                "box": "fixture"}
+OBJECT_WORDS = {
+    "container": "container",
+    "cup": "container",
+    "bowl": "container",
+    "lid": "container",
+    "cover": "container",
+    "cube": "cube",
+    "block": "cube",
+    "peg": "peg",
+    "target": "target",
+    "goal": "target",
+    "button": "button",
+    "bin": "fixture",
+    "board": "fixture",
+    "hole": "fixture",
+    "box": "fixture",
+}
 #: The point's object when the text names none ("drop onto").
-DEFAULT_KIND = {"pick": "cube", "place": "target", "move_to": "target", "press": "button", "push": "cube",
-                "hook": "cube"}
-_DETECTED_KINDS = {"container": ("container",), "cube": ("cube",), "peg": ("peg",), "target": ("target", "flash"),
-                   "button": ("button",)}
+DEFAULT_KIND = {
+    "pick": "cube",
+    "place": "target",
+    "move_to": "target",
+    "press": "button",
+    "push": "cube",
+    "hook": "cube",
+}
+_DETECTED_KINDS = {
+    "container": ("container",),
+    "cube": ("cube",),
+    "peg": ("peg",),
+    "target": ("target", "flash"),
+    "button": ("button",),
+}
 #: A bin, board or box: tinted (not grey, not a cube's or peg's saturated colour), 3-10 cm tall, large.
 FIXTURE_HEIGHT = (0.03, 0.10)
 FIXTURE_MIN_AREA = 120
@@ -241,7 +302,8 @@ class PixelComposer:
             chosen: list[Blob] = []
             for b in blobs:
                 if (own is None or b.kind in own) and all(
-                        np.linalg.norm(b.position[:2] - c.position[:2]) >= SAME_OBJECT for c in chosen):
+                    np.linalg.norm(b.position[:2] - c.position[:2]) >= SAME_OBJECT for c in chosen
+                ):
                     chosen.append(b)
             seen[kind] = chosen
         if seen.get("cube"):  # cubes of a colour the instruction names, where one is in view

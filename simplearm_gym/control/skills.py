@@ -6,6 +6,7 @@ back-projected with the front depth image to a 3-D point, and the nearest object
 is taken.  The executors differ only in how they carry the script out (kinematically, or with mplib
 motion planning and physics).
 """
+
 from __future__ import annotations
 
 import re
@@ -37,8 +38,14 @@ BOARD_TOP = 0.05  # BinFill's board: a cube is released over its hole and falls 
 _FOR_STEPS = re.compile(r"\bfor (\d+) steps?\b")
 _AT_STEP = re.compile(r"\bat step (\d+)\b")
 DIRECTIONS = {  # robot-centric: forward = +x, left = +y
-    "forward": (1, 0), "backward": (-1, 0), "left": (0, 1), "right": (0, -1),
-    "forward_left": (1, 1), "forward_right": (1, -1), "backward_left": (-1, 1), "backward_right": (-1, -1),
+    "forward": (1, 0),
+    "backward": (-1, 0),
+    "left": (0, 1),
+    "right": (0, -1),
+    "forward_left": (1, 1),
+    "forward_right": (1, -1),
+    "backward_left": (-1, 1),
+    "backward_right": (-1, -1),
 }
 
 
@@ -84,7 +91,7 @@ def backproject(point, depth: np.ndarray, intrinsic: np.ndarray, extrinsic: np.n
     y, x = min(max(y, 0), h - 1), min(max(x, 0), w - 1)
     d = float(depth[y, x].squeeze())
     if not np.isfinite(d) or d <= 0:
-        win = depth[max(0, y - 3):y + 4, max(0, x - 3):x + 4].reshape(-1)
+        win = depth[max(0, y - 3) : y + 4, max(0, x - 3) : x + 4].reshape(-1)
         win = win[np.isfinite(win) & (win > 0)]
         d = float(np.median(win)) if len(win) else 1.0
     cam = d * np.linalg.inv(intrinsic.astype(np.float64)) @ np.array([x + 0.5, y + 0.5, 1.0])
@@ -152,8 +159,10 @@ class SkillLibrary:
             if best is not None:
                 break
         if best is None:
-            raise SkillError(f"no {'/'.join(kinds)} within {radius * 100:.0f} cm of the ray through pixel "
-                             f"{tuple(point)} (depth point {np.round(world, 3).tolist()})")
+            raise SkillError(
+                f"no {'/'.join(kinds)} within {radius * 100:.0f} cm of the ray through pixel "
+                f"{tuple(point)} (depth point {np.round(world, 3).tolist()})"
+            )
         return best, world
 
     def _on_robot(self, point, frame: dict) -> bool:
@@ -174,9 +183,9 @@ class SkillLibrary:
         fn = getattr(self, f"_{sg.verb}", None)
         if fn is None:
             if sg.verb.startswith("move_"):
-                return self._stick_move(sg.verb[len("move_"):])
+                return self._stick_move(sg.verb[len("move_") :])
             if sg.verb.startswith("route_"):
-                side, rotation = sg.verb[len("route_"):].split("_")
+                side, rotation = sg.verb[len("route_") :].split("_")
                 return self._stick_route(side, rotation)
             raise SkillError(f"verb {sg.verb!r} has no skill in this task")
         return fn(sg, frame)
@@ -224,9 +233,13 @@ class SkillLibrary:
         q = yaw_quat(self.grasp_yaw(obj))
         z = self.grasp_height(obj)
         lift = CONTAINER_LIFT_Z if obj.kind == "container" else CARRY_Z
-        return [Grip(False, 2), Move(pose([p[0], p[1], z + HOVER], q), 16),
-                Move(pose([p[0], p[1], z], q), 8, straight=True), Grip(True, 4, target=obj.name),
-                Move(pose([p[0], p[1], lift], q), 10, straight=True)]
+        return [
+            Grip(False, 2),
+            Move(pose([p[0], p[1], z + HOVER], q), 16),
+            Move(pose([p[0], p[1], z], q), 8, straight=True),
+            Grip(True, 4, target=obj.name),
+            Move(pose([p[0], p[1], lift], q), 10, straight=True),
+        ]
 
     # --------------------------------------------------------------- pegs
     def peg_end_at(self, peg, point, frame: dict) -> str:
@@ -245,6 +258,7 @@ class SkillLibrary:
         def off_ray(end):
             v = self.task.end_centre(peg.name, end) - origin
             return float(np.linalg.norm(v - (v @ ray) * ray))
+
         return min(("head", "tail"), key=off_ray)
 
     def _pick_peg_end(self, peg, point, frame):
@@ -257,9 +271,13 @@ class SkillLibrary:
         yaw = min((peg_yaw + k * np.pi for k in range(-2, 3)), key=lambda a: abs(np.angle(np.exp(1j * (a - current)))))
         q = yaw_quat(yaw)
         z = c[2] + 0.002
-        return [Grip(False, 2), Move(pose([c[0], c[1], z + HOVER], q), 16),
-                Move(pose([c[0], c[1], z], q), 8, straight=True), Grip(True, 4, target=peg.name),
-                Move(pose([c[0], c[1], PEG_LIFT_Z], q), 12, straight=True)]
+        return [
+            Grip(False, 2),
+            Move(pose([c[0], c[1], z + HOVER], q), 16),
+            Move(pose([c[0], c[1], z], q), 8, straight=True),
+            Grip(True, 4, target=peg.name),
+            Move(pose([c[0], c[1], PEG_LIFT_Z], q), 12, straight=True),
+        ]
 
     def _insert_left(self, sg, frame):
         return self._insert("left", sg, frame)
@@ -299,10 +317,13 @@ class SkillLibrary:
         carry_z = max(PEG_LIFT_Z, tcp[2])
         # turn where it is first, then carry: a turn of up to half a circle on the way can leave the
         # planner's screw path, and a joint-space detour may sweep the peg low across the box
-        return [Move(pose([tcp[0], tcp[1], carry_z], q), 10),
-                Move(pose([pre[0], pre[1], carry_z], q), 14, straight=True),
-                Move(pose(pre, q), 10, straight=True),
-                Move(pose(inside, q), 16, straight=True), Idle(4)]
+        return [
+            Move(pose([tcp[0], tcp[1], carry_z], q), 10),
+            Move(pose([pre[0], pre[1], carry_z], q), 14, straight=True),
+            Move(pose(pre, q), 10, straight=True),
+            Move(pose(inside, q), 16, straight=True),
+            Idle(4),
+        ]
 
     def _held(self, verb):
         held = self.task.held_object()
@@ -324,18 +345,24 @@ class SkillLibrary:
         z = self._release_height(held)
         if target.kind == "board":  # let go just above the board: the cube falls through its hole
             z += BOARD_TOP + 0.006
-        return [Move(pose([xy[0], xy[1], max(z + HOVER, CARRY_Z)], q), 14),
-                Move(pose([xy[0], xy[1], z], q), 8, straight=True), Grip(False, 4),
-                Move(pose([xy[0], xy[1], z + HOVER], q), 8, straight=True)]
+        return [
+            Move(pose([xy[0], xy[1], max(z + HOVER, CARRY_Z)], q), 14),
+            Move(pose([xy[0], xy[1], z], q), 8, straight=True),
+            Grip(False, 4),
+            Move(pose([xy[0], xy[1], z + HOVER], q), 8, straight=True),
+        ]
 
     def _put_down(self, sg, frame):
         held = self._held("put down")
         tcp = self.task.tcp_pose()
         xy = self.locate(sg.point, frame)[:2] if sg.point else tcp[:2]
         z = self._release_height(held)
-        return [Move(pose([xy[0], xy[1], max(z + 0.03, tcp[2])], tcp[3:]), 8),
-                Move(pose([xy[0], xy[1], z], tcp[3:]), 8, straight=True), Grip(False, 4),
-                Move(pose([xy[0], xy[1], z + HOVER], tcp[3:]), 8, straight=True)]
+        return [
+            Move(pose([xy[0], xy[1], max(z + 0.03, tcp[2])], tcp[3:]), 8),
+            Move(pose([xy[0], xy[1], z], tcp[3:]), 8, straight=True),
+            Grip(False, 4),
+            Move(pose([xy[0], xy[1], z + HOVER], tcp[3:]), 8, straight=True),
+        ]
 
     def _press(self, sg, frame):
         """Press the button at the point.  From right above it with the fingers closed (after
@@ -380,10 +407,15 @@ class SkillLibrary:
         z = cube.half_size
         contact = cube.half_size + PUSHER_HALF
         start, touch, end = c - (contact + 0.02) * d, c - contact * d, g - contact * d
-        return [Grip(True, 3), Move(pose([*start, z + HOVER], q), 16), Move(pose([*start, z], q), 8, straight=True),
-                Move(pose([*touch, z], q), 4, straight=True),
-                Move(pose([*end, z], q), max(8, int(60 * np.linalg.norm(end - touch))), straight=True, carry=cube.name),
-                Grip(False, 4), Move(pose([*end, z + HOVER], q), 8, straight=True)]
+        return [
+            Grip(True, 3),
+            Move(pose([*start, z + HOVER], q), 16),
+            Move(pose([*start, z], q), 8, straight=True),
+            Move(pose([*touch, z], q), 4, straight=True),
+            Move(pose([*end, z], q), max(8, int(60 * np.linalg.norm(end - touch))), straight=True, carry=cube.name),
+            Grip(False, 4),
+            Move(pose([*end, z + HOVER], q), 8, straight=True),
+        ]
 
     def _hook(self, sg, frame):
         """Hook the cube to the target with the held peg: turn the peg across the line from the cube
@@ -399,8 +431,10 @@ class SkillLibrary:
         free_end = tail if grip_end is head else head
         axis = (free_end - grip_end)[:2] / np.linalg.norm((free_end - grip_end)[:2])
         n = np.array([-d[1], d[0]])
-        turns = {s: float(np.angle(np.exp(1j * (np.arctan2(s * n[1], s * n[0]) - np.arctan2(axis[1], axis[0])))))
-                 for s in (1.0, -1.0)}
+        turns = {
+            s: float(np.angle(np.exp(1j * (np.arctan2(s * n[1], s * n[0]) - np.arctan2(axis[1], axis[0])))))
+            for s in (1.0, -1.0)
+        }
         reach = float(np.linalg.norm(free_end[:2] - grip_end[:2]))  # the peg's free part sits this far out
         z = tcp[2] - self.task.position(held.name)[2] + held.half_size + 0.002  # the peg just off the table
         behind = cube.half_size + held.half_size  # the peg's side meets the cube's back face here
@@ -410,10 +444,14 @@ class SkillLibrary:
             touch, end = c - behind * d - reach * s * n, g - behind * d - reach * s * n
             if self.reachable(pose([*start, z], q)) and self.reachable(pose([*end, z], q)):
                 break
-        return [Move(pose([*start, max(z + HOVER, CARRY_Z)], q), 16), Move(pose([*start, z], q), 8, straight=True),
-                Move(pose([*touch, z], q), 6, straight=True),
-                Move(pose([*end, z], q), max(8, int(60 * np.linalg.norm(end - touch))), straight=True, carry=cube.name),
-                Grip(False, 4), Move(pose([*end, z + HOVER], q), 8, straight=True)]
+        return [
+            Move(pose([*start, max(z + HOVER, CARRY_Z)], q), 16),
+            Move(pose([*start, z], q), 8, straight=True),
+            Move(pose([*touch, z], q), 6, straight=True),
+            Move(pose([*end, z], q), max(8, int(60 * np.linalg.norm(end - touch))), straight=True, carry=cube.name),
+            Grip(False, 4),
+            Move(pose([*end, z + HOVER], q), 8, straight=True),
+        ]
 
     def _fingers_closed(self) -> bool:
         return not self.task.has_gripper or float(self.task.qpos()[7]) < 0.005
@@ -487,6 +525,6 @@ class SkillLibrary:
             script.append(Move(pose([a[0], a[1], STICK_Z], q), 4, straight=True))
         for s in range(1, ROUTE_SEGMENTS + 1):
             t = s / ROUTE_SEGMENTS
-            p = (1 - t) ** 2 * a + 2 * t * (1 - t) * control + t ** 2 * b
+            p = (1 - t) ** 2 * a + 2 * t * (1 - t) * control + t**2 * b
             script.append(Move(pose([p[0], p[1], STICK_Z], q), ROUTE_SEGMENT_STEPS, straight=True))
         return script + [Idle(ROUTE_DWELL)]

@@ -3,6 +3,7 @@
 Stock ``panda_stick`` has no camera and stock ``panda_wristcam`` renders at 128x128; RoboMME's fork
 changes both, so we register variants rather than patching ManiSkill.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -29,9 +30,18 @@ class SimpleARMPanda(PandaWristCam):
 
     @property
     def _sensor_configs(self):
-        return [CameraConfig(uid="hand_camera", pose=sapien.Pose(), width=WRIST_RESOLUTION,
-                             height=WRIST_RESOLUTION, fov=np.pi / 2, near=0.01, far=100,
-                             mount=self.robot.links_map["camera_link"])]
+        return [
+            CameraConfig(
+                uid="hand_camera",
+                pose=sapien.Pose(),
+                width=WRIST_RESOLUTION,
+                height=WRIST_RESOLUTION,
+                fov=np.pi / 2,
+                near=0.01,
+                far=100,
+                mount=self.robot.links_map["camera_link"],
+            )
+        ]
 
 
 @_register
@@ -43,7 +53,15 @@ class SimpleARMPandaStick(PandaStick):
     @property
     def _sensor_configs(self):
         # camera +x (its optical axis) along the hand's +z (towards the stick tip), offset sideways
-        return [CameraConfig(uid="hand_camera",
-                             pose=sapien.Pose(p=[0.06, 0, 0.0], q=[0.7071068, 0, -0.7071068, 0]),
-                             width=WRIST_RESOLUTION, height=WRIST_RESOLUTION, fov=np.pi / 2,
-                             near=0.01, far=100, mount=self.robot.links_map["panda_hand"])]
+        return [
+            CameraConfig(
+                uid="hand_camera",
+                pose=sapien.Pose(p=[0.06, 0, 0.0], q=[0.7071068, 0, -0.7071068, 0]),
+                width=WRIST_RESOLUTION,
+                height=WRIST_RESOLUTION,
+                fov=np.pi / 2,
+                near=0.01,
+                far=100,
+                mount=self.robot.links_map["panda_hand"],
+            )
+        ]

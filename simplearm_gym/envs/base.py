@@ -15,6 +15,7 @@ A task subclasses :class:`SimpleARMTask` and fills in, in its own file:
 The clock (``self.clock``) counts control steps (0.05 s each) from the start of the episode; the
 demonstration played at reset advances it too.  Executors drive the clock through :meth:`tick`.
 """
+
 from __future__ import annotations
 
 import copy
@@ -208,21 +209,25 @@ class SimpleARMTask(BaseEnv):
     def demo_step(self, verb: str, phrase: str, *names: str):
         """A demonstration subgoal, grounded when it starts on the named objects' oracle pixels
         (a ``demonstration()`` item)."""
+
         def run(executor):
             from ..subgoal import Subgoal
 
             frame = self.capture()
             executor.execute(Subgoal(verb, phrase, tuple(self.ground_point(n, frame) for n in names)), frame)
+
         return run
 
     def demo_hold_at(self, xyz, steps: int, move_steps: int = 16):
         """A demonstration item: bring the TCP to ``xyz`` (pointing down) and hold it there."""
+
         def run(executor):
             from ..control.skills import Move, pose, tcp_yaw, yaw_quat
 
             q = yaw_quat(tcp_yaw(self.tcp_pose()[3:]))
             executor.run_segment(Move(pose(xyz, q), move_steps))
             executor.idle(steps)
+
         return run
 
     def after_demonstration(self) -> None:
@@ -256,8 +261,9 @@ class SimpleARMTask(BaseEnv):
         art = build_button(self.scene, name)
         return self.add_object(name, "button", art, visible_link=art.links_map[f"{name}_cap"])
 
-    def place_button(self, rng: np.random.Generator, name: str = "button", centre=(-0.2, 0.0),
-                     spread=(0.05, 0.2)) -> Footprint:
+    def place_button(
+        self, rng: np.random.Generator, name: str = "button", centre=(-0.2, 0.0), spread=(0.05, 0.2)
+    ) -> Footprint:
         """Put the button uniformly within ``spread`` of ``centre``; returns its footprint."""
         xy = np.asarray(centre, dtype=np.float64) + rng.uniform(-np.asarray(spread), np.asarray(spread))
         set_actor_pose(self.objects[name].entity, [xy[0], xy[1], 0.0])
@@ -347,8 +353,11 @@ class SimpleARMTask(BaseEnv):
         return self.position(name)[2] > 0.15
 
     def container_put_down(self, name: str) -> bool:
-        return (self.position(name)[2] <= CONTAINER_REST_Z + 0.018 and not self.is_grasped(name)
-                and self.tcp_pose()[2] > 0.05)
+        return (
+            self.position(name)[2] <= CONTAINER_REST_Z + 0.018
+            and not self.is_grasped(name)
+            and self.tcp_pose()[2] > 0.05
+        )
 
     def button_depth(self, name: str) -> float:
         return float(-self.objects[name].entity.get_qpos()[0, 0])
@@ -439,8 +448,11 @@ class SimpleARMTask(BaseEnv):
     def proprioception(self) -> dict[str, np.ndarray]:
         q = self.qpos()
         grip = float(q[7] + q[8]) if self.has_gripper else 0.0
-        return {"ee_pose": self.tcp_pose().astype(np.float32), "joint_pos": q[:7].astype(np.float32),
-                "gripper": np.array([grip], dtype=np.float32)}
+        return {
+            "ee_pose": self.tcp_pose().astype(np.float32),
+            "joint_pos": q[:7].astype(np.float32),
+            "gripper": np.array([grip], dtype=np.float32),
+        }
 
     def _build_segmentation_index(self) -> dict[str, list[int]]:
         index: dict[str, list[int]] = {}
@@ -459,8 +471,11 @@ class SimpleARMTask(BaseEnv):
             if name is not None:
                 index.setdefault(name, []).append(int(seg_id))
                 self._link_seg.setdefault(ent.name, []).append(int(seg_id))
-        self._robot_seg_ids = {int(k) for k, ent in self.segmentation_id_map.items()
-                               if getattr(ent, "articulation", None) is self.agent.robot}
+        self._robot_seg_ids = {
+            int(k)
+            for k, ent in self.segmentation_id_map.items()
+            if getattr(ent, "articulation", None) is self.agent.robot
+        }
         return index
 
     def segment_ids(self, name: str) -> tuple[int, ...]:
@@ -540,8 +555,15 @@ class SimpleARMTask(BaseEnv):
         tcp_pix = self.project(tcp[:3], frame["front_extrinsic"], frame["front_intrinsic"])
         floor_pix = self.project(np.array([tcp[0], tcp[1], 0.0]), frame["front_extrinsic"], frame["front_intrinsic"])
         closed = bool(self.has_gripper and self.qpos()[7] < 0.035)
-        return CurrentView(visible, held.kind if held else None, held.color if held else None,
-                           closed, tcp_pix, float(tcp[2]), floor_pix)
+        return CurrentView(
+            visible,
+            held.kind if held else None,
+            held.color if held else None,
+            closed,
+            tcp_pix,
+            float(tcp[2]),
+            floor_pix,
+        )
 
     def held_object(self) -> SceneObject | None:
         if self.kinematic_grasp is not None:
@@ -572,9 +594,16 @@ class SimpleARMTask(BaseEnv):
     def oracle_info(self, frame: dict) -> dict:
         step = self.current_plan_step()
         sg = self.oracle_subgoal(frame)
-        info = {"subgoal": sg.text(), "subgoal_verb": sg.verb, "subgoal_points": [list(p) for p in sg.points],
-                "simple_subgoal": step.name if step else "All tasks completed",
-                "stage": self.stage, "plan": [s.name for s in self.plan], "clock": self.clock,
-                "fail_reason": self.fail_reason, "params": copy.deepcopy(self.params)}
+        info = {
+            "subgoal": sg.text(),
+            "subgoal_verb": sg.verb,
+            "subgoal_points": [list(p) for p in sg.points],
+            "simple_subgoal": step.name if step else "All tasks completed",
+            "stage": self.stage,
+            "plan": [s.name for s in self.plan],
+            "clock": self.clock,
+            "fail_reason": self.fail_reason,
+            "params": copy.deepcopy(self.params),
+        }
         info.update(self.oracle_state())
         return info

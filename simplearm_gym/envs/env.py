@@ -7,6 +7,7 @@ step in ``info["frames"]``, ``info["status"]`` (and ``info["is_success"]``, as S
 callbacks read it), and the oracle's values only in ``info["oracle"]``.  The reward is sparse: 1.0 on
 the step that ends the episode in success, 0.0 otherwise.
 """
+
 from __future__ import annotations
 
 import string
@@ -29,8 +30,16 @@ STATUSES = ("ongoing", "success", "fail", "timeout", "error")
 LOW_LEVEL_MODES = ("pd_joint_pos", "pd_joint_delta_pos", "pd_ee_delta_pos", "pd_ee_delta_pose")
 DEFAULT_FRAME_INTERVAL = {"fast": 4, "motion_planning": 2}
 FRAME_VIEWS = ("front+wrist", "front")
-FRAME_KEYS = ("front_rgb", "front_depth", "wrist_rgb", "wrist_depth", "wrist_extrinsic", "ee_pose",
-              "joint_pos", "gripper")
+FRAME_KEYS = (
+    "front_rgb",
+    "front_depth",
+    "wrist_rgb",
+    "wrist_depth",
+    "wrist_extrinsic",
+    "ee_pose",
+    "joint_pos",
+    "gripper",
+)
 
 
 class SimpleARMEnv(gym.Env):
@@ -57,11 +66,22 @@ class SimpleARMEnv(gym.Env):
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 20}
 
-    def __init__(self, task_cls: type[SimpleARMTask], *, composer: str | Callable | None = "current_view",
-                 executor: str = "fast", control: str = "subgoal", difficulty: str | None = None,
-                 split: str = "train", frame_interval: int | None = None, max_decisions: int | None = None,
-                 max_steps: int | None = None, composer_seed: int | None = None,
-                 frame_views: str = "front+wrist", render_mode: str | None = "rgb_array"):
+    def __init__(
+        self,
+        task_cls: type[SimpleARMTask],
+        *,
+        composer: str | Callable | None = "current_view",
+        executor: str = "fast",
+        control: str = "subgoal",
+        difficulty: str | None = None,
+        split: str = "train",
+        frame_interval: int | None = None,
+        max_decisions: int | None = None,
+        max_steps: int | None = None,
+        composer_seed: int | None = None,
+        frame_views: str = "front+wrist",
+        render_mode: str | None = "rgb_array",
+    ):
         if executor not in EXECUTORS:
             raise ValueError(f"executor={executor!r} is not known; accepted: {', '.join(EXECUTORS)}")
         if control != "subgoal" and control not in LOW_LEVEL_MODES:
@@ -74,8 +94,10 @@ class SimpleARMEnv(gym.Env):
         self.executor_name, self.fixed_difficulty = executor, difficulty
         self.render_mode = render_mode
         if frame_interval is not None and (not isinstance(frame_interval, (int, np.integer)) or frame_interval < 0):
-            raise ValueError(f"frame_interval={frame_interval!r} not accepted; accepted: None, 0 (decision frames "
-                             "only) or a positive int")
+            raise ValueError(
+                f"frame_interval={frame_interval!r} not accepted; accepted: None, 0 (decision frames "
+                "only) or a positive int"
+            )
         self.frame_interval = DEFAULT_FRAME_INTERVAL[executor] if frame_interval is None else int(frame_interval)
         if frame_views not in FRAME_VIEWS:
             raise ValueError(f"frame_views={frame_views!r} not known; accepted: {', '.join(FRAME_VIEWS)}")
@@ -84,9 +106,14 @@ class SimpleARMEnv(gym.Env):
         self.max_steps = int(max_steps or task_cls.max_steps)
         self.composer_seed = composer_seed
         self.task: SimpleARMTask = task_cls(
-            obs_mode="rgb+depth+segmentation", reward_mode="none",
+            obs_mode="rgb+depth+segmentation",
+            reward_mode="none",
             control_mode="pd_joint_pos" if control == "subgoal" else control,
-            render_mode="rgb_array", sim_backend="physx_cpu", num_envs=1, difficulty=difficulty or "easy")
+            render_mode="rgb_array",
+            sim_backend="physx_cpu",
+            num_envs=1,
+            difficulty=difficulty or "easy",
+        )
         self.composer = make_composer(composer)
         self._frames: list[dict] = []
         self._executor = make_executor(executor, self.task, self._after_tick)
@@ -106,24 +133,30 @@ class SimpleARMEnv(gym.Env):
         img = spaces.Box(0, 255, (H, W, 3), np.uint8)
         depth = spaces.Box(0.0, np.inf, (H, W, 1), np.float32)
         text = spaces.Text(max_length=TEXT_MAX, min_length=0, charset=TEXT_CHARSET)
-        self.observation_space = spaces.Dict({
-            "front_rgb": img, "front_depth": depth, "wrist_rgb": img, "wrist_depth": depth,
-            "front_intrinsic": spaces.Box(-np.inf, np.inf, (3, 3), np.float32),
-            "front_extrinsic": spaces.Box(-np.inf, np.inf, (3, 4), np.float32),
-            "wrist_intrinsic": spaces.Box(-np.inf, np.inf, (3, 3), np.float32),
-            "wrist_extrinsic": spaces.Box(-np.inf, np.inf, (3, 4), np.float32),
-            "ee_pose": spaces.Box(-np.inf, np.inf, (7,), np.float32),
-            "joint_pos": spaces.Box(-np.inf, np.inf, (7,), np.float32),
-            "gripper": spaces.Box(0.0, 0.1, (1,), np.float32),
-            "instruction": text,
-            "subgoal": text,
-            "subgoal_verb": spaces.Discrete(len(VERBS)),
-            "subgoal_point": spaces.Box(0, max(H, W) - 1, (2,), np.int64),
-            "subgoal_has_point": spaces.Discrete(2),
-        })
+        self.observation_space = spaces.Dict(
+            {
+                "front_rgb": img,
+                "front_depth": depth,
+                "wrist_rgb": img,
+                "wrist_depth": depth,
+                "front_intrinsic": spaces.Box(-np.inf, np.inf, (3, 3), np.float32),
+                "front_extrinsic": spaces.Box(-np.inf, np.inf, (3, 4), np.float32),
+                "wrist_intrinsic": spaces.Box(-np.inf, np.inf, (3, 3), np.float32),
+                "wrist_extrinsic": spaces.Box(-np.inf, np.inf, (3, 4), np.float32),
+                "ee_pose": spaces.Box(-np.inf, np.inf, (7,), np.float32),
+                "joint_pos": spaces.Box(-np.inf, np.inf, (7,), np.float32),
+                "gripper": spaces.Box(0.0, 0.1, (1,), np.float32),
+                "instruction": text,
+                "subgoal": text,
+                "subgoal_verb": spaces.Discrete(len(VERBS)),
+                "subgoal_point": spaces.Box(0, max(H, W) - 1, (2,), np.int64),
+                "subgoal_has_point": spaces.Discrete(2),
+            }
+        )
         if self.control == "subgoal":
-            self.action_space = spaces.Dict({"verb": spaces.Discrete(len(VERBS)),
-                                             "point": spaces.Box(0, H - 1, (2,), np.int64)})
+            self.action_space = spaces.Dict(
+                {"verb": spaces.Discrete(len(VERBS)), "point": spaces.Box(0, H - 1, (2,), np.int64)}
+            )
         else:
             self.action_space = self.task.single_action_space
 
@@ -155,8 +188,9 @@ class SimpleARMEnv(gym.Env):
         options = dict(options or {})
         unknown = set(options) - {"instruction", "episode", "difficulty"}
         if unknown:
-            raise ValueError(f"reset options {sorted(unknown)} not known; "
-                             "accepted: 'instruction', 'episode', 'difficulty'")
+            raise ValueError(
+                f"reset options {sorted(unknown)} not known; accepted: 'instruction', 'episode', 'difficulty'"
+            )
         instruction = options.get("instruction")
         if "instruction" in options and (not isinstance(instruction, str) or not instruction.strip()):
             raise ValueError(f"options['instruction'] must be a non-empty string; got {instruction!r}")
@@ -167,8 +201,9 @@ class SimpleARMEnv(gym.Env):
             eps = episodes(name, self.split)
             k = options["episode"]
             if not isinstance(k, (int, np.integer)) or not 0 <= k < len(eps):
-                raise ValueError(f"options['episode'] must be an int in 0..{len(eps) - 1} for split {self.split!r}; "
-                                 f"got {k!r}")
+                raise ValueError(
+                    f"options['episode'] must be an int in 0..{len(eps) - 1} for split {self.split!r}; got {k!r}"
+                )
             ep_seed, difficulty = eps[k].seed, eps[k].difficulty
         else:
             ep_seed = int(seed) if seed is not None else int(self.np_random.integers(2**31 - 1))
@@ -232,8 +267,10 @@ class SimpleARMEnv(gym.Env):
         else:
             arr = np.asarray(action, dtype=np.float32)
             if arr.shape != self.action_space.shape:
-                raise ValueError(f"action: shape {arr.shape} not accepted; expected {self.action_space.shape} "
-                                 f"for control={self.control!r}")
+                raise ValueError(
+                    f"action: shape {arr.shape} not accepted; expected {self.action_space.shape} "
+                    f"for control={self.control!r}"
+                )
             self.executed = None
             self.task.tick(arr, physics=True)
             self._decisions += 1
@@ -255,9 +292,22 @@ class SimpleARMEnv(gym.Env):
 
     def _observe(self) -> dict:
         frame = self._last_frame
-        obs = {k: frame[k] for k in ("front_rgb", "front_depth", "wrist_rgb", "wrist_depth", "front_intrinsic",
-                                     "front_extrinsic", "wrist_intrinsic", "wrist_extrinsic", "ee_pose",
-                                     "joint_pos", "gripper")}
+        obs = {
+            k: frame[k]
+            for k in (
+                "front_rgb",
+                "front_depth",
+                "wrist_rgb",
+                "wrist_depth",
+                "front_intrinsic",
+                "front_extrinsic",
+                "wrist_intrinsic",
+                "wrist_extrinsic",
+                "ee_pose",
+                "joint_pos",
+                "gripper",
+            )
+        }
         obs["front_depth"] = np.clip(obs["front_depth"], 0, None)
         obs["wrist_depth"] = np.clip(obs["wrist_depth"], 0, None)
         obs["gripper"] = np.clip(obs["gripper"], 0.0, 0.1)
@@ -302,13 +352,20 @@ class SimpleARMEnv(gym.Env):
 
         The time stamp only varies the draw (a memoryless policy that samples again in a scene that
         looks the same must not repeat itself forever); it never enters the candidates."""
-        return (int(composer_seed) & 0xFFFFFFFF, int(frame["elapsed_steps"]),
-                int(zlib.crc32(frame["front_rgb"].tobytes())))
+        return (
+            int(composer_seed) & 0xFFFFFFFF,
+            int(frame["elapsed_steps"]),
+            int(zlib.crc32(frame["front_rgb"].tobytes())),
+        )
 
 
 def subgoal_fields(sg: Subgoal) -> dict:
     text = sg.text()[:TEXT_MAX]
     point = np.array(sg.point if sg.point else (0, 0), dtype=np.int64)
     point = np.clip(point, 0, FRONT_RESOLUTION - 1)
-    return {"subgoal": text, "subgoal_verb": sg.verb_id, "subgoal_point": point,
-            "subgoal_has_point": int(sg.point is not None)}
+    return {
+        "subgoal": text,
+        "subgoal_verb": sg.verb_id,
+        "subgoal_point": point,
+        "subgoal_has_point": int(sg.point is not None),
+    }

@@ -4,6 +4,7 @@ Events set poses directly: they are scripted, not simulated.  Each event is acti
 ``[start, end)`` of ``elapsed_steps``; ``blocking`` events are ones the robot waits out before it is
 asked for its next decision (a swap of containers is not a moment to start a grasp).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -137,11 +138,11 @@ class Trail:
 
     def __init__(self, spheres: Sequence, lifetime: int = 40, every: int = 2, below_z: float = 0.1):
         self.spheres, self.lifetime, self.every, self.below_z = list(spheres), lifetime, every, below_z
-        self.born: list[int] = [-10**9] * len(self.spheres)
+        self.born: list[int] = [-(10**9)] * len(self.spheres)
         self.next = 0
 
     def reset(self) -> None:
-        self.born = [-10**9] * len(self.spheres)
+        self.born = [-(10**9)] * len(self.spheres)
         self.next = 0
 
     def update(self, task, t: int, point: np.ndarray) -> None:

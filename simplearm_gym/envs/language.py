@@ -1,4 +1,5 @@
 """Words the instruction templates use: counts and ordinals."""
+
 from __future__ import annotations
 
 NUMBER_WORDS = ("zero", "one", "two", "three", "four", "five", "six", "seven", "eight", "nine", "ten")

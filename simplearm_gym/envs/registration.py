@@ -7,11 +7,13 @@ imported inside :func:`register_all`, not here: under gymnasium < 1.0, ``import 
 the ``gymnasium.envs`` entry point (this module's ``register_all``), which must find this module
 complete even when it is ``import simplearm_gym`` that first imports gymnasium.
 """
+
 from __future__ import annotations
 
 import importlib
 import importlib.util
 from dataclasses import dataclass
+
 
 @dataclass(frozen=True)
 class TaskInfo:
@@ -31,21 +33,25 @@ class TaskInfo:
 #: Append-only: a new task takes the next ``seed_index``, so that no existing task's episodes change.
 TASK_TABLE = (
     TaskInfo("VideoUnmask", "Permanence", 6, "simplearm_gym.envs.permanence.video_unmask", "VideoUnmaskEnv"),
-    TaskInfo("VideoUnmaskSwap", "Permanence", 5, "simplearm_gym.envs.permanence.video_unmask_swap",
-             "VideoUnmaskSwapEnv"),
+    TaskInfo(
+        "VideoUnmaskSwap", "Permanence", 5, "simplearm_gym.envs.permanence.video_unmask_swap", "VideoUnmaskSwapEnv"
+    ),
     TaskInfo("ButtonUnmask", "Permanence", 8, "simplearm_gym.envs.permanence.button_unmask", "ButtonUnmaskEnv"),
-    TaskInfo("ButtonUnmaskSwap", "Permanence", 7, "simplearm_gym.envs.permanence.button_unmask_swap",
-             "ButtonUnmaskSwapEnv"),
+    TaskInfo(
+        "ButtonUnmaskSwap", "Permanence", 7, "simplearm_gym.envs.permanence.button_unmask_swap", "ButtonUnmaskSwapEnv"
+    ),
     TaskInfo("BinFill", "Counting", 4, "simplearm_gym.envs.counting.bin_fill", "BinFillEnv"),
     TaskInfo("PickXtimes", "Counting", 1, "simplearm_gym.envs.counting.pick_xtimes", "PickXtimesEnv"),
     TaskInfo("SwingXtimes", "Counting", 3, "simplearm_gym.envs.counting.swing_xtimes", "SwingXtimesEnv"),
     TaskInfo("StopCube", "Counting", 2, "simplearm_gym.envs.counting.stop_cube", "StopCubeEnv"),
     TaskInfo("PickHighlight", "Reference", 12, "simplearm_gym.envs.reference.pick_highlight", "PickHighlightEnv"),
     TaskInfo("VideoRepick", "Reference", 9, "simplearm_gym.envs.reference.video_repick", "VideoRepickEnv"),
-    TaskInfo("VideoPlaceButton", "Reference", 10, "simplearm_gym.envs.reference.video_place_button",
-             "VideoPlaceButtonEnv"),
-    TaskInfo("VideoPlaceOrder", "Reference", 11, "simplearm_gym.envs.reference.video_place_order",
-             "VideoPlaceOrderEnv"),
+    TaskInfo(
+        "VideoPlaceButton", "Reference", 10, "simplearm_gym.envs.reference.video_place_button", "VideoPlaceButtonEnv"
+    ),
+    TaskInfo(
+        "VideoPlaceOrder", "Reference", 11, "simplearm_gym.envs.reference.video_place_order", "VideoPlaceOrderEnv"
+    ),
     TaskInfo("MoveCube", "Imitation", 14, "simplearm_gym.envs.imitation.move_cube", "MoveCubeEnv"),
     TaskInfo("InsertPeg", "Imitation", 13, "simplearm_gym.envs.imitation.insert_peg", "InsertPegEnv"),
     TaskInfo("PatternLock", "Imitation", 15, "simplearm_gym.envs.imitation.pattern_lock", "PatternLockEnv"),
@@ -75,9 +81,11 @@ def expand_tasks(names) -> list[str]:
         elif name in TASK_MODULES:
             group = [name]
         else:
-            raise ValueError(f"task {name!r} is not a task or a suite; accepted: 'all', 'extra', "
-                             f"{', '.join(SUITES)}, "
-                             f"{', '.join(TASK_MODULES)}")
+            raise ValueError(
+                f"task {name!r} is not a task or a suite; accepted: 'all', 'extra', "
+                f"{', '.join(SUITES)}, "
+                f"{', '.join(TASK_MODULES)}"
+            )
         out += [t for t in group if t not in out]
     return out
 
@@ -114,8 +122,10 @@ def require_simulator(what: str = "a SimpleARM task") -> None:
     """Raise :class:`SimulatorNotInstalled`, naming the extra to install, unless the stack is here."""
     missing = missing_sim_modules()
     if missing:
-        raise SimulatorNotInstalled(f"{what} needs the simulator stack, which is not installed "
-                                    f"(missing: {', '.join(missing)}): {SIM_HINT}", name=missing[0])
+        raise SimulatorNotInstalled(
+            f"{what} needs the simulator stack, which is not installed (missing: {', '.join(missing)}): {SIM_HINT}",
+            name=missing[0],
+        )
 
 
 def env_id(task: str) -> str:
@@ -144,5 +154,10 @@ def register_all() -> None:
     for task in TASK_MODULES:
         if env_id(task) in registry:
             continue
-        register(id=env_id(task), entry_point="simplearm_gym.envs.registration:make_task_env",
-                     kwargs={"task": task}, disable_env_checker=True, order_enforce=True)
+        register(
+            id=env_id(task),
+            entry_point="simplearm_gym.envs.registration:make_task_env",
+            kwargs={"task": task},
+            disable_env_checker=True,
+            order_enforce=True,
+        )

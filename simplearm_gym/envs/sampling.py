@@ -1,4 +1,5 @@
 """Rejection sampling of object placements with oriented-box and circle overlap tests."""
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -47,8 +48,9 @@ def gap(a: Footprint, b: Footprint) -> float:
     return float(_box_box_gap(a, b))
 
 
-def sample_placements(rng: np.random.Generator, proposals, placed: list[Footprint] | None = None,
-                      min_gap: float = 0.02, tries: int = 2000) -> list[Footprint]:
+def sample_placements(
+    rng: np.random.Generator, proposals, placed: list[Footprint] | None = None, min_gap: float = 0.02, tries: int = 2000
+) -> list[Footprint]:
     """Draw each footprint from its proposal function until it keeps ``min_gap`` from the others.
 
     ``proposals`` is a list of callables ``rng -> Footprint``.  Raises RuntimeError when one cannot

@@ -3,6 +3,7 @@
 seed = base + 100 * slot; the difficulty repeats over slots as easy, easy, medium, hard.  Our
 samplers never fail, so RoboMME's regeneration offsets are always 0.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass

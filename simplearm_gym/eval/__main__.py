@@ -1,4 +1,5 @@
 """``python -m simplearm_gym.eval``: the same as ``simplearm eval``."""
+
 import sys
 
 from .cli import main

@@ -5,6 +5,7 @@ read is decisive when the memory was consulted for a field that history determin
 how many repetitions are done, the next move of the route).  Each comparator returns ``True`` or
 ``False`` for a decisive read and ``None`` for a read that decides nothing.
 """
+
 from __future__ import annotations
 
 import re
@@ -20,6 +21,7 @@ def comparator(task: str):
     def register(fn: Comparator) -> Comparator:
         COMPARATORS[task] = fn
         return fn
+
     return register
 
 
@@ -44,7 +46,7 @@ def _unmask(record: dict, state: dict, oracle: dict):
     if pressed and state.get("buttons_pressed") != pressed:
         return False
     binding = state.get("binding") or {}
-    due = list(binding)[state.get("picks_done", 0):][:1]  # the colour this pick is for (instruction order)
+    due = list(binding)[state.get("picks_done", 0) :][:1]  # the colour this pick is for (instruction order)
     for color in due:
         track = binding[color]
         if track is None or str(track) not in tracks:
@@ -73,8 +75,11 @@ def _pattern_lock(record: dict, state: dict, oracle: dict):
 def _route_stick(record: dict, state: dict, oracle: dict):
     """At a route proposal: the legs remembered are the demonstrated ones (neighbour and way round)
     and the progress is the oracle's, so the leg the memory proposes next is the one due."""
-    if "route" not in state or not record.get("proposal", record["subgoal"]).startswith("move to the nearest") \
-            or oracle["route_index"] >= len(oracle["legs"]):
+    if (
+        "route" not in state
+        or not record.get("proposal", record["subgoal"]).startswith("move to the nearest")
+        or oracle["route_index"] >= len(oracle["legs"])
+    ):
         return None
     return list(state["route"]) == list(oracle["legs"]) and state["route_index"] == oracle["route_index"]
 
@@ -99,8 +104,9 @@ def _bin_fill(record: dict, state: dict, oracle: dict):
     """At a pick or the press: the tally per colour is the bin's."""
     if "tally" not in state or oracle["subgoal_verb"] not in ("pick", "press", "wait"):
         return None
-    return all(state["tally"].get(c, 0) == oracle["tally"].get(c, 0)
-               for c in set(state["tally"]) | set(oracle["quota"]))
+    return all(
+        state["tally"].get(c, 0) == oracle["tally"].get(c, 0) for c in set(state["tally"]) | set(oracle["quota"])
+    )
 
 
 @comparator("StopCube")
@@ -133,8 +139,9 @@ def _pick_highlight(record: dict, state: dict, oracle: dict):
     those picked is right."""
     if "marks" not in state or not record["subgoal"].startswith("pick up"):
         return None
-    return (_same_places([m["xy"] for m in state["marks"]], oracle["highlighted"].values())
-            and state["marks_picked"] == len(oracle["highlighted_picked"]))
+    return _same_places([m["xy"] for m in state["marks"]], oracle["highlighted"].values()) and state[
+        "marks_picked"
+    ] == len(oracle["highlighted_picked"])
 
 
 @comparator("VideoRepick")
@@ -144,8 +151,11 @@ def _video_repick(record: dict, state: dict, oracle: dict):
     if "handled_xy" not in state or not record["subgoal"].startswith("pick up"):
         return None
     xy = state["handled_xy"]
-    return (xy is not None and float(np.linalg.norm(np.subtract(xy, oracle["target_xy"]))) < 0.03
-            and state["repicks"] == oracle["repicks_done"])
+    return (
+        xy is not None
+        and float(np.linalg.norm(np.subtract(xy, oracle["target_xy"]))) < 0.03
+        and state["repicks"] == oracle["repicks_done"]
+    )
 
 
 @comparator("VideoPlaceButton")
@@ -210,5 +220,8 @@ class AccuracyMeter:
             self.correct += int(verdict)
 
     def summary(self) -> dict:
-        return {"decisive_reads": self.reads, "correct_reads": self.correct,
-                "memory_accurate": (self.correct == self.reads) if self.reads else None}
+        return {
+            "decisive_reads": self.reads,
+            "correct_reads": self.correct,
+            "memory_accurate": (self.correct == self.reads) if self.reads else None,
+        }

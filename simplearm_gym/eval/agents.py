@@ -12,6 +12,7 @@
 ``oracle``         the privileged oracle composer (the ceiling)
 =================  ===================================================================================
 """
+
 from __future__ import annotations
 
 import re
@@ -51,20 +52,30 @@ def parse_agent(name: str) -> AgentSpec:
         return AgentSpec(name, "current_view", "memory")
     if name == "memory-always":
         return AgentSpec(name, "current_view", "memory", access="always")
-    if name.startswith("memory-no-") and name[len("memory-no-"):] in MECHANISMS:
-        return AgentSpec(name, "current_view", "memory", disable=(name[len("memory-no-"):],))
+    if name.startswith("memory-no-") and name[len("memory-no-") :] in MECHANISMS:
+        return AgentSpec(name, "current_view", "memory", disable=(name[len("memory-no-") :],))
     m = re.fullmatch(r"recent([1-9][0-9]*)", name)
     if m:
         return AgentSpec(name, "current_view", "recent", int(m.group(1)))
     m = re.fullmatch(r"keyframes([1-9][0-9]*)?", name)
     if m and (m.group(1) is None or int(m.group(1)) >= 2):
         return AgentSpec(name, "current_view", "keyframes", int(m.group(1) or DEFAULT_KEYFRAMES))
-    raise ValueError(f"agent {name!r} not known; accepted: {', '.join(MAIN_AGENTS)}, recent<K> (K >= 1), "
-                     f"keyframes<B> (B >= 2), {', '.join(ABLATIONS)}")
+    raise ValueError(
+        f"agent {name!r} not known; accepted: {', '.join(MAIN_AGENTS)}, recent<K> (K >= 1), "
+        f"keyframes<B> (B >= 2), {', '.join(ABLATIONS)}"
+    )
 
 
-def make_agent_env(task: str, agent: str | AgentSpec, *, executor: str = "fast", split: str = "test",
-                   seed: int | None = None, noise: str = "clean", record_frames: bool = False):
+def make_agent_env(
+    task: str,
+    agent: str | AgentSpec,
+    *,
+    executor: str = "fast",
+    split: str = "test",
+    seed: int | None = None,
+    noise: str = "clean",
+    record_frames: bool = False,
+):
     """The environment that runs ``agent`` on ``task``: the task's env with the agent's composer
     (seeded with the policy seed ``seed``), wrapped as the agent needs.  Agents that read no history
     get only their decision frames rendered unless ``record_frames`` (for videos)."""
@@ -76,12 +87,19 @@ def make_agent_env(task: str, agent: str | AgentSpec, *, executor: str = "fast",
 
 def base_env_key(task: str, spec: AgentSpec, *, executor: str, split: str, record_frames: bool = False) -> tuple:
     """Agents whose keys are equal can share one task environment (only the wrappers differ)."""
-    return (task, spec.composer, spec.uses_memory or record_frames, not (spec.uses_memory and not record_frames),
-            executor, split)
+    return (
+        task,
+        spec.composer,
+        spec.uses_memory or record_frames,
+        not (spec.uses_memory and not record_frames),
+        executor,
+        split,
+    )
 
 
-def make_base_env(task: str, spec: AgentSpec, *, executor: str = "fast", split: str = "test",
-                  record_frames: bool = False):
+def make_base_env(
+    task: str, spec: AgentSpec, *, executor: str = "fast", split: str = "test", record_frames: bool = False
+):
     """The task's environment with the agent's built-in composer and the frames it needs."""
     from .protocol import expand_tasks
 
@@ -91,12 +109,18 @@ def make_base_env(task: str, spec: AgentSpec, *, executor: str = "fast", split: 
 
     import simplearm_gym  # noqa: F401
 
-    _, _, frames, both_views, _, _ = base_env_key(task, spec, executor=executor, split=split,
-                                                  record_frames=record_frames)
-    return gym.make(f"SimpleARM/{task}-v0", composer=spec.composer, executor=executor, split=split,
-                    frame_interval=None if frames else 0,
-                    # the memory and the baselines read only the front view between decisions
-                    frame_views="front+wrist" if both_views else "front")
+    _, _, frames, both_views, _, _ = base_env_key(
+        task, spec, executor=executor, split=split, record_frames=record_frames
+    )
+    return gym.make(
+        f"SimpleARM/{task}-v0",
+        composer=spec.composer,
+        executor=executor,
+        split=split,
+        frame_interval=None if frames else 0,
+        # the memory and the baselines read only the front view between decisions
+        frame_views="front+wrist" if both_views else "front",
+    )
 
 
 def wrap_agent(env, spec: AgentSpec, *, noise: str = "clean"):

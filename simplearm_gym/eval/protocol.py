@@ -5,6 +5,7 @@ finished episode is one JSON line in the results file, written and flushed as so
 that a run stopped at any point resumes with only the missing episodes: :func:`pending` drops the
 jobs whose key (task, agent, seed, split, executor, episode) is already in the file.
 """
+
 from __future__ import annotations
 
 import json
@@ -35,8 +36,15 @@ class Job:
 
 
 def row_key(row: dict) -> tuple:
-    return (row["task"], row["agent"], row["seed"], row["split"], row["executor"], row["episode"],
-            row.get("noise", "clean"))
+    return (
+        row["task"],
+        row["agent"],
+        row["seed"],
+        row["split"],
+        row["executor"],
+        row["episode"],
+        row.get("noise", "clean"),
+    )
 
 
 @dataclass(frozen=True)
@@ -60,8 +68,10 @@ class Protocol:
             raise ValueError(f"split {self.split!r} not known; accepted: {', '.join(SPLIT_SIZES)}")
         size = SPLIT_SIZES[self.split]
         if self.episodes < 1 or self.first_episode < 0 or self.first_episode + self.episodes > size:
-            raise ValueError(f"episodes {self.first_episode}..{self.first_episode + self.episodes - 1} do not fit "
-                             f"the {self.split} split's {size} episodes (0..{size - 1})")
+            raise ValueError(
+                f"episodes {self.first_episode}..{self.first_episode + self.episodes - 1} do not fit "
+                f"the {self.split} split's {size} episodes (0..{size - 1})"
+            )
         if not self.seeds:
             raise ValueError("seeds: give at least one policy seed")
         if any(n != "clean" for n in self.noise):
@@ -75,8 +85,14 @@ class Protocol:
         """Task-major, so that workers keep one task's environments; episodes before seeds and agents,
         so that a run stopped early covers every agent on the same episodes."""
         eps = range(self.first_episode, self.first_episode + self.episodes)
-        return [Job(t, a, s, k, self.split, self.executor, n)
-                for t in self.tasks for k in eps for s in self.seeds for n in self.noise for a in self.agents]
+        return [
+            Job(t, a, s, k, self.split, self.executor, n)
+            for t in self.tasks
+            for k in eps
+            for s in self.seeds
+            for n in self.noise
+            for a in self.agents
+        ]
 
     def to_dict(self) -> dict:
         return asdict(self)

@@ -13,6 +13,7 @@ Each video frame shows the front view (enlarged), the wrist view, a state panel 
 - the state panel gives the current count, route index or binding, and the caption lane the proposal,
   what the memory did (rewrote, confirmed, abstained) and the subgoal being executed.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -29,8 +30,14 @@ SCALE = 2  # the front view is drawn at twice its resolution
 LANE = 80  # 512 + 80 is a multiple of 16, as video codecs want
 PANEL_W = 256
 HOLD = 12  # video frames a decision stays on screen
-AMBER, RED, GREEN, CYAN, WHITE, YELLOW = ((255, 176, 0), (230, 40, 40), (40, 220, 80), (0, 200, 255), (245, 245, 245),
-                                          (255, 235, 60))
+AMBER, RED, GREEN, CYAN, WHITE, YELLOW = (
+    (255, 176, 0),
+    (230, 40, 40),
+    (40, 220, 80),
+    (0, 200, 255),
+    (245, 245, 245),
+    (255, 235, 60),
+)
 COLOR_RGB = {"red": (230, 40, 40), "green": (40, 200, 60), "blue": (60, 110, 255)}
 
 
@@ -59,8 +66,9 @@ def memory_entities(state: dict) -> list[tuple[str, tuple, tuple]]:
             xy = tracks[str(track)]
             out.append((f"{color} under", (xy[0], xy[1], 0.04), COLOR_RGB.get(color, CYAN)))
     for m in state.get("marks") or []:
-        out.append(("marked" + (" (done)" if m.get("picked") else ""), (*m["xy"], 0.02),
-                    COLOR_RGB.get(m.get("color"), CYAN)))
+        out.append(
+            ("marked" + (" (done)" if m.get("picked") else ""), (*m["xy"], 0.02), COLOR_RGB.get(m.get("color"), CYAN))
+        )
     if state.get("handled_xy") is not None:
         out.append(("handled in video", (*state["handled_xy"], 0.02), CYAN))
     for i, xy in enumerate(state.get("sequence_xy") or []):
@@ -75,8 +83,14 @@ def memory_entities(state: dict) -> list[tuple[str, tuple, tuple]]:
 def state_lines(state: dict) -> list[str]:
     """The state panel: counts, routes, bindings, manners, in short lines."""
     lines = []
-    for key, label in (("buttons_pressed", "presses"), ("swings", "swings"), ("placements", "placements"),
-                       ("visits", "visits"), ("repicks", "re-picks"), ("marks_picked", "marked picked")):
+    for key, label in (
+        ("buttons_pressed", "presses"),
+        ("swings", "swings"),
+        ("placements", "placements"),
+        ("visits", "visits"),
+        ("repicks", "re-picks"),
+        ("marks_picked", "marked picked"),
+    ):
         if key in state and not isinstance(state[key], list):
             tgt = state.get("target")
             lines.append(f"{label}: {state[key]}" + (f" / {tgt}" if tgt is not None and key != "marks_picked" else ""))
@@ -84,16 +98,19 @@ def state_lines(state: dict) -> list[str]:
         n = "?" if state["shown_count"] is None else state["shown_count"]
         lines.append(f"discs shown: {n}" + (" (final)" if state.get("shown_phase") == "over" else ""))
     if "tally" in state:
-        lines.append("bin: " + ", ".join(f"{c} {n}/{state.get('quota', {}).get(c, '?')}"
-                                         for c, n in state["tally"].items()))
+        lines.append(
+            "bin: " + ", ".join(f"{c} {n}/{state.get('quota', {}).get(c, '?')}" for c, n in state["tally"].items())
+        )
     if state.get("route"):
         at = state.get("route_index", 0)
         lines.append(f"route: {at} of {len(state['route'])} steps done")
-        lines += [f"{'>' if i == at else ' '} {i + 1}. {str(m).replace('route_', '')}"
-                  for i, m in enumerate(state["route"])]
+        lines += [
+            f"{'>' if i == at else ' '} {i + 1}. {str(m).replace('route_', '')}" for i, m in enumerate(state["route"])
+        ]
     if state.get("binding"):
-        lines.append("bound: " + ", ".join(f"{c}->{'?' if t is None else '#' + str(t)}"
-                                           for c, t in state["binding"].items()))
+        lines.append(
+            "bound: " + ", ".join(f"{c}->{'?' if t is None else '#' + str(t)}" for c, t in state["binding"].items())
+        )
         lines.append(f"containers lifted: {state.get('picks_done', 0)}")
     if state.get("manner"):
         lines.append(f"manner: {state['manner']}")
@@ -129,10 +146,19 @@ class Overlay:
         p = self.camera.project(world)
         return None if p is None else (int(p[1] * SCALE), int(p[0] * SCALE))  # (x, y) for OpenCV
 
-    def draw(self, frame: dict, *, state: dict, events: list, caption: list[str], decision: dict | None = None,
-             agent: str = "") -> np.ndarray:
-        front = cv2.resize(np.ascontiguousarray(frame["front_rgb"]), None, fx=SCALE, fy=SCALE,
-                           interpolation=cv2.INTER_NEAREST)
+    def draw(
+        self,
+        frame: dict,
+        *,
+        state: dict,
+        events: list,
+        caption: list[str],
+        decision: dict | None = None,
+        agent: str = "",
+    ) -> np.ndarray:
+        front = cv2.resize(
+            np.ascontiguousarray(frame["front_rgb"]), None, fx=SCALE, fy=SCALE, interpolation=cv2.INTER_NEAREST
+        )
         H, W = front.shape[:2]
         for label, xyz, color in memory_entities(state):
             p = self._px(xyz)
@@ -154,8 +180,9 @@ class Overlay:
                 _text(front, "proposed", (pp[1] * SCALE + 16, pp[0] * SCALE - 10), RED)
             if fp is not None and fp != pp:
                 if pp is not None:
-                    cv2.arrowedLine(front, (pp[1] * SCALE, pp[0] * SCALE), (fp[1] * SCALE, fp[0] * SCALE), GREEN, 2,
-                                    tipLength=0.08)
+                    cv2.arrowedLine(
+                        front, (pp[1] * SCALE, pp[0] * SCALE), (fp[1] * SCALE, fp[0] * SCALE), GREEN, 2, tipLength=0.08
+                    )
                 cv2.circle(front, (fp[1] * SCALE, fp[0] * SCALE), 14, GREEN, 3)
                 _text(front, "memory", (fp[1] * SCALE + 16, fp[0] * SCALE + 18), GREEN)
         if frame.get("demonstration"):
@@ -188,8 +215,17 @@ def _events_from_trace(trace: list[dict]) -> list[tuple[str, tuple]]:
     return out
 
 
-def record_episode(task: str, *, agent: str = "memory", episode: int = 3, split: str = "test", seed: int = 7,
-                   executor: str = "fast", out: str | Path = "results/videos", fps: int = 10) -> tuple[Path, dict]:
+def record_episode(
+    task: str,
+    *,
+    agent: str = "memory",
+    episode: int = 3,
+    split: str = "test",
+    seed: int = 7,
+    executor: str = "fast",
+    out: str | Path = "results/videos",
+    fps: int = 10,
+) -> tuple[Path, dict]:
     """Run one episode of ``agent`` and write it as an mp4 with the overlay; returns the path and the
     episode's outcome (status, decisions, rewrites)."""
     import imageio.v2 as imageio
@@ -219,8 +255,15 @@ def record_episode(task: str, *, agent: str = "memory", episode: int = 3, split:
         frames = list(info["frames"])
         header = f"{task} ({split} {episode}, seed {seed}): {overlay.instruction}"
         for f in frames[:-1]:
-            put(overlay.draw(f, state=state, events=[], agent=agent,
-                             caption=_wrap(header, 100)[:2] + ["demonstration" if f.get("demonstration") else "start"]))
+            put(
+                overlay.draw(
+                    f,
+                    state=state,
+                    events=[],
+                    agent=agent,
+                    caption=_wrap(header, 100)[:2] + ["demonstration" if f.get("demonstration") else "start"],
+                )
+            )
         done, k = False, 0
         while not done:
             rec, proposal, final = decision_record(obs, info)
@@ -228,25 +271,43 @@ def record_episode(task: str, *, agent: str = "memory", episode: int = 3, split:
             events = _events_from_trace(trace)  # once per decision, not per video frame
             state = rec.get("state") or state
             rewrites += bool(rec.get("rewritten"))
-            caption = [f"decision {k + 1}: proposal: {proposal.text()}",
-                       f"memory: {_operation(rec) if spec.uses_memory else 'none (' + agent + ')'}",
-                       f"executing: {final.text()}"]
-            still = overlay.draw(frames[-1] if frames else obs, state=state, events=events,
-                                 caption=caption, decision={"proposal": proposal, "subgoal": final}, agent=agent)
+            caption = [
+                f"decision {k + 1}: proposal: {proposal.text()}",
+                f"memory: {_operation(rec) if spec.uses_memory else 'none (' + agent + ')'}",
+                f"executing: {final.text()}",
+            ]
+            still = overlay.draw(
+                frames[-1] if frames else obs,
+                state=state,
+                events=events,
+                caption=caption,
+                decision={"proposal": proposal, "subgoal": final},
+                agent=agent,
+            )
             for _ in range(HOLD):
                 put(still)
             obs, _, terminated, truncated, info = env.step(obs["subgoal"])
             frames = list(info["frames"])
-            run_caption = [f"decision {k + 1}: executing: {final.text()}",
-                           f"memory: {_operation(rec) if spec.uses_memory else 'none'}",
-                           f"status: {info['status']}"]
+            run_caption = [
+                f"decision {k + 1}: executing: {final.text()}",
+                f"memory: {_operation(rec) if spec.uses_memory else 'none'}",
+                f"status: {info['status']}",
+            ]
             for f in frames:
                 put(overlay.draw(f, state=state, events=events, caption=run_caption, agent=agent))
             done = terminated or truncated
             k += 1
-        end = overlay.draw(frames[-1] if frames else obs, state=state, events=events, agent=agent,
-                           caption=[f"episode over: {info['status'].upper()} after {info['decisions']} decisions",
-                                    f"memory rewrote {rewrites} proposals" if spec.uses_memory else agent, ""])
+        end = overlay.draw(
+            frames[-1] if frames else obs,
+            state=state,
+            events=events,
+            agent=agent,
+            caption=[
+                f"episode over: {info['status'].upper()} after {info['decisions']} decisions",
+                f"memory rewrote {rewrites} proposals" if spec.uses_memory else agent,
+                "",
+            ],
+        )
         for _ in range(HOLD * 2):
             put(end)
     finally:
@@ -256,12 +317,14 @@ def record_episode(task: str, *, agent: str = "memory", episode: int = 3, split:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="simplearm record", description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(
+        prog="simplearm record", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     ap.add_argument("--task", default="ButtonUnmaskSwap")
     ap.add_argument("--episode", type=int, default=3)
-    ap.add_argument("--agent", default="memory",
-                    help="any agent of simplearm eval (memory, nomem, recent16, oracle, ...)")
+    ap.add_argument(
+        "--agent", default="memory", help="any agent of simplearm eval (memory, nomem, recent16, oracle, ...)"
+    )
     ap.add_argument("--split", default="test", choices=["train", "val", "test"])
     ap.add_argument("--seed", type=int, default=7, help="policy seed")
     ap.add_argument("--executor", default="fast", choices=["fast", "motion_planning"])
@@ -269,8 +332,16 @@ def main(argv=None) -> int:
     ap.add_argument("--out", default="results/videos", help="folder for the mp4")
     a = ap.parse_args(argv)
     try:
-        path, outcome = record_episode(a.task, agent=a.agent, episode=a.episode, split=a.split, seed=a.seed,
-                                       executor=a.executor, out=a.out, fps=a.fps)
+        path, outcome = record_episode(
+            a.task,
+            agent=a.agent,
+            episode=a.episode,
+            split=a.split,
+            seed=a.seed,
+            executor=a.executor,
+            out=a.out,
+            fps=a.fps,
+        )
     except ValueError as e:
         raise SystemExit(f"simplearm record: {e}") from e
     print(f"{path}: {outcome['status']} after {outcome['decisions']} decisions, {outcome['rewrites']} rewrites")

@@ -15,6 +15,7 @@ their own section: the same success cells by task and suite for nomem / memory /
 beside the paper's reported RoboMME means (:data:`PAPER_ROBOMME`), in a row of their own.
 Several results files may be given; for an episode that appears twice the later file's row wins.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -97,8 +98,11 @@ def success_table(rows) -> str:
         for a in agents:
             rs = cells.get((t, a), [])
             errors = sum(r["status"] == "error" for r in rs)
-            parts.append((f"{sum(r['success'] for r in rs)}/{len(rs)}" + (f" ({errors} errors)" if errors else ""))
-                         if rs else "–")
+            parts.append(
+                (f"{sum(r['success'] for r in rs)}/{len(rs)}" + (f" ({errors} errors)" if errors else ""))
+                if rs
+                else "–"
+            )
         lines.append(f"| {t} | " + " | ".join(parts) + " |")
     return "\n".join(lines)
 
@@ -123,14 +127,18 @@ def main_table(rows, agents) -> str:
     suite_rates = defaultdict(lambda: defaultdict(list))
     for t in tasks:
         s = suite_of[t]
-        lines.append(f"| {s} | {t} | {required[t]} | "
-                     + " | ".join(_cell(cells.get((t, a), [])) for a in agents) + " |")
+        lines.append(
+            f"| {s} | {t} | {required[t]} | " + " | ".join(_cell(cells.get((t, a), [])) for a in agents) + " |"
+        )
         for a in agents:
             if cells.get((t, a)):
                 suite_rates[s][a].append(_rate(cells[(t, a)]))
     for s in [x for x in SUITE_ORDER if x in suite_rates] + sorted(set(suite_rates) - set(SUITE_ORDER)):
-        lines.append(f"| **{s}** | *average* | | " + " | ".join(
-            _pct(np.mean(suite_rates[s][a])) if suite_rates[s][a] else "–" for a in agents) + " |")
+        lines.append(
+            f"| **{s}** | *average* | | "
+            + " | ".join(_pct(np.mean(suite_rates[s][a])) if suite_rates[s][a] else "–" for a in agents)
+            + " |"
+        )
     overall = []
     for a in agents:
         rates = [_rate(cells[(t, a)]) for t in tasks if cells.get((t, a))]
@@ -144,8 +152,10 @@ def seed_table(rows, agents) -> str:
     tasks; a seed holding fewer is shown with how many and left out of the mean (not like for like)."""
     seeds = sorted({r["seed"] for r in rows})
     cells = _by(rows, "agent", "seed", "task")
-    lines = ["| agent | " + " | ".join(f"seed {s}" for s in seeds) + " | mean ± sd |",
-             "|---|" + "---|" * (len(seeds) + 1)]
+    lines = [
+        "| agent | " + " | ".join(f"seed {s}" for s in seeds) + " | mean ± sd |",
+        "|---|" + "---|" * (len(seeds) + 1),
+    ]
     for a in agents:
         tasks = {s: {t for (aa, ss, t) in cells if aa == a and ss == s} for s in seeds}
         n_all = len(set().union(*tasks.values()))
@@ -181,23 +191,34 @@ def matched(rows, baseline: str, ours: str = OURS) -> dict:
         a = np.array([p[0] for p in ps], dtype=float)
         b = np.array([p[1] for p in ps], dtype=float)
         diff, lo, hi = paired_bootstrap(a, b)
-        out[suite] = dict(n=len(ps), ours_only=int(((a == 1) & (b == 0)).sum()),
-                          baseline_only=int(((a == 0) & (b == 1)).sum()), both=int(((a == 1) & (b == 1)).sum()),
-                          diff=diff, lo=lo, hi=hi)
+        out[suite] = dict(
+            n=len(ps),
+            ours_only=int(((a == 1) & (b == 0)).sum()),
+            baseline_only=int(((a == 0) & (b == 1)).sum()),
+            both=int(((a == 1) & (b == 1)).sum()),
+            diff=diff,
+            lo=lo,
+            hi=hi,
+        )
     return out
 
 
 def matched_table(rows, agents, ours: str = OURS) -> str:
-    lines = [f"| baseline | suite | paired episodes | only {ours} solved | only baseline solved | both | "
-             f"{ours} − baseline (pp) [95% paired bootstrap] |", "|---|---|---|---|---|---|---|"]
+    lines = [
+        f"| baseline | suite | paired episodes | only {ours} solved | only baseline solved | both | "
+        f"{ours} − baseline (pp) [95% paired bootstrap] |",
+        "|---|---|---|---|---|---|---|",
+    ]
     for b in agents:
         if b == ours:
             continue
         m = matched(rows, b, ours)
         for s in [x for x in SUITE_ORDER if x in m] + (["all"] if "all" in m else []):
             v = m[s]
-            lines.append(f"| {b} | {s} | {v['n']} | {v['ours_only']} | {v['baseline_only']} | {v['both']} | "
-                         f"{100 * v['diff']:+.1f} [{100 * v['lo']:+.1f}, {100 * v['hi']:+.1f}] |")
+            lines.append(
+                f"| {b} | {s} | {v['n']} | {v['ours_only']} | {v['baseline_only']} | {v['both']} | "
+                f"{100 * v['diff']:+.1f} [{100 * v['lo']:+.1f}, {100 * v['hi']:+.1f}] |"
+            )
     return "\n".join(lines)
 
 
@@ -227,7 +248,7 @@ def _matched_memory(cells, task: str, ablation_rows) -> list:
 def _is_predicted(ablation: str, mechanisms: set) -> bool:
     if ablation == "memory-always":
         return bool(mechanisms)  # reading memory for every proposal touches every task with state
-    return ablation[len("memory-no-"):] in mechanisms
+    return ablation[len("memory-no-") :] in mechanisms
 
 
 def ablation_table(rows) -> str:
@@ -252,8 +273,9 @@ def ablation_table(rows) -> str:
 
 def robomme_agents(rows) -> list[str]:
     present = {r["agent"] for r in rows}
-    return [a for a in ROBOMME_AGENT_ORDER if a in present] + [a for a in agent_order(rows)
-                                                               if a not in ROBOMME_AGENT_ORDER]
+    return [a for a in ROBOMME_AGENT_ORDER if a in present] + [
+        a for a in agent_order(rows) if a not in ROBOMME_AGENT_ORDER
+    ]
 
 
 def robomme_table(rows, agents=None) -> str:
@@ -272,23 +294,42 @@ def robomme_table(rows, agents=None) -> str:
             if cells.get((t, a)):
                 suite_rates[s][a].append(_rate(cells[(t, a)]))
     for s in [x for x in SUITE_ORDER if x in suite_rates] + sorted(set(suite_rates) - set(SUITE_ORDER)):
-        lines.append(f"| **{s}** | *average* | " + " | ".join(
-            _pct(np.mean(suite_rates[s][a])) if suite_rates[s][a] else "–" for a in agents) + " |")
+        lines.append(
+            f"| **{s}** | *average* | "
+            + " | ".join(_pct(np.mean(suite_rates[s][a])) if suite_rates[s][a] else "–" for a in agents)
+            + " |"
+        )
     means, covered = {}, {}
     for a in agents:
         rates = [_rate(cells[(t, a)]) for t in tasks if cells.get((t, a))]
         means[a], covered[a] = (float(np.mean(rates)) if rates else float("nan")), len(rates)
-    lines.append("| **all** | *average* | " + " | ".join(f"**{_pct(means[a])}**" if covered[a] else "–"
-                                                         for a in agents) + " |")
+    lines.append(
+        "| **all** | *average* | " + " | ".join(f"**{_pct(means[a])}**" if covered[a] else "–" for a in agents) + " |"
+    )
     splits = "/".join(sorted({r["split"] for r in rows}))
-    head = "| mean success (%) | " + " | ".join(
-        a + (f" (paper: {PAPER_ROBOMME_NAMES[a]})" if a in PAPER_ROBOMME_NAMES and PAPER_ROBOMME_NAMES[a] != a else "")
-        for a in agents) + " |"
-    compare = [head, "|---|" + "---|" * len(agents),
-               f"| ours, {splits} split (tasks covered) | " + " | ".join(
-                   f"{_pct(means[a])} ({covered[a]}/16)" if covered[a] else "–" for a in agents) + " |",
-               "| the paper, reported (16 tasks; not ours) | " + " | ".join(
-                   f"{PAPER_ROBOMME[a]:.2f}" if a in PAPER_ROBOMME else "–" for a in agents) + " |"]
+    head = (
+        "| mean success (%) | "
+        + " | ".join(
+            a
+            + (
+                f" (paper: {PAPER_ROBOMME_NAMES[a]})"
+                if a in PAPER_ROBOMME_NAMES and PAPER_ROBOMME_NAMES[a] != a
+                else ""
+            )
+            for a in agents
+        )
+        + " |"
+    )
+    compare = [
+        head,
+        "|---|" + "---|" * len(agents),
+        f"| ours, {splits} split (tasks covered) | "
+        + " | ".join(f"{_pct(means[a])} ({covered[a]}/16)" if covered[a] else "–" for a in agents)
+        + " |",
+        "| the paper, reported (16 tasks; not ours) | "
+        + " | ".join(f"{PAPER_ROBOMME[a]:.2f}" if a in PAPER_ROBOMME else "–" for a in agents)
+        + " |",
+    ]
     return "\n".join(lines) + "\n\n" + "\n".join(compare)
 
 
@@ -299,17 +340,27 @@ def robomme_section(rows) -> list[str]:
     for r in rows:
         statuses[r.get("status", "?")] += 1
     seeds = sorted({r["seed"] for r in rows})
-    text = ["## RoboMME (the real benchmark, multi_choice)", "",
-            f"{len(rows)} episodes of RoboMME ({'/'.join(sorted({r['split'] for r in rows}))} split), policy seeds "
-            f"{', '.join(map(str, seeds))} (the oracle has none: one run per episode); statuses: "
-            + ", ".join(f"{k} {v}" for k, v in sorted(statuses.items())) + ".  Success (%) with the Wilson 95% "
-            "interval over a cell's episodes and seeds; averages are means of the task rates.  The last table "
-            "puts our mean beside the paper's reported RoboMME means (SimpleARM 67.17, no memory 32.70, "
-            "oracle 84.08), which are the paper's numbers, not results of this run.", "",
-            robomme_table(rows, agents), ""]
+    text = [
+        "## RoboMME (the real benchmark, multi_choice)",
+        "",
+        f"{len(rows)} episodes of RoboMME ({'/'.join(sorted({r['split'] for r in rows}))} split), policy seeds "
+        f"{', '.join(map(str, seeds))} (the oracle has none: one run per episode); statuses: "
+        + ", ".join(f"{k} {v}" for k, v in sorted(statuses.items()))
+        + ".  Success (%) with the Wilson 95% "
+        "interval over a cell's episodes and seeds; averages are means of the task rates.  The last table "
+        "puts our mean beside the paper's reported RoboMME means (SimpleARM 67.17, no memory 32.70, "
+        "oracle 84.08), which are the paper's numbers, not results of this run.",
+        "",
+        robomme_table(rows, agents),
+        "",
+    ]
     if "memory" in agents and len(agents) > 1:
-        text += [f"Episode-matched (same task, seed and episode) `{OURS}` against each baseline:", "",
-                 matched_table(rows, agents), ""]
+        text += [
+            f"Episode-matched (same task, seed and episode) `{OURS}` against each baseline:",
+            "",
+            matched_table(rows, agents),
+            "",
+        ]
     text += ["Episodes per cell:", "", success_table(rows), ""]
     return text
 
@@ -319,8 +370,9 @@ def _plt():
     try:
         import matplotlib
     except ImportError as e:  # the core install has no matplotlib: the tables need none, the figures do
-        raise ModuleNotFoundError("the report's figures need matplotlib: pip install 'simplearm-gym[report]' "
-                                  "(or [sim])", name="matplotlib") from e
+        raise ModuleNotFoundError(
+            "the report's figures need matplotlib: pip install 'simplearm-gym[report]' (or [sim])", name="matplotlib"
+        ) from e
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -375,8 +427,15 @@ def figure_ablation_matrix(rows, path: Path) -> Path | None:
         for j, a in enumerate(cols):
             if drop[i, j] == drop[i, j]:
                 mark = PREDICTED if _is_predicted(a, pred.get(t, set())) else ""
-                ax.text(j, i, f"{drop[i, j]:+.0f}{mark}", ha="center", va="center", fontsize=7,
-                        color="white" if abs(drop[i, j]) > 60 else "black")
+                ax.text(
+                    j,
+                    i,
+                    f"{drop[i, j]:+.0f}{mark}",
+                    ha="center",
+                    va="center",
+                    fontsize=7,
+                    color="white" if abs(drop[i, j]) > 60 else "black",
+                )
     ax.set_xticks(range(len(cols)), [c.replace("memory-", "") for c in cols], rotation=30, ha="right")
     ax.set_yticks(range(len(tasks)), tasks)
     fig.colorbar(im, ax=ax, label=f"success change vs {OURS} (pp)")
@@ -402,9 +461,14 @@ def figure_paired_differences(rows, agents, path: Path) -> Path | None:
             if s not in m:
                 continue
             v = m[s]
-            ax.errorbar(100 * v["diff"], y,
-                        xerr=[[100 * max(0.0, v["diff"] - v["lo"])], [100 * max(0.0, v["hi"] - v["diff"])]],
-                        fmt="o" if s != "all" else "D", color=f"C{list(data).index(b)}", capsize=3)
+            ax.errorbar(
+                100 * v["diff"],
+                y,
+                xerr=[[100 * max(0.0, v["diff"] - v["lo"])], [100 * max(0.0, v["hi"] - v["diff"])]],
+                fmt="o" if s != "all" else "D",
+                color=f"C{list(data).index(b)}",
+                capsize=3,
+            )
             ticks.append(y)
             labels.append(f"{b} · {s}")
             y += 1
@@ -438,16 +502,20 @@ def write_report(paths, out_dir, *, command: str = "") -> Path:
     agents = [a for a in agent_order(rows) if a not in ABLATIONS]
     seeds = sorted({r["seed"] for r in rows})
     n_eps = len({(r["task"], r["episode"]) for r in rows})
-    figs = [figure_success_by_suite(rows, agents, out / "success_by_suite.png"),
-            figure_ablation_matrix(rows, out / "ablation_matrix.png"),
-            figure_paired_differences(rows, agents, out / "paired_differences.png")]
+    figs = [
+        figure_success_by_suite(rows, agents, out / "success_by_suite.png"),
+        figure_ablation_matrix(rows, out / "ablation_matrix.png"),
+        figure_paired_differences(rows, agents, out / "paired_differences.png"),
+    ]
     splits = sorted({r["split"] for r in rows})
     execs = sorted({r["executor"] for r in rows})
     text = [
-        "# SimpleARM evaluation report", "",
+        "# SimpleARM evaluation report",
+        "",
         f"{len(rows)} episodes: {len(task_order(rows))} tasks, {len(agent_order(rows))} agents, policy seeds "
         f"{', '.join(map(str, seeds))}, {n_eps} task-episodes of the {'/'.join(splits)} split, "
-        f"{'/'.join(execs)} executor.", "",
+        f"{'/'.join(execs)} executor.",
+        "",
     ]
     if command:
         text += ["Made with:", "", "```", command, "```", ""]
@@ -456,26 +524,47 @@ def write_report(paths, out_dir, *, command: str = "") -> Path:
     tasks_of = {a: {t for (t, aa) in counts if aa == a} for a in agents}
     coverage = []
     if len(set(counts.values())) > 1:
-        coverage.append(f"Cells hold {min(counts.values())} to {max(counts.values())} episodes (see the last table): "
-                        "the protocol is not complete, and a narrow cell's interval is wide.")
+        coverage.append(
+            f"Cells hold {min(counts.values())} to {max(counts.values())} episodes (see the last table): "
+            "the protocol is not complete, and a narrow cell's interval is wide."
+        )
     if len({frozenset(v) for v in tasks_of.values()}) > 1:
         coverage.append("Not every agent has every task: an average covers the tasks that agent has.")
-    text += ["## Main table", "",
-             "Success (%) with the Wilson 95% interval over all episodes and seeds of a cell; averages are "
-             "means of the task rates.", "", *([" ".join(coverage), ""] if coverage else []),
-             main_table(rows, agents), "",
-             "## Per seed", "", "Each agent's average task success for each policy seed; mean and sample "
-             "standard deviation over the seeds that hold all of the agent's tasks (a seed marked k/N tasks "
-             "holds fewer and is left out of it).", "", seed_table(rows, agents), "",
-             "## Episode-matched comparison", "",
-             f"Episodes run by both `{OURS}` and the baseline (same task, seed and episode).", "",
-             matched_table(rows, agents), "",
-             "## Ablations", "",
-             f"Success (%) by task; {PREDICTED} marks a mechanism that the task's compiled specification uses "
-             "(predicted to matter); the episodes in brackets.  A cell without it switches off a mechanism the "
-             "specification does not use: that agent is the memory, computation for computation (tested), so "
-             "`simplearm eval` runs it only where asked (`--run-unused-ablations`, here a few check episodes).",
-             "", ablation_table(rows), "", "## Figures", ""]
+    text += [
+        "## Main table",
+        "",
+        "Success (%) with the Wilson 95% interval over all episodes and seeds of a cell; averages are "
+        "means of the task rates.",
+        "",
+        *([" ".join(coverage), ""] if coverage else []),
+        main_table(rows, agents),
+        "",
+        "## Per seed",
+        "",
+        "Each agent's average task success for each policy seed; mean and sample "
+        "standard deviation over the seeds that hold all of the agent's tasks (a seed marked k/N tasks "
+        "holds fewer and is left out of it).",
+        "",
+        seed_table(rows, agents),
+        "",
+        "## Episode-matched comparison",
+        "",
+        f"Episodes run by both `{OURS}` and the baseline (same task, seed and episode).",
+        "",
+        matched_table(rows, agents),
+        "",
+        "## Ablations",
+        "",
+        f"Success (%) by task; {PREDICTED} marks a mechanism that the task's compiled specification uses "
+        "(predicted to matter); the episodes in brackets.  A cell without it switches off a mechanism the "
+        "specification does not use: that agent is the memory, computation for computation (tested), so "
+        "`simplearm eval` runs it only where asked (`--run-unused-ablations`, here a few check episodes).",
+        "",
+        ablation_table(rows),
+        "",
+        "## Figures",
+        "",
+    ]
     text += [f"![{f.stem}]({f.name})" for f in figs if f is not None]
     text += ["", "## Episodes per cell", "", success_table(rows), ""]
     if robomme:
@@ -495,22 +584,27 @@ def load_manifest(path: str | Path) -> dict:
     except (OSError, json.JSONDecodeError) as e:
         raise ValueError(f"cannot read the results manifest {path}: {e}") from e
     if not isinstance(tables, dict):
-        raise ValueError(f"manifest {path}: expected an object of tables ({{name: {{...}}}}), "
-                         f"got {type(tables).__name__}")
+        raise ValueError(
+            f"manifest {path}: expected an object of tables ({{name: {{...}}}}), got {type(tables).__name__}"
+        )
     out = {}
     for name, t in tables.items():
         files = t.get("files") if isinstance(t, dict) else None
-        if not (isinstance(files, list) and files and all(isinstance(f, str) for f in files)
-                and isinstance(t.get("report"), str)):
+        if not (
+            isinstance(files, list)
+            and files
+            and all(isinstance(f, str) for f in files)
+            and isinstance(t.get("report"), str)
+        ):
             raise ValueError(f"manifest {path}: table {name!r} needs 'files' (a list of paths) and 'report' (a folder)")
-        out[name] = {**t, "files": [str(path.parent / f) for f in t["files"]],
-                     "report": str(path.parent / t["report"])}
+        out[name] = {**t, "files": [str(path.parent / f) for f in t["files"]], "report": str(path.parent / t["report"])}
     return out
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="simplearm report", description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(
+        prog="simplearm report", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     ap.add_argument("results", nargs="*", help="results files (JSON lines) from simplearm eval")
     ap.add_argument("--manifest", help="a results manifest (results/manifest.json): report its tables instead")
     ap.add_argument("--table", nargs="+", help="with --manifest, only these tables (default: all)")
@@ -530,8 +624,10 @@ def main(argv=None) -> int:
                 raise ValueError(f"no table {', '.join(unknown)} in {a.manifest}; it has: {', '.join(tables)}")
             if a.out and len(wanted) > 1:
                 raise ValueError("--out takes one table (--table NAME)")
-            jobs = [(tables[t]["files"], a.out or tables[t]["report"], a.command or tables[t].get("made_by", ""))
-                    for t in wanted]
+            jobs = [
+                (tables[t]["files"], a.out or tables[t]["report"], a.command or tables[t].get("made_by", ""))
+                for t in wanted
+            ]
         else:
             if not a.out:
                 ap.error("--out is required with results files")

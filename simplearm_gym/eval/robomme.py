@@ -1,4 +1,5 @@
 """The oracle's side of a RoboMME info dict, for evaluation only (the memory never reads it)."""
+
 from __future__ import annotations
 
 #: RoboMME info keys that carry the oracle's knowledge (the right container, repetition, move).

@@ -35,6 +35,7 @@ run (kill -9 included) redoes no finished episode.
 Splits: ``--split test`` is for the final table only; development (debugging agents, tuning the
 composer) uses ``train`` and ``val``.
 """
+
 from __future__ import annotations
 
 import os
@@ -49,9 +50,24 @@ from .agents import ABLATIONS, parse_agent
 from .protocol import DEFAULT_SEEDS, Job, suite_of
 
 #: RoboMME's sixteen tasks (its BenchmarkEnvBuilder.get_task_list order).
-ROBOMME_TASKS = ("PickXtimes", "StopCube", "SwingXtimes", "BinFill", "VideoUnmaskSwap", "VideoUnmask",
-                 "ButtonUnmaskSwap", "ButtonUnmask", "VideoRepick", "VideoPlaceButton", "VideoPlaceOrder",
-                 "PickHighlight", "InsertPeg", "MoveCube", "PatternLock", "RouteStick")
+ROBOMME_TASKS = (
+    "PickXtimes",
+    "StopCube",
+    "SwingXtimes",
+    "BinFill",
+    "VideoUnmaskSwap",
+    "VideoUnmask",
+    "ButtonUnmaskSwap",
+    "ButtonUnmask",
+    "VideoRepick",
+    "VideoPlaceButton",
+    "VideoPlaceOrder",
+    "PickHighlight",
+    "InsertPeg",
+    "MoveCube",
+    "PatternLock",
+    "RouteStick",
+)
 #: Episodes in each split of RoboMME's metadata (env_metadata/<split>/record_dataset_<Task>_metadata.json).
 ROBOMME_SPLIT_SIZES = {"train": 100, "val": 50, "test": 50}
 ROBOMME_AGENTS = ("nomem", "memory", "oracle")
@@ -110,9 +126,11 @@ def _frames(obs) -> int:
 
 
 # ------------------------------------------------------------------------------ RoboMME itself
-NOT_INSTALLED = ("RoboMME is not importable in this interpreter: run `simplearm eval --env robomme` with "
-                 "RoboMME's venv (.venv-robomme/bin/python -m simplearm_gym.eval --env robomme ...; "
-                 "bash scripts/setup_robomme.sh makes it)")
+NOT_INSTALLED = (
+    "RoboMME is not importable in this interpreter: run `simplearm eval --env robomme` with "
+    "RoboMME's venv (.venv-robomme/bin/python -m simplearm_gym.eval --env robomme ...; "
+    "bash scripts/setup_robomme.sh makes it)"
+)
 
 
 def robomme_available() -> bool:
@@ -133,9 +151,15 @@ def make_env(task: str, split: str, episode: int):
 
     builder = BenchmarkEnvBuilder(env_id=task, dataset=split, action_space="multi_choice", gui_render=False)
     env = builder.make_env_for_episode(
-        episode, include_front_depth=True, include_wrist_depth=True, include_front_camera_extrinsic=True,
-        include_wrist_camera_extrinsic=True, include_available_multi_choices=True,
-        include_front_camera_intrinsic=True, include_wrist_camera_intrinsic=True)
+        episode,
+        include_front_depth=True,
+        include_wrist_depth=True,
+        include_front_camera_extrinsic=True,
+        include_wrist_camera_extrinsic=True,
+        include_available_multi_choices=True,
+        include_front_camera_intrinsic=True,
+        include_wrist_camera_intrinsic=True,
+    )
     seed, difficulty = builder.resolve_episode(episode)
     return env, seed, difficulty
 
@@ -188,14 +212,20 @@ class RoboMMEOracle:
                 position = plain(self.cam.extract_actor_position_xyz(obj))
                 point = self._pixel(obj, camera) or []
                 break
-        how = {"choice_text": text, "task_index": plain(getattr(self.base, "current_task_index", None)),
-               "subgoal": getattr(self.base, "current_task_name", None),
-               "segment": getattr(objects[0], "name", None) if objects else None, "segment_position": position}
+        how = {
+            "choice_text": text,
+            "task_index": plain(getattr(self.base, "current_task_index", None)),
+            "subgoal": getattr(self.base, "current_task_name", None),
+            "segment": getattr(objects[0], "name", None) if objects else None,
+            "segment_position": position,
+        }
         candidates, names = {}, {}
         for opt in options:
             if "available" in opt:
-                objs = [(self._pixel(obj, camera), getattr(obj, "name", None))
-                        for obj in self.cam._unique_candidates(opt["available"])]
+                objs = [
+                    (self._pixel(obj, camera), getattr(obj, "name", None))
+                    for obj in self.cam._unique_candidates(opt["available"])
+                ]
                 candidates[opt["label"]] = [p for p, _ in objs if p is not None]
                 names[opt["label"]] = [n for p, n in objs if p is not None]
         how["candidate_names"] = names
@@ -318,8 +348,7 @@ class MemoryAgent:
         from ..wrappers.memory import MemoryWrapper
 
         self.clock = clock
-        self.env = MemoryWrapper(clock, adapter="robomme", composer=composer, disable=spec.disable,
-                                 access=spec.access)
+        self.env = MemoryWrapper(clock, adapter="robomme", composer=composer, disable=spec.disable, access=spec.access)
         self.obs = None
 
     def reset(self):
@@ -340,8 +369,9 @@ def check_agent(name: str):
     """The agent's spec, or ValueError for one that cannot run on RoboMME."""
     spec = parse_agent(name)
     if spec.history not in ("none", "memory"):
-        raise ValueError(f"agent {name!r} is not available on RoboMME; accepted: {', '.join(ROBOMME_AGENTS)}, "
-                         f"{', '.join(ABLATIONS)}")
+        raise ValueError(
+            f"agent {name!r} is not available on RoboMME; accepted: {', '.join(ROBOMME_AGENTS)}, {', '.join(ABLATIONS)}"
+        )
     return spec
 
 
@@ -370,8 +400,10 @@ def expand_tasks(names) -> list[str]:
 
     unknown = [n for n in names if n != "all" and n not in registration.SUITES and n not in ROBOMME_TASKS]
     if unknown:
-        raise ValueError(f"task {unknown[0]!r} is not a RoboMME task or suite; accepted: 'all', "
-                         f"{', '.join(registration.SUITES)}, {', '.join(ROBOMME_TASKS)}")
+        raise ValueError(
+            f"task {unknown[0]!r} is not a RoboMME task or suite; accepted: 'all', "
+            f"{', '.join(registration.SUITES)}, {', '.join(ROBOMME_TASKS)}"
+        )
     return registration.expand_tasks(names)
 
 
@@ -393,8 +425,10 @@ class RoboMMEProtocol:
             raise ValueError(f"split {self.split!r} not known; accepted: {', '.join(ROBOMME_SPLIT_SIZES)}")
         size = ROBOMME_SPLIT_SIZES[self.split]
         if self.episodes < 1 or self.first_episode < 0 or self.first_episode + self.episodes > size:
-            raise ValueError(f"episodes {self.first_episode}..{self.first_episode + self.episodes - 1} do not fit "
-                             f"RoboMME's {self.split} split ({size} episodes, 0..{size - 1})")
+            raise ValueError(
+                f"episodes {self.first_episode}..{self.first_episode + self.episodes - 1} do not fit "
+                f"RoboMME's {self.split} split ({size} episodes, 0..{size - 1})"
+            )
         if not self.seeds:
             raise ValueError("seeds: give at least one policy seed")
         if self.max_decisions < 1:
@@ -405,9 +439,14 @@ class RoboMMEProtocol:
         short (RoboMME's episodes take minutes) holds as many episodes of every task and agent; the
         oracle, which has no policy seed, once per episode under the first seed."""
         eps = range(self.first_episode, self.first_episode + self.episodes)
-        return [RoboMMEJob(t, a, s, k, self.split, EXECUTOR, "clean", self.max_decisions)
-                for k in eps for s in self.seeds for t in self.tasks for a in self.agents
-                if not (a == "oracle" and s != self.seeds[0])]
+        return [
+            RoboMMEJob(t, a, s, k, self.split, EXECUTOR, "clean", self.max_decisions)
+            for k in eps
+            for s in self.seeds
+            for t in self.tasks
+            for a in self.agents
+            if not (a == "oracle" and s != self.seeds[0])
+        ]
 
 
 def _play(job: RoboMMEJob, raw_env, row: dict, trace_dir, t0: float) -> None:
@@ -448,11 +487,14 @@ def _play(job: RoboMMEJob, raw_env, row: dict, trace_dir, t0: float) -> None:
     if isinstance(agent, MemoryAgent):
         env = agent.env
         records = env.records[:decisions]  # the records whose subgoal was sent
-        row.update(rewritten=sum(bool(r.get("rewritten")) for r in records),
-                   read=sum(bool(r.get("read")) for r in records),
-                   abstained=sum(bool(r.get("abstained")) for r in records),
-                   rewrites=[[r["proposal"], r["subgoal"]] for r in records if r.get("rewritten")],
-                   mechanisms=list(env.memory.predicted_mechanisms()), spec=env.memory.spec.summary())
+        row.update(
+            rewritten=sum(bool(r.get("rewritten")) for r in records),
+            read=sum(bool(r.get("read")) for r in records),
+            abstained=sum(bool(r.get("abstained")) for r in records),
+            rewrites=[[r["proposal"], r["subgoal"]] for r in records if r.get("rewritten")],
+            mechanisms=list(env.memory.predicted_mechanisms()),
+            spec=env.memory.spec.summary(),
+        )
         trace_dir = trace_dir or _trace_dir()
         if trace_dir:
             path = Path(trace_dir) / "robomme" / job.task / f"{job.agent}_s{job.seed}_{job.split}{job.episode}.jsonl"
@@ -469,19 +511,43 @@ def run_robomme_episode(job: RoboMMEJob, trace_dir: str | None = None) -> dict:
     """Run one RoboMME episode and return its result row; an exception becomes a row with status
     ``error`` (what ran before it is kept: decisions, sim steps, commands)."""
     t0 = time.time()
-    row = dict(env="robomme", task=job.task, suite=suite_of(job.task), agent=job.agent, seed=job.seed,
-               split=job.split, executor=job.executor, episode=job.episode, noise=job.noise,
-               action_space="multi_choice", max_decisions=job.max_decisions, episode_seed=None, difficulty=None,
-               status="error", success=False, decisions=0, steps=None, frames=None, seconds=None,
-               reset_seconds=None, rewritten=None, read=None)
+    row = dict(
+        env="robomme",
+        task=job.task,
+        suite=suite_of(job.task),
+        agent=job.agent,
+        seed=job.seed,
+        split=job.split,
+        executor=job.executor,
+        episode=job.episode,
+        noise=job.noise,
+        action_space="multi_choice",
+        max_decisions=job.max_decisions,
+        episode_seed=None,
+        difficulty=None,
+        status="error",
+        success=False,
+        decisions=0,
+        steps=None,
+        frames=None,
+        seconds=None,
+        reset_seconds=None,
+        rewritten=None,
+        read=None,
+    )
     env = None
     try:
         env, seed, difficulty = make_env(job.task, job.split, job.episode)
         row.update(episode_seed=plain(seed), difficulty=plain(difficulty))
         _play(job, env, row, trace_dir, t0)
     except Exception as e:  # noqa: BLE001 - one broken episode must not lose the others
-        row.update(status="error", success=False, error=f"{type(e).__name__}: {e}", error_source="harness",
-                   traceback=traceback.format_exc(limit=8))
+        row.update(
+            status="error",
+            success=False,
+            error=f"{type(e).__name__}: {e}",
+            error_source="harness",
+            traceback=traceback.format_exc(limit=8),
+        )
     finally:
         clock = row.pop("_clock", None)
         if clock is not None:
@@ -520,9 +586,15 @@ def run_eval(args) -> int:
     if any(n != "clean" for n in args.noise):
         raise SystemExit("simplearm eval: --noise is not available with --env robomme (RoboMME renders its own images)")
     try:
-        protocol = RoboMMEProtocol(tasks=tuple(args.tasks), agents=tuple(expand_agents(args.agents)),
-                                   seeds=tuple(args.seeds), episodes=args.episodes, split=args.split,
-                                   first_episode=args.first_episode, max_decisions=args.max_decisions)
+        protocol = RoboMMEProtocol(
+            tasks=tuple(args.tasks),
+            agents=tuple(expand_agents(args.agents)),
+            seeds=tuple(args.seeds),
+            episodes=args.episodes,
+            split=args.split,
+            first_episode=args.first_episode,
+            max_decisions=args.max_decisions,
+        )
     except ValueError as e:
         raise SystemExit(f"simplearm eval: {e}") from e
     missing = [p for p in args.skip_done if not os.path.isfile(p)]
@@ -530,25 +602,40 @@ def run_eval(args) -> int:
         raise SystemExit(f"simplearm eval: --skip-done: no such results file: {', '.join(missing)}")
     jobs = protocol.jobs()
     n = len(jobs)
-    print(f"RoboMME: {len(protocol.tasks)} tasks x {len(protocol.agents)} agents x {len(protocol.seeds)} seeds "
-          f"(oracle: one) x {protocol.episodes} episodes ({protocol.split} split, multi_choice, at most "
-          f"{protocol.max_decisions} decisions) = {n} episodes -> {args.out}")
+    print(
+        f"RoboMME: {len(protocol.tasks)} tasks x {len(protocol.agents)} agents x {len(protocol.seeds)} seeds "
+        f"(oracle: one) x {protocol.episodes} episodes ({protocol.split} split, multi_choice, at most "
+        f"{protocol.max_decisions} decisions) = {n} episodes -> {args.out}"
+    )
     if protocol.split == "test":
         print("the test split is for the final table; develop on train or val")
     t0 = time.time()
-    rows = execute(protocol, args.out, workers=args.workers, ray_address=args.ray_address,
-                   trace_dir=args.traces, progress=not args.quiet, log=print,
-                   done_elsewhere=args.skip_done, run_unused_ablations=args.run_unused_ablations,
-                   episode_fn=run_robomme_episode)
+    rows = execute(
+        protocol,
+        args.out,
+        workers=args.workers,
+        ray_address=args.ray_address,
+        trace_dir=args.traces,
+        progress=not args.quiet,
+        log=print,
+        done_elsewhere=args.skip_done,
+        run_unused_ablations=args.run_unused_ablations,
+        episode_fn=run_robomme_episode,
+    )
     left = [j for j in jobs if j.key not in {row_key(r) for r in rows}]
     other = [r for p in args.skip_done for r in ResultsFile(p).rows()]
     elsewhere = {row_key(r) for r in other} & {j.key for j in left}
-    unused = set() if args.run_unused_ablations else unused_ablation_keys(
-        [j for j in left if j.key not in elsewhere], rows + other)
-    print(f"{len(rows)}/{n} episodes recorded in {args.out}"
-          + (f", {len(elsewhere)} in --skip-done files" if elsewhere else "")
-          + (f", {len(unused)} unused-mechanism ablations not run" if unused else "")
-          + f" ({time.time() - t0:.0f} s this run)")
+    unused = (
+        set()
+        if args.run_unused_ablations
+        else unused_ablation_keys([j for j in left if j.key not in elsewhere], rows + other)
+    )
+    print(
+        f"{len(rows)}/{n} episodes recorded in {args.out}"
+        + (f", {len(elsewhere)} in --skip-done files" if elsewhere else "")
+        + (f", {len(unused)} unused-mechanism ablations not run" if unused else "")
+        + f" ({time.time() - t0:.0f} s this run)"
+    )
     if rows:
         print(robomme_table(rows))
         print(success_table(rows))

@@ -16,6 +16,7 @@ instead of going on, another move): what a composer without memory may propose. 
 is turned into a RoboMME command and compared with the oracle's (same choice, and for a choice with a
 point, the same candidate object).  This module reads only the recording; it imports no simulator.
 """
+
 from __future__ import annotations
 
 import json
@@ -26,13 +27,26 @@ from typing import Callable, Iterable
 import numpy as np
 
 #: frames.npz arrays -> RoboMME observation keys
-OBS_KEYS = {"front_rgb": "front_rgb_list", "front_depth": "front_depth_list", "eef_state": "eef_state_list",
-            "gripper_state": "gripper_state_list", "joint_state": "joint_state_list",
-            "front_camera_extrinsic": "front_camera_extrinsic_list", "wrist_rgb": "wrist_rgb_list",
-            "wrist_depth": "wrist_depth_list", "wrist_camera_extrinsic": "wrist_camera_extrinsic_list"}
+OBS_KEYS = {
+    "front_rgb": "front_rgb_list",
+    "front_depth": "front_depth_list",
+    "eef_state": "eef_state_list",
+    "gripper_state": "gripper_state_list",
+    "joint_state": "joint_state_list",
+    "front_camera_extrinsic": "front_camera_extrinsic_list",
+    "wrist_rgb": "wrist_rgb_list",
+    "wrist_depth": "wrist_depth_list",
+    "wrist_camera_extrinsic": "wrist_camera_extrinsic_list",
+}
 #: info entries served back to the adapter (the oracle's texts are left out: nothing may read them)
-INFO_KEYS = ("task_goal", "available_multi_choices", "front_camera_intrinsic", "wrist_camera_intrinsic",
-             "status", "elapsed_steps")
+INFO_KEYS = (
+    "task_goal",
+    "available_multi_choices",
+    "front_camera_intrinsic",
+    "wrist_camera_intrinsic",
+    "status",
+    "elapsed_steps",
+)
 COMPLETE = "complete"
 
 
@@ -99,12 +113,17 @@ def load_recording(folder: str | Path) -> Recording:
                 info[key] = np.asarray(info[key], dtype=np.float64)
         if "sim_elapsed_steps" in line:
             info["elapsed_steps"] = line["sim_elapsed_steps"]
-        cands = {str(lbl).lower(): [tuple(map(int, p)) for p in pts]
-                 for lbl, pts in (line.get("candidates") or {}).items()}
-        names = {str(lbl).lower(): list(v)
-                 for lbl, v in ((line.get("oracle") or {}).get("candidate_names") or {}).items()}
-        rec.calls.append(Call(obs, info, line.get("command"), cands, names, bool(line.get("terminated")),
-                              bool(line.get("truncated"))))
+        cands = {
+            str(lbl).lower(): [tuple(map(int, p)) for p in pts] for lbl, pts in (line.get("candidates") or {}).items()
+        }
+        names = {
+            str(lbl).lower(): list(v) for lbl, v in ((line.get("oracle") or {}).get("candidate_names") or {}).items()
+        }
+        rec.calls.append(
+            Call(
+                obs, info, line.get("command"), cands, names, bool(line.get("terminated")), bool(line.get("truncated"))
+            )
+        )
         rec.status = str(line.get("info", {}).get("status", rec.status))
     return rec
 
@@ -153,33 +172,57 @@ class HistoryRule:
     order_free: tuple[str, ...] = ()
 
 
-_MOVES = tuple(f"move {d}" for d in ("forward", "backward", "left", "right", "forward-left", "forward-right",
-                                     "backward-left", "backward-right"))
-_ROUTES = tuple(f"move to the nearest {s} target by circling around the stick {r}"
-                for r in ("clockwise", "counterclockwise") for s in ("left", "right"))
+_MOVES = tuple(
+    f"move {d}"
+    for d in (
+        "forward",
+        "backward",
+        "left",
+        "right",
+        "forward-left",
+        "forward-right",
+        "backward-left",
+        "backward-right",
+    )
+)
+_ROUTES = tuple(
+    f"move to the nearest {s} target by circling around the stick {r}"
+    for r in ("clockwise", "counterclockwise")
+    for s in ("left", "right")
+)
 #: Evaluation knowledge of RoboMME's sixteen tasks (never seen by the memory).
 HISTORY_RULES: dict[str, HistoryRule] = {
-    "BinFill": HistoryRule(confusable=(("pick up the cube", "press the button"),), alike_by_color=("pick up the cube",),
-                           order_free=("pick up the cube",)),
-    "PickXtimes": HistoryRule(confusable=(("pick up the cube", "press the button to stop"),),
-                              alike_by_color=("pick up the cube",)),
+    "BinFill": HistoryRule(
+        confusable=(("pick up the cube", "press the button"),),
+        alike_by_color=("pick up the cube",),
+        order_free=("pick up the cube",),
+    ),
+    "PickXtimes": HistoryRule(
+        confusable=(("pick up the cube", "press the button to stop"),), alike_by_color=("pick up the cube",)
+    ),
     "SwingXtimes": HistoryRule(confusable=(("move to the top of the target", "put the cube on the table"),)),
     "StopCube": HistoryRule(confusable=(("remain static", "press button to stop the cube"),)),
     "VideoUnmask": HistoryRule(object_choice=("pick up the container",)),
     "VideoUnmaskSwap": HistoryRule(object_choice=("pick up the container",)),
     "ButtonUnmask": HistoryRule(object_choice=("pick up the container",)),
-    "ButtonUnmaskSwap": HistoryRule(confusable=(("press the first button", "press the second button"),),
-                                    object_choice=("pick up the container",)),
-    "PickHighlight": HistoryRule(object_choice=("pick up the highlighted cube",),
-                                 order_free=("pick up the highlighted cube",)),
-    "VideoRepick": HistoryRule(confusable=(("pick up the cube", "press the button to finish"),),
-                               object_choice=("pick up the cube",)),
+    "ButtonUnmaskSwap": HistoryRule(
+        confusable=(("press the first button", "press the second button"),), object_choice=("pick up the container",)
+    ),
+    "PickHighlight": HistoryRule(
+        object_choice=("pick up the highlighted cube",), order_free=("pick up the highlighted cube",)
+    ),
+    "VideoRepick": HistoryRule(
+        confusable=(("pick up the cube", "press the button to finish"),), object_choice=("pick up the cube",)
+    ),
     "VideoPlaceButton": HistoryRule(object_choice=("drop onto",)),
     "VideoPlaceOrder": HistoryRule(object_choice=("drop onto",)),
-    "MoveCube": HistoryRule(confusable=(("pick up the peg", "close gripper and push the cube to the target",
-                                         "pick up the cube"),)),
-    "InsertPeg": HistoryRule(confusable=(("insert the peg from the right side", "insert the peg from the left side"),),
-                             object_choice=("pick up the peg by grasping one end",)),
+    "MoveCube": HistoryRule(
+        confusable=(("pick up the peg", "close gripper and push the cube to the target", "pick up the cube"),)
+    ),
+    "InsertPeg": HistoryRule(
+        confusable=(("insert the peg from the right side", "insert the peg from the left side"),),
+        object_choice=("pick up the peg by grasping one end",),
+    ),
     "PatternLock": HistoryRule(confusable=(_MOVES,)),
     "RouteStick": HistoryRule(confusable=(_ROUTES,)),
 }
@@ -267,8 +310,9 @@ def is_right(command: dict | None, oracle: dict, call: Call, rule: HistoryRule, 
     return name is not None and (action, name) in later
 
 
-def wrong_alternative(task: str, call: Call, oracle: dict, rng: np.random.Generator,
-                      also_right: Callable[[dict], bool] | None = None) -> dict | None:
+def wrong_alternative(
+    task: str, call: Call, oracle: dict, rng: np.random.Generator, also_right: Callable[[dict], bool] | None = None
+) -> dict | None:
     """A command a memoryless composer might give instead of the oracle's, differing only in what
     depends on history; None where the decision does not depend on history.  ``also_right`` tells
     the commands that would be as right as the oracle's (another object of an order-free set): they
@@ -322,8 +366,9 @@ class Decision:
         return dict(self.__dict__)
 
 
-def replay(recording: Recording, proposer: str = "blind", seed: int = 0,
-           wrapper_kwargs: dict | None = None) -> list[Decision]:
+def replay(
+    recording: Recording, proposer: str = "blind", seed: int = 0, wrapper_kwargs: dict | None = None
+) -> list[Decision]:
     """Replay ``recording`` through MemoryWrapper with ``proposer`` ("blind" or "oracle") proposals."""
     from ..wrappers.memory import MemoryWrapper
     from ..wrappers.robomme import RoboMMEAdapter
@@ -364,9 +409,21 @@ def replay(recording: Recording, proposer: str = "blind", seed: int = 0,
             err = ""
         except ValueError as exc:
             mem_cmd, err = None, str(exc)
-        out.append(Decision(recording.task, recording.episode, k, oracle, proposal, mem_cmd, state["history"],
-                            right(mem_cmd, oracle, k), right(proposal, oracle, k),
-                            bool(info["memory"]["rewritten"]), err))
+        out.append(
+            Decision(
+                recording.task,
+                recording.episode,
+                k,
+                oracle,
+                proposal,
+                mem_cmd,
+                state["history"],
+                right(mem_cmd, oracle, k),
+                right(proposal, oracle, k),
+                bool(info["memory"]["rewritten"]),
+                err,
+            )
+        )
         state["k"] = k + 1
         obs, _, _, _, info = env.step(oracle)  # what ran is the oracle's command
     return out
@@ -377,8 +434,17 @@ def summarize(decisions: list[Decision]) -> dict:
     memory set right, and the decisions whose proposal was right and how many the memory overturned."""
     table: dict[str, dict] = {}
     for d in decisions:
-        row = table.setdefault(d.task, {"episodes": set(), "decisions": 0, "to_set_right": 0, "set_right": 0,
-                                        "correct_proposals": 0, "overturned": 0})
+        row = table.setdefault(
+            d.task,
+            {
+                "episodes": set(),
+                "decisions": 0,
+                "to_set_right": 0,
+                "set_right": 0,
+                "correct_proposals": 0,
+                "overturned": 0,
+            },
+        )
         row["episodes"].add(d.episode)
         row["decisions"] += 1
         if d.history and not d.proposal_right:
@@ -392,8 +458,9 @@ def summarize(decisions: list[Decision]) -> dict:
     return table
 
 
-def replay_all(folders: Iterable[Path], proposer: str, seed: int = 0,
-               progress: Callable[[str], None] | None = None) -> list[Decision]:
+def replay_all(
+    folders: Iterable[Path], proposer: str, seed: int = 0, progress: Callable[[str], None] | None = None
+) -> list[Decision]:
     out = []
     for folder in folders:
         rec = load_recording(folder)
@@ -401,6 +468,8 @@ def replay_all(folders: Iterable[Path], proposer: str, seed: int = 0,
         out += got
         if progress:
             row = summarize(got)[rec.task]
-            progress(f"{rec.task} ep{rec.episode} ({proposer}): set right {row['set_right']}/{row['to_set_right']}, "
-                     f"overturned {row['overturned']}/{row['correct_proposals']}")
+            progress(
+                f"{rec.task} ep{rec.episode} ({proposer}): set right {row['set_right']}/{row['to_set_right']}, "
+                f"overturned {row['overturned']}/{row['correct_proposals']}"
+            )
     return out

@@ -4,6 +4,7 @@ Each episode is independent and fully determined by its job (task, agent, policy
 the split, executor), so every backend gives the same per-episode outcome; only the order in which
 results arrive differs.  Results are appended to the results file as they arrive.
 """
+
 from __future__ import annotations
 
 import multiprocessing as mp
@@ -54,10 +55,23 @@ def run_episode(job: Job, trace_dir: str | None = None) -> dict:
                 _ENVS.pop(key).close()
             except Exception:  # noqa: BLE001
                 pass
-        return dict(task=job.task, suite=suite_of(job.task), agent=job.agent, seed=job.seed, split=job.split,
-                    executor=job.executor, episode=job.episode, noise=job.noise, status="error", success=False,
-                    error=f"{type(e).__name__}: {e}", traceback=traceback.format_exc(limit=6),
-                    seconds=round(time.time() - t0, 3), decisions=None, steps=None)
+        return dict(
+            task=job.task,
+            suite=suite_of(job.task),
+            agent=job.agent,
+            seed=job.seed,
+            split=job.split,
+            executor=job.executor,
+            episode=job.episode,
+            noise=job.noise,
+            status="error",
+            success=False,
+            error=f"{type(e).__name__}: {e}",
+            traceback=traceback.format_exc(limit=6),
+            seconds=round(time.time() - t0, 3),
+            decisions=None,
+            steps=None,
+        )
 
 
 def _run_episode(job: Job, trace_dir: str | None) -> dict:
@@ -83,13 +97,29 @@ def _run_episode(job: Job, trace_dir: str | None) -> dict:
         path = Path(trace_dir) / job.task / f"{job.agent}_s{job.seed}_{job.split}{job.episode}.jsonl"
         trace = str(env.export_trace(path))
     spec_summary = compile_instruction(str(obs["instruction"])).summary()
-    row = dict(task=job.task, suite=suite_of(job.task), agent=job.agent, seed=job.seed, split=job.split,
-               executor=job.executor, episode=job.episode, noise=job.noise, episode_seed=info["episode_seed"],
-               difficulty=info["difficulty"], status=info["status"], success=info["status"] == "success",
-               decisions=info["decisions"], steps=info["elapsed_steps"], seconds=round(time.time() - t0, 3),
-               execution_errors=errors, fail_reason=info["oracle"]["fail_reason"],
-               required_state=env.unwrapped.task_cls.memory, spec=spec_summary, trace=trace,
-               render_device=_render_device(env))
+    row = dict(
+        task=job.task,
+        suite=suite_of(job.task),
+        agent=job.agent,
+        seed=job.seed,
+        split=job.split,
+        executor=job.executor,
+        episode=job.episode,
+        noise=job.noise,
+        episode_seed=info["episode_seed"],
+        difficulty=info["difficulty"],
+        status=info["status"],
+        success=info["status"] == "success",
+        decisions=info["decisions"],
+        steps=info["elapsed_steps"],
+        seconds=round(time.time() - t0, 3),
+        execution_errors=errors,
+        fail_reason=info["oracle"]["fail_reason"],
+        required_state=env.unwrapped.task_cls.memory,
+        spec=spec_summary,
+        trace=trace,
+        render_device=_render_device(env),
+    )
     if spec.uses_memory:
         row.update(meter.summary())
         row["mechanisms"] = list(env.memory.predicted_mechanisms())
@@ -128,8 +158,9 @@ def _local(jobs: list[Job], workers: int, trace_dir, fn: Callable[[Job], dict] =
         yield from pool.imap_unordered(fn, jobs)
 
 
-def _ray(jobs: list[Job], address: str, workers: int, trace_dir,
-         fn: Callable[[Job], dict] = run_episode) -> Iterator[dict]:
+def _ray(
+    jobs: list[Job], address: str, workers: int, trace_dir, fn: Callable[[Job], dict] = run_episode
+) -> Iterator[dict]:
     try:
         import ray
     except ImportError as e:
@@ -163,23 +194,35 @@ def _ray_episode(job: Job, trace_dir, fn: Callable[[Job], dict] = run_episode):
 def unused_ablation_keys(jobs: list[Job], rows: list[dict]) -> set:
     """Keys of the ablation jobs (``memory-no-<m>``) whose episode the memory has run without
     using mechanism ``m`` (its row's ``mechanisms``): running them would repeat the memory's run."""
-    memory = {row_key(r)[:1] + row_key(r)[2:]: r for r in rows if r.get("agent") == "memory"
-              and r.get("status") != "error" and r.get("mechanisms") is not None}
+    memory = {
+        row_key(r)[:1] + row_key(r)[2:]: r
+        for r in rows
+        if r.get("agent") == "memory" and r.get("status") != "error" and r.get("mechanisms") is not None
+    }
     out = set()
     for j in jobs:
         if not j.agent.startswith("memory-no-"):
             continue
         r = memory.get(j.key[:1] + j.key[2:])
-        if r is not None and j.agent[len("memory-no-"):] not in r["mechanisms"]:
+        if r is not None and j.agent[len("memory-no-") :] not in r["mechanisms"]:
             out.add(j.key)
     return out
 
 
-def execute(protocol: Protocol, out: str | os.PathLike, *, workers: int = 1, ray_address: str | None = None,
-            trace_dir: str | None = None, progress: bool = True,
-            on_result: Callable[[dict], None] | None = None, log: Callable[[str], None] | None = None,
-            done_elsewhere: Iterable[str | os.PathLike] = (), run_unused_ablations: bool = False,
-            episode_fn: Callable[[Job], dict] = run_episode) -> list[dict]:
+def execute(
+    protocol: Protocol,
+    out: str | os.PathLike,
+    *,
+    workers: int = 1,
+    ray_address: str | None = None,
+    trace_dir: str | None = None,
+    progress: bool = True,
+    on_result: Callable[[dict], None] | None = None,
+    log: Callable[[str], None] | None = None,
+    done_elsewhere: Iterable[str | os.PathLike] = (),
+    run_unused_ablations: bool = False,
+    episode_fn: Callable[[Job], dict] = run_episode,
+) -> list[dict]:
     """Run the protocol's missing episodes, appending each result to ``out`` as it finishes; returns
     the rows of the protocol's episodes (those already in ``out`` included).
 
@@ -208,8 +251,10 @@ def execute(protocol: Protocol, out: str | os.PathLike, *, workers: int = 1, ray
         if unused:
             todo = [j for j in todo if j.key not in unused]
             if log:
-                log(f"{len(unused)} ablation episodes not run: the mechanism they switch off is unused there "
-                    "(the memory's own rows; --run-unused-ablations runs them)")
+                log(
+                    f"{len(unused)} ablation episodes not run: the mechanism they switch off is unused there "
+                    "(the memory's own rows; --run-unused-ablations runs them)"
+                )
     wanted = {j.key for j in all_jobs}
     rows = [r for r in results.rows() if row_key(r) in wanted]
     if log and rows:

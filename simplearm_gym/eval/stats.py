@@ -1,4 +1,5 @@
 """Statistics of the report: Wilson score intervals, seed means and paired bootstrap intervals."""
+
 from __future__ import annotations
 
 import math

@@ -4,6 +4,7 @@
 proprioception, the instruction, the proposed and the executed subgoals, the frames of
 ``info["frames"]``).  It never sees the simulator, the task's name or the oracle's entry of the info.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -21,8 +22,16 @@ from .stores import EntityStore, ProgressStore, Trace, TrajectoryStore, _plain
 #: Mechanisms ``disable=`` may name, for ablations.
 MECHANISMS = ("binding", "count", "route", "flow", "gates", "grounding")
 ACCESS_MODES = ("structured", "always")
-REQUIRED_KEYS = ("front_rgb", "front_depth", "front_intrinsic", "front_extrinsic", "ee_pose", "gripper",
-                 "instruction", "subgoal")
+REQUIRED_KEYS = (
+    "front_rgb",
+    "front_depth",
+    "front_intrinsic",
+    "front_extrinsic",
+    "ee_pose",
+    "gripper",
+    "instruction",
+    "subgoal",
+)
 
 
 @dataclass
@@ -39,8 +48,9 @@ class Context:
 class SimpleARMMemory:
     """Episode-scoped memory; ``reset`` empties it."""
 
-    def __init__(self, *, disable=(), access: str = "structured",
-                 compiler: Callable[[str], StateSpec] = compile_instruction):
+    def __init__(
+        self, *, disable=(), access: str = "structured", compiler: Callable[[str], StateSpec] = compile_instruction
+    ):
         bad = sorted(set(disable) - set(MECHANISMS))
         if bad:
             raise ValueError(f"disable={bad} not known; accepted mechanisms: {', '.join(MECHANISMS)}")
@@ -70,8 +80,9 @@ class SimpleARMMemory:
 
     def _fresh_state(self, trace: Trace) -> None:
         """Empty stores and new modules for the compiled specification, writing to ``trace``."""
-        self.ctx = Context(self._camera, trace, EntityStore(trace), ProgressStore(trace), TrajectoryStore(trace),
-                           self.disabled)
+        self.ctx = Context(
+            self._camera, trace, EntityStore(trace), ProgressStore(trace), TrajectoryStore(trace), self.disabled
+        )
         self.modules = self._build_modules(self.spec)
 
     def predicted_mechanisms(self) -> tuple[str, ...]:
@@ -94,8 +105,13 @@ class SimpleARMMemory:
     def _perceive(self, frame: dict) -> tuple[dict, list]:
         """The frame with its image denoised, and what the perception tools detect in it."""
         frame = {**frame, "front_rgb": self._denoise(frame["front_rgb"])}
-        blobs = self._detect(frame["front_rgb"], frame["front_depth"], self._camera, kinds=self.kinds,
-                             exclude=np.asarray(frame["ee_pose"], dtype=np.float64)[:3])
+        blobs = self._detect(
+            frame["front_rgb"],
+            frame["front_depth"],
+            self._camera,
+            kinds=self.kinds,
+            exclude=np.asarray(frame["ee_pose"], dtype=np.float64)[:3],
+        )
         return frame, blobs
 
     def _feed(self, frame: dict, blobs: list) -> None:
@@ -115,8 +131,13 @@ class SimpleARMMemory:
     # ------------------------------------------------------------------ access and rewrite
     def rewrite(self, proposal: Subgoal, obs: dict) -> tuple[Subgoal, dict]:
         check_keys(obs)
-        record = {"proposal": proposal.text(), "read": False, "rewritten": False, "abstained": [],
-                  "modules": [m.name for m in self.modules]}
+        record = {
+            "proposal": proposal.text(),
+            "read": False,
+            "rewritten": False,
+            "abstained": [],
+            "modules": [m.name for m in self.modules],
+        }
         if self.spec.empty:
             if not self._said_empty:
                 self.trace.log("passthrough", reason="the instruction compiled to an empty specification")
@@ -126,8 +147,13 @@ class SimpleARMMemory:
             return proposal, record
         obs = {**obs, "front_rgb": self._denoise(obs["front_rgb"])}
         self.ctx.current = obs
-        view = self._detect(obs["front_rgb"], obs["front_depth"], self.ctx.camera, kinds=self.kinds,
-                            exclude=np.asarray(obs["ee_pose"], dtype=np.float64)[:3])
+        view = self._detect(
+            obs["front_rgb"],
+            obs["front_depth"],
+            self.ctx.camera,
+            kinds=self.kinds,
+            exclude=np.asarray(obs["ee_pose"], dtype=np.float64)[:3],
+        )
         for m in self.modules:
             if hasattr(m, "note_proposal"):
                 m.note_proposal(proposal)
@@ -136,8 +162,9 @@ class SimpleARMMemory:
             if self.access == "always" or m.wants(current):
                 record["read"] = True
                 out = m.read(current, view)
-                self.trace.log("read", module=m.name, proposal=current.text(),
-                               result=None if out is None else out.text())
+                self.trace.log(
+                    "read", module=m.name, proposal=current.text(), result=None if out is None else out.text()
+                )
                 if out is not None and out.point_outside(*obs["front_rgb"].shape[:2]) is not None:
                     # a remembered place projected off the image (possible with grounding disabled):
                     # no executor accepts it, so the proposal stands
@@ -184,5 +211,7 @@ def memory_vector(memory: "SimpleARMMemory", record: dict) -> np.ndarray:
 def check_keys(obs: dict) -> None:
     missing = [k for k in REQUIRED_KEYS if k not in obs]
     if missing:
-        raise KeyError(f"observation lacks {missing}; the memory needs {list(REQUIRED_KEYS)} "
-                       "(for RoboMME's list-valued format pass adapter='robomme')")
+        raise KeyError(
+            f"observation lacks {missing}; the memory needs {list(REQUIRED_KEYS)} "
+            "(for RoboMME's list-valued format pass adapter='robomme')"
+        )

@@ -13,6 +13,7 @@ LZMA-compressed (about half of what the ``.npz`` format's own zlib leaves).  A l
 identical, array for array, to the one saved; a column that would not come back identical is kept
 as it was.
 """
+
 from __future__ import annotations
 
 import json
@@ -29,16 +30,20 @@ FORMATS = ("simplearm-episode/1", FORMAT)
 
 
 def _is_scalar(value) -> bool:
-    return isinstance(value, (str, bool, int, float, np.generic)) or (isinstance(value, np.ndarray)
-                                                                       and value.ndim == 0)
+    return isinstance(value, (str, bool, int, float, np.generic)) or (isinstance(value, np.ndarray) and value.ndim == 0)
 
 
 def _encode(stack: np.ndarray) -> tuple[str, np.ndarray]:
     """The most compact of the lossless encodings of ``stack`` (values over time, axis 0)."""
     if stack.dtype == np.uint8 and stack.ndim >= 3:
         return "delta", np.diff(stack, axis=0, prepend=np.zeros_like(stack[:1]))  # wraps modulo 256
-    if stack.dtype == np.float32 and stack.size and np.all(np.isfinite(stack)) and stack.min() >= 0 \
-            and stack.max() <= 65.535:
+    if (
+        stack.dtype == np.float32
+        and stack.size
+        and np.all(np.isfinite(stack))
+        and stack.min() >= 0
+        and stack.max() <= 65.535
+    ):
         mm = np.round(stack * 1000).astype(np.uint16)
         # bit for bit (-0.0 would come back as 0.0)
         if np.array_equal((mm.astype(np.float32) / np.float32(1000.0)).view(np.uint32), stack.view(np.uint32)):
@@ -69,8 +74,10 @@ def _pack_records(prefix: str, records: list[dict], arrays: dict, scalars: dict)
         values = [np.asarray(v) for v in values]
         odd = next((v for v in values if v.dtype == object), None)
         if odd is not None:
-            raise TypeError(f"{prefix} entry {key!r} holds {type(odd.flat[0]).__name__ if odd.size else 'None'} values;"
-                            " a recorded episode holds numbers, text and arrays of numbers only")
+            raise TypeError(
+                f"{prefix} entry {key!r} holds {type(odd.flat[0]).__name__ if odd.size else 'None'} values;"
+                " a recorded episode holds numbers, text and arrays of numbers only"
+            )
         if len({(v.shape, v.dtype.str) for v in values}) == 1:
             stack = np.stack(values)
             encoding, data = _encode(stack)
@@ -117,18 +124,33 @@ def save_episode(path: str | Path, steps: list[dict], *, drop_keys=()) -> Path:
     frames = [{k: v for k, v in f.items() if k not in drop} for s in steps for f in s["frames"]]
     arrays: dict[str, np.ndarray] = {}
     scalars: dict[str, list] = {}
-    meta = {"format": FORMAT, "steps": [], "scalars": scalars,
-            "encodings": {"obs": _pack_records("obs", obs, arrays, scalars),
-                          "frames": _pack_records("frames", frames, arrays, scalars)}}
+    meta = {
+        "format": FORMAT,
+        "steps": [],
+        "scalars": scalars,
+        "encodings": {
+            "obs": _pack_records("obs", obs, arrays, scalars),
+            "frames": _pack_records("frames", frames, arrays, scalars),
+        },
+    }
     at = 0
     for step, o in zip(steps, obs):
         n = len(step["frames"])
-        meta["steps"].append({"frames": n, "proposal": step["proposal"], "executed": step["executed"],
-                              "obs_keys": list(o), "frame_keys": [list(f) for f in frames[at:at + n]]})
+        meta["steps"].append(
+            {
+                "frames": n,
+                "proposal": step["proposal"],
+                "executed": step["executed"],
+                "obs_keys": list(o),
+                "frame_keys": [list(f) for f in frames[at : at + n]],
+            }
+        )
         at += n
     meta["arrays"] = {name: [a.dtype.str, list(a.shape)] for name, a in arrays.items()}
-    packed = {name: np.frombuffer(lzma.compress(np.ascontiguousarray(a).tobytes()), dtype=np.uint8)
-              for name, a in arrays.items()}
+    packed = {
+        name: np.frombuffer(lzma.compress(np.ascontiguousarray(a).tobytes()), dtype=np.uint8)
+        for name, a in arrays.items()
+    }
     packed["meta"] = np.asarray(json.dumps(meta))
     with path.open("wb") as f:
         np.savez(f, **packed)
@@ -152,19 +174,22 @@ def load_episode(path: str | Path) -> list[dict]:
     with np.load(Path(path), allow_pickle=False) as data:
         meta = json.loads(str(data["meta"]))
         if meta.get("format") not in FORMATS:
-            raise ValueError(f"{path} is not a recorded episode (format {meta.get('format')!r}, expected one of "
-                             f"{list(FORMATS)})")
+            raise ValueError(
+                f"{path} is not a recorded episode (format {meta.get('format')!r}, expected one of {list(FORMATS)})"
+            )
         if meta["format"] == FORMATS[0]:
             return _load_v1(data, meta)
         scalars, enc = meta["scalars"], meta["encodings"]
         data = _Unpacked(data, meta["arrays"])
         obs = _unpack_records("obs", [s["obs_keys"] for s in meta["steps"]], data, scalars, enc["obs"])
-        frames = _unpack_records("frames", [k for s in meta["steps"] for k in s["frame_keys"]], data, scalars,
-                                 enc["frames"])
+        frames = _unpack_records(
+            "frames", [k for s in meta["steps"] for k in s["frame_keys"]], data, scalars, enc["frames"]
+        )
     steps, at = [], 0
     for s, o in zip(meta["steps"], obs):
-        steps.append({"obs": o, "frames": frames[at:at + s["frames"]], "proposal": s["proposal"],
-                      "executed": s["executed"]})
+        steps.append(
+            {"obs": o, "frames": frames[at : at + s["frames"]], "proposal": s["proposal"], "executed": s["executed"]}
+        )
         at += s["frames"]
     return steps
 

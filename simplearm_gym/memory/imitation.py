@@ -7,6 +7,7 @@
 Like every module it sees observations only: detections of the front view, proprioception
 (``ee_pose``, ``gripper``), the demonstration flag of a frame, and the proposals it is asked about.
 """
+
 from __future__ import annotations
 
 import re
@@ -101,12 +102,19 @@ class InsertionModule(Module):
             blob = nearest(seen, hand, "peg", UNDER_FINGERS)
             if blob is not None:
                 self.end_xy, self.end_hue = blob.position[:2].copy(), float(blob.anchor[0])
-                self.ctx.entities.write("grasped_end", "handled_in_demo", gate=True, status=VERIFIED,
-                                        evidence="the demonstration closed the gripper on it",
-                                        position=np.r_[self.end_xy, 0.01], hue=self.end_hue)
+                self.ctx.entities.write(
+                    "grasped_end",
+                    "handled_in_demo",
+                    gate=True,
+                    status=VERIFIED,
+                    evidence="the demonstration closed the gripper on it",
+                    position=np.r_[self.end_xy, 0.01],
+                    hue=self.end_hue,
+                )
                 return
-        self.ctx.entities.write("grasped_end", "handled_in_demo", gate=False,
-                                evidence="the fingers closed where no end was seen")
+        self.ctx.entities.write(
+            "grasped_end", "handled_in_demo", gate=False, evidence="the fingers closed where no end was seen"
+        )
 
     def _conclude_side(self):
         # the slide: the two points of the low stretch farthest apart, in the order the hand passed
@@ -118,9 +126,14 @@ class InsertionModule(Module):
         slide = float(gaps[a, b])
         ok = slide >= MIN_SLIDE or "gates" in self.ctx.disabled
         side = "left" if start[1] > end[1] else "right"
-        self.ctx.entities.write("insertion_side", "inserted_from", gate=ok,
-                                evidence=f"the carried object slid {slide * 100:.0f} cm in from the {side}",
-                                status=VERIFIED, side=side)
+        self.ctx.entities.write(
+            "insertion_side",
+            "inserted_from",
+            gate=ok,
+            evidence=f"the carried object slid {slide * 100:.0f} cm in from the {side}",
+            status=VERIFIED,
+            side=side,
+        )
         if ok:
             self.side = side
         self.low_path = []

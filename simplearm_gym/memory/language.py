@@ -15,6 +15,7 @@ of objects, words that point back at a demonstration), not of any instruction te
     >>> r.colors, r.has("container"), r.has("press"), r.button_count
     (('blue',), True, True, 1)
 """
+
 from __future__ import annotations
 
 import re
@@ -23,8 +24,19 @@ from functools import lru_cache
 
 COLORS = ("red", "green", "blue")
 NUMBER_WORDS = ("zero", "one", "two", "three", "four", "five", "six", "seven", "eight", "nine", "ten")
-ORDINAL_WORDS = ("zeroth", "first", "second", "third", "fourth", "fifth", "sixth", "seventh", "eighth", "ninth",
-                 "tenth")
+ORDINAL_WORDS = (
+    "zeroth",
+    "first",
+    "second",
+    "third",
+    "fourth",
+    "fifth",
+    "sixth",
+    "seventh",
+    "eighth",
+    "ninth",
+    "tenth",
+)
 MULTIPLIERS = {"once": 1, "twice": 2, "thrice": 3}
 
 # ------------------------------------------------------------------------------------------ the lexicon
@@ -32,25 +44,90 @@ MULTIPLIERS = {"once": 1, "twice": 2, "thrice": 3}
 LEXICON: dict[str, tuple[str, ...]] = {
     "press": ("press", "push", "hit", "tap", "click", "depress", "activate", "trigger", "punch", "smash"),
     "button": ("button", "switch"),
-    "pick": ("pick", "lift", "grab", "take", "grasp", "raise", "collect", "get", "hold", "grip", "remove", "seize",
-             "retrieve", "fetch", "uncover", "reveal", "open"),
-    "place": ("place", "put", "set", "drop", "lay", "lower", "load", "transfer", "deposit", "move", "bring", "carry",
-              "stack", "land", "rest", "position", "return", "deliver"),
+    "pick": (
+        "pick",
+        "lift",
+        "grab",
+        "take",
+        "grasp",
+        "raise",
+        "collect",
+        "get",
+        "hold",
+        "grip",
+        "remove",
+        "seize",
+        "retrieve",
+        "fetch",
+        "uncover",
+        "reveal",
+        "open",
+    ),
+    "place": (
+        "place",
+        "put",
+        "set",
+        "drop",
+        "lay",
+        "lower",
+        "load",
+        "transfer",
+        "deposit",
+        "move",
+        "bring",
+        "carry",
+        "stack",
+        "land",
+        "rest",
+        "position",
+        "return",
+        "deliver",
+    ),
     "container": ("container", "cup", "bowl", "box", "cover", "lid", "mug", "vessel", "shell", "jar"),
     "hide": ("hide", "conceal", "cover", "contain", "shield", "mask", "house", "keep"),
     "under": ("under", "beneath", "underneath", "below", "inside", "within", "over"),
     "bin": ("bin", "basket", "tray", "bucket", "hole", "fill", "trash"),
     "cube": ("cube", "block", "brick", "box"),
     "target": ("target", "goal", "marker", "pad", "spot", "disc", "disk", "circle", "mark", "zone", "plate"),
-    "video": ("video", "vid", "recording", "clip", "footage", "demonstration", "demo", "watch", "see", "show", "view",
-              "observe", "film", "replay", "record", "saw", "seen"),
+    "video": (
+        "video",
+        "vid",
+        "recording",
+        "clip",
+        "footage",
+        "demonstration",
+        "demo",
+        "watch",
+        "see",
+        "show",
+        "view",
+        "observe",
+        "film",
+        "replay",
+        "record",
+        "saw",
+        "seen",
+    ),
     "past": ("before", "previously", "earlier", "prior", "already", "formerly", "originally"),
     "same": ("same", "identical", "exact", "very", "that", "matching", "equal"),
     "again": ("again", "more", "anew", "back", "redo", "repeat", "retrace", "once", "re"),
     "repeat": ("repeat", "repeatedly", "total", "altogether", "each", "every", "over", "cycle", "round", "loop"),
     "stop": ("stop", "halt", "freeze", "finish", "end"),
-    "arrive": ("reach", "arrive", "arrival", "visit", "pass", "land", "hit", "touch", "cross", "show", "enter",
-               "come", "get"),
+    "arrive": (
+        "reach",
+        "arrive",
+        "arrival",
+        "visit",
+        "pass",
+        "land",
+        "hit",
+        "touch",
+        "cross",
+        "show",
+        "enter",
+        "come",
+        "get",
+    ),
     "time": ("time", "visit", "arrival", "pass", "occasion", "crossing", "landing", "go"),
     "swing": ("swing", "sway", "oscillate", "shuttle", "alternate"),
     "right": ("right", "rightmost"),
@@ -63,8 +140,22 @@ LEXICON: dict[str, tuple[str, ...]] = {
     "insert": ("insert", "slide", "plug", "fit", "stick", "push", "into"),
     "end": ("end", "tip", "extremity"),
     "side": ("side", "face", "opening", "slot", "hole"),
-    "manner": ("manner", "way", "method", "technique", "fashion", "style", "approach", "strategy", "mode",
-               "motion", "movement", "maneuver", "manoeuvre", "kind"),
+    "manner": (
+        "manner",
+        "way",
+        "method",
+        "technique",
+        "fashion",
+        "style",
+        "approach",
+        "strategy",
+        "mode",
+        "motion",
+        "movement",
+        "maneuver",
+        "manoeuvre",
+        "kind",
+    ),
     "how_moved": ("push", "hook", "drag", "slide", "roll", "pick", "lift", "shove", "nudge", "pull"),
     "before": ("before", "prior", "preceding", "precede", "ahead", "earlier"),
     "after": ("after", "following", "follow", "next", "subsequent", "subsequently", "later", "since"),
@@ -73,13 +164,30 @@ LEXICON: dict[str, tuple[str, ...]] = {
     "both": ("both", "two", "pair", "each"),
     "order": ("order", "sequence", "position", "number", "series", "succession"),
     # things on show whose number is a count: "as many times as there were red discs"
-    "tally": ("tally", "disc", "disk", "dot", "spot", "circle", "marker", "mark", "light", "lamp", "token", "chip",
-              "puck", "sticker", "blob", "patch"),
+    "tally": (
+        "tally",
+        "disc",
+        "disk",
+        "dot",
+        "spot",
+        "circle",
+        "marker",
+        "mark",
+        "light",
+        "lamp",
+        "token",
+        "chip",
+        "puck",
+        "sticker",
+        "blob",
+        "patch",
+    ),
     # words of counting by something, known so that the typo corrector leaves them ("match" is no "watch")
     "count_by": ("match", "equal", "correspond", "determine", "per"),
 }
 #: words of the instructions that carry no concept but must not be "corrected" into one
-FUNCTION_WORDS = frozenset("""
+FUNCTION_WORDS = frozenset(
+    """
 a an the it its it's this that these those them they their there then than and or but nor so if
 when whenever while until till as at by for from in into onto on of off out up down to with without
 over under above across along through toward towards away about near next beside between behind
@@ -97,25 +205,90 @@ come came comes coming gone went go goes got gets getting seen saw shown shows s
 forth back such re ever even though although because since unless whereas whether same both
 play receive select choose list area anything something expect test result detail matter
 manipulate index however whatever rep repetition handle
-""".split())
+""".split()
+)
 #: irregular forms -> lemma
 IRREGULAR = {
-    "hid": "hide", "hidden": "hide", "took": "take", "taken": "take", "got": "get", "gotten": "get",
-    "went": "go", "gone": "go", "saw": "see", "seen": "see", "shown": "show", "held": "hold", "drew": "draw",
-    "drawn": "draw", "came": "come", "lit": "light", "brought": "bring", "laid": "lay", "lain": "lie",
-    "did": "do", "done": "do", "made": "make", "put": "put", "set": "set", "hit": "hit", "cut": "cut",
-    "left": "left", "wound": "wind", "ran": "run", "gave": "give", "given": "give", "kept": "keep",
-    "stuck": "stick", "swung": "swing", "fed": "feed", "was": "be", "were": "be", "is": "be", "are": "be",
-    "been": "be", "has": "have", "had": "have", "ones": "one", "boxes": "box", "lying": "lie",
-    "anywhere": "anywhere", "its": "its", "this": "this", "thus": "thus", "press": "press", "pass": "pass",
-    "across": "across", "previously": "previously", "repeatedly": "repeatedly", "lastly": "lastly",
-    "finally": "finally", "firstly": "firstly", "initially": "initially", "subsequently": "subsequently",
-    "placements": "placement", "arrivals": "arrival", "visits": "visit", "swings": "swing", "times": "time",
+    "hid": "hide",
+    "hidden": "hide",
+    "took": "take",
+    "taken": "take",
+    "got": "get",
+    "gotten": "get",
+    "went": "go",
+    "gone": "go",
+    "saw": "see",
+    "seen": "see",
+    "shown": "show",
+    "held": "hold",
+    "drew": "draw",
+    "drawn": "draw",
+    "came": "come",
+    "lit": "light",
+    "brought": "bring",
+    "laid": "lay",
+    "lain": "lie",
+    "did": "do",
+    "done": "do",
+    "made": "make",
+    "put": "put",
+    "set": "set",
+    "hit": "hit",
+    "cut": "cut",
+    "left": "left",
+    "wound": "wind",
+    "ran": "run",
+    "gave": "give",
+    "given": "give",
+    "kept": "keep",
+    "stuck": "stick",
+    "swung": "swing",
+    "fed": "feed",
+    "was": "be",
+    "were": "be",
+    "is": "be",
+    "are": "be",
+    "been": "be",
+    "has": "have",
+    "had": "have",
+    "ones": "one",
+    "boxes": "box",
+    "lying": "lie",
+    "anywhere": "anywhere",
+    "its": "its",
+    "this": "this",
+    "thus": "thus",
+    "press": "press",
+    "pass": "pass",
+    "across": "across",
+    "previously": "previously",
+    "repeatedly": "repeatedly",
+    "lastly": "lastly",
+    "finally": "finally",
+    "firstly": "firstly",
+    "initially": "initially",
+    "subsequently": "subsequently",
+    "placements": "placement",
+    "arrivals": "arrival",
+    "visits": "visit",
+    "swings": "swing",
+    "times": "time",
 }
 #: shorthand and common misspellings that are other words or more than one edit away -> the word meant
-SHORTHAND = {"vid": "video", "vids": "videos", "btn": "button", "btns": "buttons", "tgt": "target",
-             "tgts": "targets", "pls": "please", "plz": "please", "manor": "manner", "pickup": "pick",
-             "pickups": "picks", "evry": "every"}
+SHORTHAND = {
+    "vid": "video",
+    "vids": "videos",
+    "btn": "button",
+    "btns": "buttons",
+    "tgt": "target",
+    "tgts": "targets",
+    "pls": "please",
+    "plz": "please",
+    "manor": "manner",
+    "pickup": "pick",
+    "pickups": "picks",
+    "evry": "every",
+}
 _TOKEN = re.compile(r"\d+(?:st|nd|rd|th)\b|\d+|[a-z]+(?:'[a-z]+)?|[,;:.?!()]")
 _ORDINAL_DIGITS = re.compile(r"(\d+)(?:st|nd|rd|th)")
 _BOUNDARY = frozenset(",;:.?!()")
@@ -167,13 +340,14 @@ def _damerau_one(a: str, b: str) -> bool:
         return False
     if len(a) == len(b):
         diff = [i for i in range(len(a)) if a[i] != b[i]]
-        return len(diff) == 1 or (len(diff) == 2 and diff[1] == diff[0] + 1 and a[diff[0]] == b[diff[1]]
-                                  and a[diff[1]] == b[diff[0]])
+        return len(diff) == 1 or (
+            len(diff) == 2 and diff[1] == diff[0] + 1 and a[diff[0]] == b[diff[1]] and a[diff[1]] == b[diff[0]]
+        )
     short, long_ = (a, b) if len(a) < len(b) else (b, a)
     i = 0
     while i < len(short) and short[i] == long_[i]:
         i += 1
-    return short[i:] == long_[i + 1:]
+    return short[i:] == long_[i + 1 :]
 
 
 @lru_cache(maxsize=4096)
@@ -240,7 +414,7 @@ class Reading:
         """Whether the lemmas occur in a row."""
         seq = [t.lemma for t in self.tokens]
         n = len(lemmas)
-        return any(tuple(seq[i:i + n]) == lemmas for i in range(len(seq) - n + 1))
+        return any(tuple(seq[i : i + n]) == lemmas for i in range(len(seq) - n + 1))
 
     def positions(self, concept: str) -> list[int]:
         return [t.index for t in self.tokens if concept in t.concepts]
@@ -256,8 +430,13 @@ class Reading:
         """The colours that name objects to handle, in order of first mention: not one that names
         marks on show ("for every red dot, move the green cube" names green)."""
         toks = self.tokens
-        return tuple(dict.fromkeys(t.lemma for i, t in enumerate(toks) if t.lemma in COLORS and not (
-            i + 1 < len(toks) and "tally" in toks[i + 1].concepts)))
+        return tuple(
+            dict.fromkeys(
+                t.lemma
+                for i, t in enumerate(toks)
+                if t.lemma in COLORS and not (i + 1 < len(toks) and "tally" in toks[i + 1].concepts)
+            )
+        )
 
     @property
     def color_counts(self) -> dict[str, int]:
@@ -272,8 +451,9 @@ class Reading:
     def repetitions(self) -> int | None:
         """How many times an act is to be done ("three times", "twice", "four swings", "a single time")."""
         for n in self.numbers:
-            if n.kind == "multiplier" or (n.kind == "cardinal" and n.counts in ("time", "placement", "swing",
-                                                                                 "repetition", "cycle", "round")):
+            if n.kind == "multiplier" or (
+                n.kind == "cardinal" and n.counts in ("time", "placement", "swing", "repetition", "cycle", "round")
+            ):
                 return n.value
         return None
 
@@ -295,8 +475,12 @@ class Reading:
         for n in self.numbers:
             if n.counts == "button":
                 return n.value
-        if plural or any(self.tokens[t.index - k].lemma in ("both", "two", "pair")
-                         for t in mentions for k in (1, 2, 3) if t.index - k >= 0):
+        if plural or any(
+            self.tokens[t.index - k].lemma in ("both", "two", "pair")
+            for t in mentions
+            for k in (1, 2, 3)
+            if t.index - k >= 0
+        ):
             return 2
         return 1
 
@@ -324,8 +508,16 @@ def _lemma(form: str) -> str:
         return form_to_lemma[form]
     if form.endswith("'s"):
         return _lemma(form[:-2])
-    for suffix, repl in (("ies", "y"), ("ied", "y"), ("ing", ""), ("ing", "e"), ("ed", ""), ("ed", "e"),
-                         ("es", ""), ("s", "")):
+    for suffix, repl in (
+        ("ies", "y"),
+        ("ied", "y"),
+        ("ing", ""),
+        ("ing", "e"),
+        ("ed", ""),
+        ("ed", "e"),
+        ("es", ""),
+        ("s", ""),
+    ):
         if form.endswith(suffix) and form[: -len(suffix)] + repl in form_to_lemma:
             return form_to_lemma[form[: -len(suffix)] + repl]
     return form
@@ -334,10 +526,26 @@ def _lemma(form: str) -> str:
 #: words that open a clause after a conjunction ("once the ...", "once you ...")
 _SUBJECTS = frozenset("the a an you it they we i both all every each that this there its your some".split())
 #: the nouns a number may count, by lemma
-_COUNTED = {"time": "time", "visit": "time", "arrival": "time", "pass": "time", "placement": "placement",
-            "swing": "swing", "repetition": "repetition", "cycle": "cycle", "round": "round",
-            "button": "button", "target": "target", "one": "one", "cube": "cube", "block": "cube",
-            "pick": "repetition", "go": "time", "rep": "repetition", "iteration": "repetition"}
+_COUNTED = {
+    "time": "time",
+    "visit": "time",
+    "arrival": "time",
+    "pass": "time",
+    "placement": "placement",
+    "swing": "swing",
+    "repetition": "repetition",
+    "cycle": "cycle",
+    "round": "round",
+    "button": "button",
+    "target": "target",
+    "one": "one",
+    "cube": "cube",
+    "block": "cube",
+    "pick": "repetition",
+    "go": "time",
+    "rep": "repetition",
+    "iteration": "repetition",
+}
 
 
 def _numbers(tokens: list[Token]) -> list[Number]:
@@ -367,14 +575,37 @@ def _numbers(tokens: list[Token]) -> list[Number]:
             nxt, j = after(i)
             if nxt == "time" or (w == "one" and nxt in ("after", "by", "at")):
                 pass  # "3 times", "one after another": handled below
-            elif prev in ("number", "position", "arrival", "visit", "hit", "hits", "reach", "reaches", "pass", "step",
-                          "stop", "target", "spot", "no", "placement", "location", "index") and \
-                    _COUNTED.get(nxt) not in ("repetition", "cycle", "round"):  # not "the target three reps"
-                out.append(Number(value, i, "ordinal", "time" if prev in ("arrival", "visit", "hit", "hits", "reach",
-                                                                          "reaches", "pass") else "order"))
+            elif prev in (
+                "number",
+                "position",
+                "arrival",
+                "visit",
+                "hit",
+                "hits",
+                "reach",
+                "reaches",
+                "pass",
+                "step",
+                "stop",
+                "target",
+                "spot",
+                "no",
+                "placement",
+                "location",
+                "index",
+            ) and _COUNTED.get(nxt) not in ("repetition", "cycle", "round"):  # not "the target three reps"
+                out.append(
+                    Number(
+                        value,
+                        i,
+                        "ordinal",
+                        "time" if prev in ("arrival", "visit", "hit", "hits", "reach", "reaches", "pass") else "order",
+                    )
+                )
                 continue
-            elif (prev in ("count", "repetition", "repeat", "total")
-                  or (i >= 2 and lemmas[i - 2] in ("count", "repetition"))):
+            elif prev in ("count", "repetition", "repeat", "total") or (
+                i >= 2 and lemmas[i - 2] in ("count", "repetition")
+            ):
                 out.append(Number(value, i, "multiplier", "time"))  # "repetition count = 3", "repeats: 3"
                 continue
             if nxt not in COLORS and nxt not in _COUNTED:  # "three right-to-left swings": past the modifiers
@@ -382,20 +613,30 @@ def _numbers(tokens: list[Token]) -> list[Number]:
                 while k < min(len(tokens), j + 6) and tokens[k].form not in _BOUNDARY:
                     if tokens[k].form.isdigit() or tokens[k].form in NUMBER_WORDS:
                         break  # "that same one three times": the count belongs to the nearer number
-                    if lemmas[k] in _COUNTED and lemmas[k] not in ("one", "target", "cube") and \
-                            tokens[k].form != "go":  # "three goes", not "in one go"
+                    if (
+                        lemmas[k] in _COUNTED and lemmas[k] not in ("one", "target", "cube") and tokens[k].form != "go"
+                    ):  # "three goes", not "in one go"
                         nxt, j = lemmas[k], k
                         break
                     k += 1
             if w == "a" and lemmas[i + 1] not in ("single",):
                 continue
             if w == "one" and nxt == "pick":  # "one pick-and-place repetition", not "the one picked up"
-                nxt = next((lemmas[k] for k in range(j + 1, min(len(tokens), j + 5))
-                            if lemmas[k] in ("repetition", "cycle", "round", "time")), nxt)
+                nxt = next(
+                    (
+                        lemmas[k]
+                        for k in range(j + 1, min(len(tokens), j + 5))
+                        if lemmas[k] in ("repetition", "cycle", "round", "time")
+                    ),
+                    nxt,
+                )
             if nxt in COLORS:  # "two red cubes", "2 red"
                 out.append(Number(value, i, "cardinal", nxt))
-            elif nxt in _COUNTED and not (w == "one" and nxt in ("one", "pick")) and not (
-                    nxt == "go" and tokens[j].form == "go"):  # "the one picked up", "in one go"
+            elif (
+                nxt in _COUNTED
+                and not (w == "one" and nxt in ("one", "pick"))
+                and not (nxt == "go" and tokens[j].form == "go")
+            ):  # "the one picked up", "in one go"
                 kind = "multiplier" if _COUNTED[nxt] == "time" and prev not in ("number",) else "cardinal"
                 out.append(Number(value, i, kind, _COUNTED[nxt]))
             elif prev in ("number", "position", "arrival", "visit", "hit", "hits", "reach", "reaches", "pass"):
@@ -408,12 +649,27 @@ def _numbers(tokens: list[Token]) -> list[Number]:
         if k is None:
             continue
         nxt, j = after(i, ("of", "the", "those", "these", "them", "one", "in", "order", "its"))
-        if nxt in ("time", "visit", "arrival", "pass", "target", "goal", "spot", "location", "place", "placement",
-                   "marker", "pad", "stop", "step", "position") or (j < len(tokens) and "target" in tokens[j].concepts):
+        if nxt in (
+            "time",
+            "visit",
+            "arrival",
+            "pass",
+            "target",
+            "goal",
+            "spot",
+            "location",
+            "place",
+            "placement",
+            "marker",
+            "pad",
+            "stop",
+            "step",
+            "position",
+        ) or (j < len(tokens) and "target" in tokens[j].concepts):
             out.append(Number(k, i, "ordinal", _COUNTED.get(nxt, "target")))
-        elif lemmas[i + 1:i + 2] in (["one"], ["of"]) or (i + 1 < len(tokens) and tokens[i + 1].form in _BOUNDARY):
+        elif lemmas[i + 1 : i + 2] in (["one"], ["of"]) or (i + 1 < len(tokens) and tokens[i + 1].form in _BOUNDARY):
             # "the third one", "the 2nd of those", "the third." -- unless it sequences an act ("... first,")
-            if prev in ("the", "its") and k != 1 or lemmas[i + 1:i + 2] in (["one"], ["of"]):
+            if prev in ("the", "its") and k != 1 or lemmas[i + 1 : i + 2] in (["one"], ["of"]):
                 out.append(Number(k, i, "ordinal", "target"))
             elif _set_down_before(lemmas, i):
                 out.append(Number(k, i, "ordinal", "order"))  # "the target it went to second?"
@@ -421,8 +677,11 @@ def _numbers(tokens: list[Token]) -> list[Number]:
             out.append(Number(k, i, "ordinal", "order"))  # "where it was placed third", "it landed on first"
         elif prev == "the" and i >= 2 and lemmas[i - 2] in ("select", "choose"):
             out.append(Number(k, i, "ordinal", "target"))  # "select the 2nd"
-        elif prev == "the" and lemmas[i + 1:i + 2] in (["where"], ["that"], ["which"], ["on"], ["to"]) and any(
-                x in _SET_DOWN[:4] + ("land",) for x in lemmas[i + 2:i + 7]):
+        elif (
+            prev == "the"
+            and lemmas[i + 1 : i + 2] in (["where"], ["that"], ["which"], ["on"], ["to"])
+            and any(x in _SET_DOWN[:4] + ("land",) for x in lemmas[i + 2 : i + 7])
+        ):
             out.append(Number(k, i, "ordinal", "order"))  # "the first where it was placed"
     return out
 
@@ -436,9 +695,11 @@ def _set_down_before(lemmas, i) -> bool:
     the target that "received it" ("it was placed third", "it went to second", "received it second")."""
     prev = lemmas[i - 1] if i else ""
     before = lemmas[i - 2] if i >= 2 else ""
-    return (prev in _SET_DOWN + ("visit", "reach", "use", "used")
-            or (prev in ("on", "onto", "to") and before in _SET_DOWN + ("get",))
-            or (prev == "it" and before in ("receive", "get", "hold", "take")))
+    return (
+        prev in _SET_DOWN + ("visit", "reach", "use", "used")
+        or (prev in ("on", "onto", "to") and before in _SET_DOWN + ("get",))
+        or (prev == "it" and before in ("receive", "get", "hold", "take"))
+    )
 
 
 @lru_cache(maxsize=512)
@@ -464,6 +725,11 @@ def read_instruction(text) -> Reading:
         lemma = _lemma(form)
         tokens.append(Token(w, form, lemma, concepts.get(lemma, frozenset()), i, clause))
     numbers = _numbers(tokens)
-    return Reading(text=text, tokens=tuple(tokens), numbers=tuple(numbers), corrections=tuple(corrections),
-                   lemmas=frozenset(t.lemma for t in tokens),
-                   concepts=frozenset(c for t in tokens for c in t.concepts))
+    return Reading(
+        text=text,
+        tokens=tuple(tokens),
+        numbers=tuple(numbers),
+        corrections=tuple(corrections),
+        lemmas=frozenset(t.lemma for t in tokens),
+        concepts=frozenset(c for t in tokens for c in t.concepts),
+    )

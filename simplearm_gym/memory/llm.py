@@ -2,6 +2,7 @@
 only when at least two agree.  Any text generator plugs in (``generate(prompt) -> str``); an adapter
 for a local Hugging Face text-generation model is loaded only when a user asks for it.
 """
+
 from __future__ import annotations
 
 import json
@@ -30,14 +31,20 @@ def parse_reading(text: str) -> StateSpec | None:
         return None
     try:
         d = json.loads(m.group(0))
-        rel = tuple(EntityRelation(r["relation"], tuple(r.get("colors", ())), r.get("source", "live"),
-                                   bool(r.get("track_motion", False))) for r in d.get("relations", ()))
+        rel = tuple(
+            EntityRelation(
+                r["relation"], tuple(r.get("colors", ())), r.get("source", "live"), bool(r.get("track_motion", False))
+            )
+            for r in d.get("relations", ())
+        )
         cnt = tuple(ProgressCounter(c["event"], c.get("target"), (), c.get("then", "")) for c in d.get("counters", ()))
-        pro = tuple(Procedure(p["kind"], p.get("ordinal"), p.get("anchor", ""), p.get("relative", ""))
-                    for p in d.get("procedures", ()))
+        pro = tuple(
+            Procedure(p["kind"], p.get("ordinal"), p.get("anchor", ""), p.get("relative", ""))
+            for p in d.get("procedures", ())
+        )
     except (ValueError, KeyError, TypeError, AttributeError):
         return None
-    fam = (pro[0].kind if pro else cnt[0].event if cnt else rel[0].relation if rel else "")
+    fam = pro[0].kind if pro else cnt[0].event if cnt else rel[0].relation if rel else ""
     return StateSpec(f"llm:{fam}", rel, cnt, pro, any(r.source == "demonstration" for r in rel))
 
 
@@ -80,8 +87,9 @@ def huggingface_generator(model: str, *, max_new_tokens: int = 256, temperature:
     pipe = pipeline("text-generation", model=model, **pipeline_kwargs)
 
     def generate(prompt: str) -> str:
-        out = pipe(prompt, max_new_tokens=max_new_tokens, do_sample=True, temperature=temperature,
-                   return_full_text=False)
+        out = pipe(
+            prompt, max_new_tokens=max_new_tokens, do_sample=True, temperature=temperature, return_full_text=False
+        )
         return out[0]["generated_text"]
 
     return generate

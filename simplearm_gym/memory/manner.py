@@ -14,6 +14,7 @@ It is decided once the demonstration is over (the arm hides the cube for much of
 
 The agent's proposal keeps its objects where it named them, but its verb follows the manner.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -75,8 +76,8 @@ class MannerModule(Module):
         event = self.grip.update(frame)
         if event == "grasp":  # a candidate: the fingers pass through an object's width as they shut, too
             on_cube = nearest(self.recent_cubes or cubes, hand, "cube", 0.035) is not None or (
-                self.last_cube is not None
-                and float(np.linalg.norm(self.last_cube - hand[:2])) < 0.035)  # hidden by the hand
+                self.last_cube is not None and float(np.linalg.norm(self.last_cube - hand[:2])) < 0.035
+            )  # hidden by the hand
             self.grasp = (hand[2], on_cube)
         elif event == "release":
             self.grasp = None
@@ -89,8 +90,12 @@ class MannerModule(Module):
         if width < CLOSED_EMPTY and hand[2] < 0.06:
             self.closed_low = True
         if cubes:
-            cube = min(cubes, key=lambda b: np.linalg.norm(
-                b.position[:2] - (self.last_cube if self.last_cube is not None else b.position[:2])))
+            cube = min(
+                cubes,
+                key=lambda b: np.linalg.norm(
+                    b.position[:2] - (self.last_cube if self.last_cube is not None else b.position[:2])
+                ),
+            )
             if self.first_cube is None:
                 self.first_cube = cube.position[:2].copy()
             self.last_cube = cube.position[:2].copy()
@@ -109,8 +114,9 @@ class MannerModule(Module):
             self.ctx.entities.write("manner", "procedure", gate=False, evidence="no grasp or push of the cube seen")
             return
         self.evidence.append(why)
-        self.ctx.entities.write("manner", "procedure", gate=True, evidence=why, status=VERIFIED,
-                                extra={"manner": manner})
+        self.ctx.entities.write(
+            "manner", "procedure", gate=True, evidence=why, status=VERIFIED, extra={"manner": manner}
+        )
         self.manner = manner
 
     # ------------------------------------------------------------------ reading
@@ -142,8 +148,13 @@ class MannerModule(Module):
 
     def _tool(self, view, cube):
         """The tool: a low object that is not the cube (the cube stands out by colour)."""
-        cands = [b for b in view if b.kind == "block" and b.area >= 20 and
-                 (cube is None or np.linalg.norm(b.position[:2] - cube.position[:2]) > 0.05)]
+        cands = [
+            b
+            for b in view
+            if b.kind == "block"
+            and b.area >= 20
+            and (cube is None or np.linalg.norm(b.position[:2] - cube.position[:2]) > 0.05)
+        ]
         return max(cands, key=lambda b: b.area, default=None)
 
     def _with(self, blob, make):

@@ -8,6 +8,7 @@ Modules are chosen from the specification alone (``from_spec``); none knows whic
 Each registers itself with :func:`~simplearm_gym.memory.registry.memory_module` and reports its
 state as a frozen record (``State``, from ``snapshot``).
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -23,8 +24,16 @@ from .registry import memory_module
 from .stores import REACQUIRED, UNCERTAIN, VERIFIED, MAX_RECOVERIES
 
 HOLD_WIDTH = (0.01, 0.075)  # gripper opening while it holds a cube or a handle
-DIRS = {(1, 0): "forward", (-1, 0): "backward", (0, 1): "left", (0, -1): "right", (1, 1): "forward-left",
-        (1, -1): "forward-right", (-1, 1): "backward-left", (-1, -1): "backward-right"}
+DIRS = {
+    (1, 0): "forward",
+    (-1, 0): "backward",
+    (0, 1): "left",
+    (0, -1): "right",
+    (1, 1): "forward-left",
+    (1, -1): "forward-right",
+    (-1, 1): "backward-left",
+    (-1, -1): "backward-right",
+}
 ORD = ("zeroth", "first", "second", "third", "fourth", "fifth", "sixth", "seventh", "eighth", "ninth", "tenth")
 
 
@@ -170,8 +179,10 @@ class BindingModule(Module):
                     self.tracks[i] = ctx.camera.ray_point_on_plane(p, 0.05)[:2]
         elif "flow" not in ctx.disabled:
             self.flow.step(ctx.current["front_rgb"], np.zeros((0, 2)))
-        pairs = sorted(((float(np.linalg.norm(self.tracks[i] - b.position[:2])), i, k)
-                        for i in ids for k, b in enumerate(conts)), key=lambda x: x[0])
+        pairs = sorted(
+            ((float(np.linalg.norm(self.tracks[i] - b.position[:2])), i, k) for i in ids for k, b in enumerate(conts)),
+            key=lambda x: x[0],
+        )
         used_t, used_b, ambiguous = set(), set(), False
         for d, i, k in pairs:
             if d > self.gate or i in used_t or k in used_b:
@@ -205,16 +216,29 @@ class BindingModule(Module):
                 pos, seen = cubes[c].position, self.cube_seen.get(c, (None, 0))[1] + 1
                 self.cube_seen[c] = (pos, seen)
                 if rec is None or rec.status != VERIFIED:
-                    store.write(f"cube:{c}", "hidden", gate=seen >= 2 or "gates" in ctx.disabled,
-                                evidence="cube seen", status="candidate", position=pos)
+                    store.write(
+                        f"cube:{c}",
+                        "hidden",
+                        gate=seen >= 2 or "gates" in ctx.disabled,
+                        evidence="cube seen",
+                        status="candidate",
+                        position=pos,
+                    )
             elif c in self.cube_seen and (rec is None or rec.bearer is None):
                 pos, seen = self.cube_seen[c]
                 cover = min(self.tracks, key=lambda i: np.linalg.norm(self.tracks[i] - pos[:2]), default=None)
                 if cover is not None:
                     d = float(np.linalg.norm(self.tracks[cover] - pos[:2]))
                     gate = (d < 0.03 and seen >= 2) or "gates" in ctx.disabled
-                    store.write(f"cube:{c}", "hidden", gate=gate, evidence=f"container came down over it ({d:.3f} m)",
-                                status=VERIFIED, bearer=cover, position=pos)
+                    store.write(
+                        f"cube:{c}",
+                        "hidden",
+                        gate=gate,
+                        evidence=f"container came down over it ({d:.3f} m)",
+                        status=VERIFIED,
+                        bearer=cover,
+                        position=pos,
+                    )
             if rec is not None and rec.bearer is not None:
                 if ambiguous and rec.status == VERIFIED:
                     store.mark(rec.key, UNCERTAIN, "two containers compete for one detection")
@@ -232,8 +256,11 @@ class BindingModule(Module):
         if top is not None and ee(top)[2] > 0.14:
             xy = ee(frames[0])[:2] if not subgoal.point else self.ctx.camera.ray_point_on_plane(subgoal.point, 0.06)[:2]
             tid = min(self.tracks, key=lambda i: np.linalg.norm(self.tracks[i] - xy), default=None)
-            bound = {self.ctx.entities.get(f"cube:{c}").bearer: c for c in self.colors
-                     if self.ctx.entities.get(f"cube:{c}") is not None}
+            bound = {
+                self.ctx.entities.get(f"cube:{c}").bearer: c
+                for c in self.colors
+                if self.ctx.entities.get(f"cube:{c}") is not None
+            }
             due = self.colors[min(self.picks_done, len(self.colors) - 1)]
             ok = tid is not None and bound.get(tid) == due
             if self.ctx.progress.add("lifts", gate=ok, evidence=f"lifted the container bound to {bound.get(tid)}"):
@@ -258,8 +285,7 @@ class BindingModule(Module):
             blob = nearest(view, where, "container", 0.05)
             if blob is None:  # partly hidden behind the arm: look again for smaller pieces of it
                 cur = self.ctx.current
-                pieces = detect(cur["front_rgb"], cur["front_depth"], self.ctx.camera, kinds=("container",),
-                                min_area=2)
+                pieces = detect(cur["front_rgb"], cur["front_depth"], self.ctx.camera, kinds=("container",), min_area=2)
                 blob = nearest(pieces, where, "container", 0.06)
                 if blob is not None:
                     self.ctx.trace.log("recovery", module=self.name, reason="re-grounded a partly hidden container")
@@ -289,9 +315,14 @@ class BindingModule(Module):
         return self.pick_subgoal(view)
 
     def snapshot(self):
-        return BindingState({c: (self.ctx.entities.get(f"cube:{c}").bearer if self.ctx.entities.get(f"cube:{c}")
-                                 else None) for c in self.colors},
-                            {i: t for i, t in self.tracks.items()}, self.picks_done)
+        return BindingState(
+            {
+                c: (self.ctx.entities.get(f"cube:{c}").bearer if self.ctx.entities.get(f"cube:{c}") else None)
+                for c in self.colors
+            },
+            {i: t for i, t in self.tracks.items()},
+            self.picks_done,
+        )
 
     def vector(self, state):
         binding = state.get("binding") or {}
@@ -334,10 +365,19 @@ class PressModule(CounterModule):
 
     def frame(self, frame, blobs):
         for b in blobs:
-            if b.kind == "button" and b.area >= 40 and all(np.linalg.norm(b.position[:2] - k) > 0.04
-                                                           for k in self.buttons):
-                self.ctx.entities.write(f"button:{len(self.buttons)}", "button", gate=True, evidence="grey cap seen",
-                                        status=VERIFIED, position=b.position)
+            if (
+                b.kind == "button"
+                and b.area >= 40
+                and all(np.linalg.norm(b.position[:2] - k) > 0.04 for k in self.buttons)
+            ):
+                self.ctx.entities.write(
+                    f"button:{len(self.buttons)}",
+                    "button",
+                    gate=True,
+                    evidence="grey cap seen",
+                    status=VERIFIED,
+                    position=b.position,
+                )
                 self.buttons.append(b.position[:2].copy())
 
     def executed(self, subgoal, frames):
@@ -347,8 +387,9 @@ class PressModule(CounterModule):
         xy = ee(low)[:2]
         new = all(np.linalg.norm(xy - p) > 0.04 for p in self.pressed)
         gate = ee(low)[2] < 0.045 or "gates" in self.ctx.disabled
-        if new and self.ctx.progress.add("button_press", gate=gate, evidence=f"gripper down to {ee(low)[2]:.3f} m",
-                                         value=xy):
+        if new and self.ctx.progress.add(
+            "button_press", gate=gate, evidence=f"gripper down to {ee(low)[2]:.3f} m", value=xy
+        ):
             self.pressed.append(xy)
 
     @property
@@ -423,10 +464,22 @@ class SwingModule(CounterModule):
         if len(self.targets) < 2 and len([b for b in tg if b.kind == "target"]) >= 2:
             two = sorted([b for b in tg if b.kind == "target"], key=lambda b: -b.area)[:2]
             two = sorted(two, key=lambda b: b.position[1])
-            self.ctx.entities.write("target:right", "waypoint", gate=True, evidence="grey disc, smaller y",
-                                    status=VERIFIED, position=two[0].position)
-            self.ctx.entities.write("target:left", "waypoint", gate=True, evidence="grey disc, larger y",
-                                    status=VERIFIED, position=two[1].position)
+            self.ctx.entities.write(
+                "target:right",
+                "waypoint",
+                gate=True,
+                evidence="grey disc, smaller y",
+                status=VERIFIED,
+                position=two[0].position,
+            )
+            self.ctx.entities.write(
+                "target:left",
+                "waypoint",
+                gate=True,
+                evidence="grey disc, larger y",
+                status=VERIFIED,
+                position=two[1].position,
+            )
             self.targets = {"right": two[0].position[:2], "left": two[1].position[:2]}
         if not self.targets:
             return
@@ -437,8 +490,11 @@ class SwingModule(CounterModule):
                 self.inside = None
             if self.inside is None and d < 0.035 and p[2] < 0.14 and holding(frame):
                 flash = any(b.kind == "flash" and np.linalg.norm(b.position[:2] - xy) < 0.04 for b in blobs)
-                if self.ctx.progress.add(f"visit_{side}", gate=flash or "gates" in self.ctx.disabled,
-                                         evidence="held cube over the target" + (" and it flashes" if flash else "")):
+                if self.ctx.progress.add(
+                    f"visit_{side}",
+                    gate=flash or "gates" in self.ctx.disabled,
+                    evidence="held cube over the target" + (" and it flashes" if flash else ""),
+                ):
                     self.visits.append(side)
                     self.inside = side
 
@@ -466,8 +522,9 @@ class SwingModule(CounterModule):
         blob = nearest(view, xy, "target", 0.05) or nearest(view, xy, "flash", 0.05)
         px = blob.pixel if blob is not None else self.ctx.camera.project(np.r_[xy, 0.0])
         k = self.swings + 1
-        return Subgoal("move_to", f"move to the top of the {side}-side target at <> for the {ORD[min(k, 10)]} time",
-                       (px,))
+        return Subgoal(
+            "move_to", f"move to the top of the {side}-side target at <> for the {ORD[min(k, 10)]} time", (px,)
+        )
 
     def read(self, proposal, view):
         if not self.targets:
@@ -480,14 +537,16 @@ class SwingModule(CounterModule):
                 return self._move("left", view)
             if self.swings < self.target:
                 return self._move("right", view)
-            return Subgoal("put_down",
-                           f"put the {self.color} cube on the table" if self.color else "put the cube on the table")
+            return Subgoal(
+                "put_down", f"put the {self.color} cube on the table" if self.color else "put the cube on the table"
+            )
         if self.swings >= self.target and self.put_down:
             if proposal.verb == "press":
                 return proposal
             if self.buttons:
-                return Subgoal("press", "press the button at <>",
-                               (self.ctx.camera.project(np.r_[self.buttons[0], 0.03]),))
+                return Subgoal(
+                    "press", "press the button at <>", (self.ctx.camera.project(np.r_[self.buttons[0], 0.03]),)
+                )
             self.ctx.trace.log("abstain", module=self.name, reason="no button seen yet")
             return None
         if proposal.verb in ("press", "wait"):  # too early: the cube must be swung first
@@ -566,22 +625,31 @@ class PickPlaceModule(CounterModule):
         targets = sorted((b for b in blobs if b.kind == "target" and b.area >= 30), key=lambda b: -b.area)
         if self.goal is None and targets:
             self.goal = targets[0].position[:2].copy()
-            self.ctx.entities.write("target:0", "target", gate=True, evidence="flat disc", status=VERIFIED,
-                                    position=targets[0].position)
+            self.ctx.entities.write(
+                "target:0", "target", gate=True, evidence="flat disc", status=VERIFIED, position=targets[0].position
+            )
         cubes = [b for b in blobs if b.kind == "cube" and (self.color is None or b.color == self.color)]
         if self.grip.update(frame) == "release" and self.goal is not None:
             hand = ee(frame)
             over = float(np.linalg.norm(hand[:2] - self.goal)) < 0.05 and hand[2] < 0.12
             self.pending = hand if over else None
             if not over:
-                self.ctx.trace.log("write_rejected", store="progress", counter="pick_place",
-                                   evidence=f"let go {np.linalg.norm(hand[:2] - self.goal):.3f} m from the target")
+                self.ctx.trace.log(
+                    "write_rejected",
+                    store="progress",
+                    counter="pick_place",
+                    evidence=f"let go {np.linalg.norm(hand[:2] - self.goal):.3f} m from the target",
+                )
         elif self.pending is not None and not self.grip.was_holding:
             on = [b for b in cubes if np.linalg.norm(b.position[:2] - self.goal) < 0.05]
             off = [b for b in cubes if np.linalg.norm(b.position[:2] - self.goal) >= 0.05]
             if on or not off or "gates" in self.ctx.disabled:
-                self.ctx.progress.add("pick_place", gate=True, evidence="let go over the target" +
-                                      (" and the cube lies on it" if on else " (the cube hidden by the hand)"))
+                self.ctx.progress.add(
+                    "pick_place",
+                    gate=True,
+                    evidence="let go over the target"
+                    + (" and the cube lies on it" if on else " (the cube hidden by the hand)"),
+                )
             else:
                 self.ctx.progress.add("pick_place", gate=False, evidence="the cube lies off the target")
             self.pending = None
@@ -680,8 +748,15 @@ class DepositModule(CounterModule):
             if near is None or np.linalg.norm(near.position - hand) >= 0.04:
                 # the hand hides what it closes on, often for the whole descent: the cube last seen
                 # right below the fingers in the frames before, if any
-                near = next((b for seen in reversed(self.seen) for b in seen
-                             if np.linalg.norm(b.position[:2] - hand[:2]) < 0.04), None)
+                near = next(
+                    (
+                        b
+                        for seen in reversed(self.seen)
+                        for b in seen
+                        if np.linalg.norm(b.position[:2] - hand[:2]) < 0.04
+                    ),
+                    None,
+                )
             self.held_color = near.color if near is not None else None
         elif event == "release":
             self.pending = (self.held_color, hand) if self.held_color else None
@@ -699,10 +774,13 @@ class DepositModule(CounterModule):
     def _settle(self, cubes) -> None:
         color, at = self.pending
         left = [b for b in cubes if b.color == color and np.linalg.norm(b.position[:2] - at[:2]) < 0.06]
-        self.ctx.progress.add(f"deposit_{color}", gate=not left or "gates" in self.ctx.disabled,
-                              evidence=f"let go of a {color} cube" +
-                              (" and it is gone from the table" if not left else ", and it still lies there"),
-                              value=at[:2])
+        self.ctx.progress.add(
+            f"deposit_{color}",
+            gate=not left or "gates" in self.ctx.disabled,
+            evidence=f"let go of a {color} cube"
+            + (" and it is gone from the table" if not left else ", and it still lies there"),
+            value=at[:2],
+        )
         self.pending = None
 
     def tally(self) -> dict:
@@ -719,14 +797,19 @@ class DepositModule(CounterModule):
             return None
         needed = self.needed()
         if not needed:
-            return proposal if proposal.verb == "press" else button_press(self.ctx, self.buttons, view,
-                                                                          module=self.name)
+            return (
+                proposal if proposal.verb == "press" else button_press(self.ctx, self.buttons, view, module=self.name)
+            )
         asked = re.search(r"\b(red|green|blue) cube", proposal.phrase)
         cubes = [b for b in view if b.kind == "cube" and b.color in needed]
         if proposal.verb == "pick" and proposal.point and (asked is None or asked.group(1) in needed):
             # the proposed cube stands: it is of a colour still needed (named or not)
-            fits = [b for b in cubes if (asked is None or b.color == asked.group(1)) and
-                    np.hypot(b.pixel[0] - proposal.point[0], b.pixel[1] - proposal.point[1]) < 12]
+            fits = [
+                b
+                for b in cubes
+                if (asked is None or b.color == asked.group(1))
+                and np.hypot(b.pixel[0] - proposal.point[0], b.pixel[1] - proposal.point[1]) < 12
+            ]
             if fits:
                 cubes = fits
         if not cubes:
@@ -735,8 +818,9 @@ class DepositModule(CounterModule):
                 color, xy = hidden
                 k = ORD[min(self.ctx.progress.count(f"deposit_{color}") + 1, 10)]
                 self.ctx.trace.log("recovery", module=self.name, reason=f"a {color} cube hidden by the arm")
-                return Subgoal("pick", f"pick up the {k} {color} cube at <>",
-                               (self.ctx.camera.project(np.r_[xy, 0.02]),))
+                return Subgoal(
+                    "pick", f"pick up the {k} {color} cube at <>", (self.ctx.camera.project(np.r_[xy, 0.02]),)
+                )
             return Subgoal("wait", "remain static")  # not on the table (yet): cubes may appear later
         pick = cubes[0]
         k = ORD[min(self.ctx.progress.count(f"deposit_{pick.color}") + 1, 10)]
@@ -806,8 +890,9 @@ class VisitModule(CounterModule):
             targets = sorted((b for b in blobs if b.kind == "target" and b.area >= 30), key=lambda b: -b.area)
             if targets:
                 self.goal = targets[0].position[:2].copy()
-                self.ctx.entities.write("target:0", "target", gate=True, evidence="flat disc", status=VERIFIED,
-                                        position=targets[0].position)
+                self.ctx.entities.write(
+                    "target:0", "target", gate=True, evidence="flat disc", status=VERIFIED, position=targets[0].position
+                )
         blocks = [b.position[:2] for b in blobs if b.kind == "block"]
         if self.first is None:
             self.first = (t, blocks)
@@ -817,8 +902,14 @@ class VisitModule(CounterModule):
                 return
             self.statics = [p for p in self.first[1] if any(np.linalg.norm(p - q) < 0.006 for q in blocks)]
             for i, p in enumerate(self.statics):
-                self.ctx.entities.write(f"button:{i}", "static", gate=True, evidence="low object that stays put",
-                                        status=VERIFIED, position=np.r_[p, 0.03])
+                self.ctx.entities.write(
+                    f"button:{i}",
+                    "static",
+                    gate=True,
+                    evidence="low object that stays put",
+                    status=VERIFIED,
+                    position=np.r_[p, 0.03],
+                )
         movers = [q for q in blocks if all(np.linalg.norm(q - p) > 0.025 for p in self.statics)]
         if self.goal is None or not movers:
             return
@@ -850,13 +941,19 @@ class VisitModule(CounterModule):
                 self.ctx.progress.add("visit", gate=True, evidence=f"crossed the target at step {tc:.1f}", value=tc)
                 self.crossings.append(tc)
         if i >= 2 and abs(s[i - 1]) > 0.12 and abs(s[i - 1]) >= abs(s[i - 2]) and abs(s[i - 1]) > abs(s[i]):
-            tv = _vertex(ts[i - 2:i + 1], [abs(v) for v in s[i - 2:i + 1]])
+            tv = _vertex(ts[i - 2 : i + 1], [abs(v) for v in s[i - 2 : i + 1]])
             if tv is not None and (not self.turns or tv - self.turns[-1] > 8):
                 self.turns.append(tv)
-                self.ctx.trace.log("write", store="progress", counter="turn", value=round(tv, 1),
-                                   evidence="farthest from the target")
-        if self.start_turn is None and len(s) >= 2 and abs(s[0]) > 0.2 and abs(s[0]) >= abs(s[1]) \
-                and abs(s[0]) - abs(s[1]) < 0.01 * (ts[1] - ts[0]):
+                self.ctx.trace.log(
+                    "write", store="progress", counter="turn", value=round(tv, 1), evidence="farthest from the target"
+                )
+        if (
+            self.start_turn is None
+            and len(s) >= 2
+            and abs(s[0]) > 0.2
+            and abs(s[0]) >= abs(s[1])
+            and abs(s[0]) - abs(s[1]) < 0.01 * (ts[1] - ts[0])
+        ):
             self.start_turn = float(self.first[0])  # it set off from rest at the first frame
 
     def predict(self) -> float | None:
@@ -897,13 +994,18 @@ class VisitModule(CounterModule):
         else:
             self.ctx.trace.log("abstain", module=self.name, reason="no button located")
             return None
-        return Subgoal("press", f"press the button at <> to stop the cube on the target at step {int(round(when))}",
-                       (point,))
+        return Subgoal(
+            "press", f"press the button at <> to stop the cube on the target at step {int(round(when))}", (point,)
+        )
 
     def snapshot(self):
         when = self.predict()
-        return VisitState(len(self.crossings), self.target, None if when is None else round(when, 1),
-                          [round(c, 1) for c in self.crossings])
+        return VisitState(
+            len(self.crossings),
+            self.target,
+            None if when is None else round(when, 1),
+            [round(c, 1) for c in self.crossings],
+        )
 
     def vector(self, state):
         return progress_slots(len(self.crossings), self.target)
@@ -992,8 +1094,11 @@ class RouteModule(Module):
                 continue
             moves.append(DIRS[key])
         self.nodes = nodes
-        self.ctx.route.set_route(moves, gate=bool(ok) or "gates" in self.ctx.disabled,
-                                 evidence=f"{len(nodes)} flashed targets in the demonstration")
+        self.ctx.route.set_route(
+            moves,
+            gate=bool(ok) or "gates" in self.ctx.disabled,
+            evidence=f"{len(nodes)} flashed targets in the demonstration",
+        )
 
     def executed(self, subgoal, frames):
         route = self.ctx.route
@@ -1002,8 +1107,7 @@ class RouteModule(Module):
         target = self.nodes[route.index + 1] if route.index + 1 < len(self.nodes) else None
         tip = ee(frames[-1])[:2]
         gate = target is not None and np.linalg.norm(tip - target) < 0.03
-        route.advance(gate=gate or "gates" in self.ctx.disabled,
-                      evidence=f"tip at {np.round(tip, 3).tolist()}")
+        route.advance(gate=gate or "gates" in self.ctx.disabled, evidence=f"tip at {np.round(tip, 3).tolist()}")
 
     def wants(self, proposal):
         return proposal.verb.startswith("move_") and proposal.verb != "move_to"
@@ -1101,7 +1205,7 @@ class StickRouteModule(Module):
             if reached is None or reached == here:
                 continue
             a, b = self.places[here], self.places[reached]
-            trace = np.array([t[:2] for t in self.tips[since:i + 1]])
+            trace = np.array([t[:2] for t in self.tips[since : i + 1]])
             chord = b - a
             turn = float(np.mean(chord[0] * (trace[:, 1] - a[1]) - chord[1] * (trace[:, 0] - a[0])))
             side = "left" if b[1] > a[1] else "right"
@@ -1113,11 +1217,18 @@ class StickRouteModule(Module):
         # every leg goes round something, and between neighbours: legs of unequal length mean a
         # target was missed (two legs read as one); a route that does not end where the tip ended
         # lost the legs to a target that was never seen lit
-        ok = bool(legs) and min(abs(t) for t in self.turns) > self.MIN_BULGE \
-            and max(lengths) < 1.5 * min(lengths) and np.linalg.norm(self.path[-1] - last) < self.SAME_TARGET
-        self.ctx.route.set_route(legs, gate=ok or "gates" in self.ctx.disabled,
-                                 evidence=f"{len(self.places)} flashed targets, {len(legs)} legs in the tip's trace, "
-                                          f"mean offsets {np.round(self.turns, 3).tolist()} m")
+        ok = (
+            bool(legs)
+            and min(abs(t) for t in self.turns) > self.MIN_BULGE
+            and max(lengths) < 1.5 * min(lengths)
+            and np.linalg.norm(self.path[-1] - last) < self.SAME_TARGET
+        )
+        self.ctx.route.set_route(
+            legs,
+            gate=ok or "gates" in self.ctx.disabled,
+            evidence=f"{len(self.places)} flashed targets, {len(legs)} legs in the tip's trace, "
+            f"mean offsets {np.round(self.turns, 3).tolist()} m",
+        )
 
     def executed(self, subgoal, frames):
         route = self.ctx.route

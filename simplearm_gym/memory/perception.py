@@ -5,6 +5,7 @@ Everything here works on arrays: RGB images, depth in metres and the OpenCV came
 the observation.  Colour thresholds were measured on our rendered scene with
 ``scripts/calibrate_colors.py`` (HSV, OpenCV ranges: H in [0, 180), S and V in [0, 255]).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
@@ -103,8 +104,16 @@ class Camera:
                 p = self.origin + s[..., None] * rays
                 seen |= (s > 0) & (p[..., 0] >= xlo) & (p[..., 0] <= xhi) & (p[..., 1] >= ylo) & (p[..., 1] <= yhi)
             ys, xs = np.nonzero(seen)
-            box = (0, h, 0, w) if not len(ys) else (max(0, int(ys.min()) - margin), min(h, int(ys.max()) + 1 + margin),
-                                                    max(0, int(xs.min()) - margin), min(w, int(xs.max()) + 1 + margin))
+            box = (
+                (0, h, 0, w)
+                if not len(ys)
+                else (
+                    max(0, int(ys.min()) - margin),
+                    min(h, int(ys.max()) + 1 + margin),
+                    max(0, int(xs.min()) - margin),
+                    min(w, int(xs.max()) + 1 + margin),
+                )
+            )
             self._roi = (key, box)
         return self._roi[1]
 
@@ -241,8 +250,8 @@ def components(mask: np.ndarray, min_area: int = 6):
     labels = np.zeros(m.shape, np.int32)
     if w == 0 or h == 0:
         return labels, []
-    n, box_labels, stats, cents = cv2.connectedComponentsWithStats(m[y:y + h, x:x + w], connectivity=8)
-    labels[y:y + h, x:x + w] = box_labels
+    n, box_labels, stats, cents = cv2.connectedComponentsWithStats(m[y : y + h, x : x + w], connectivity=8)
+    labels[y : y + h, x : x + w] = box_labels
     stats[:, 0] += x
     stats[:, 1] += y
     cents += (x, y)
@@ -303,8 +312,23 @@ def _split_components(mask: np.ndarray, min_area: int, kernel: int, min_core: in
     return out, parts
 
 
-def _blobs(kind, color, mask, camera, depth, hsv, min_area, max_area=100000, split=False, height=None, shape=True,
-           compact=False, hand=None, memo: "_Memo | None" = None, slot: str = ""):
+def _blobs(
+    kind,
+    color,
+    mask,
+    camera,
+    depth,
+    hsv,
+    min_area,
+    max_area=100000,
+    split=False,
+    height=None,
+    shape=True,
+    compact=False,
+    hand=None,
+    memo: "_Memo | None" = None,
+    slot: str = "",
+):
     """One :class:`Blob` per connected component of ``mask``.  With the ``height`` map and the hand's
     world ``xyz``, a blob beside the fingers also says whether something taller borders it
     (:attr:`Blob.occluded`).  ``shape=False`` leaves out the footprint's width (``extent`` stays 0), for
@@ -320,14 +344,15 @@ def _blobs(kind, color, mask, camera, depth, hsv, min_area, max_area=100000, spl
         x0, y0, w, h, area = (int(v) for v in st)
         if area > max_area or compact and max(w, h) > 3 * min(w, h):
             continue
-        sel = labels[y0:y0 + h, x0:x0 + w] == i
+        sel = labels[y0 : y0 + h, x0 : x0 + w] == i
         key = (x0, y0, w, h, area)
         known = memo.recall(slot, key, sel) if memo is not None else None
         if known is not None:
             blob = known[0]
         else:
-            blob = _measure(kind, color, sel, (y0, x0, h, w, area), c, camera.origin, d, rays, hsv, shape,
-                            (xlo, xhi, ylo, yhi))
+            blob = _measure(
+                kind, color, sel, (y0, x0, h, w, area), c, camera.origin, d, rays, hsv, shape, (xlo, xhi, ylo, yhi)
+            )
             if memo is not None:
                 memo.keep(slot, key, sel, blob)
         if blob is None:
@@ -346,11 +371,11 @@ def _measure(kind, color, sel, box, centroid, origin, d, rays, hsv, shape, works
     outside the workspace."""
     y0, x0, h, w, area = box
     xlo, xhi, ylo, yhi = workspace
-    pts = origin + d[y0:y0 + h, x0:x0 + w][sel][:, None] * rays[y0:y0 + h, x0:x0 + w][sel]
+    pts = origin + d[y0 : y0 + h, x0 : x0 + w][sel][:, None] * rays[y0 : y0 + h, x0 : x0 + w][sel]
     pos, top = _percentiles(pts, (50, 90))
     if not (xlo <= pos[0] <= xhi and ylo <= pos[1] <= yhi):
         return None
-    anchor = np.array(cv2.mean(hsv[y0:y0 + h, x0:x0 + w], mask=sel.view(np.uint8))[:3])
+    anchor = np.array(cv2.mean(hsv[y0 : y0 + h, x0 : x0 + w], mask=sel.view(np.uint8))[:3])
     extent = 0.0
     if shape:
         # the footprint measured along its own minimum-area rectangle: a cube turned 45 degrees is as
@@ -359,8 +384,19 @@ def _measure(kind, color, sel, box, centroid, origin, d, rays, hsv, shape, works
         axes = np.array([[np.cos(angle), np.sin(angle)], [-np.sin(angle), np.cos(angle)]])
         low, high = _percentiles((pts[:, :2] - pos[:2]) @ axes.T, (5, 95))
         extent = float(np.max(high - low))
-    return Blob(kind, color, (float(centroid[1]), float(centroid[0])), (y0, x0, y0 + h, x0 + w), area,
-                pos.astype(np.float64), anchor, float(top[2]), extent, float(pos[2]), False)
+    return Blob(
+        kind,
+        color,
+        (float(centroid[1]), float(centroid[0])),
+        (y0, x0, y0 + h, x0 + w),
+        area,
+        pos.astype(np.float64),
+        anchor,
+        float(top[2]),
+        extent,
+        float(pos[2]),
+        False,
+    )
 
 
 class _Memo:
@@ -411,15 +447,27 @@ class Detector:
         self._blobs: dict = {}
         self.reused = self.measured = 0
 
-    def __call__(self, rgb, depth, camera: "Camera", kinds=("cube", "container", "target", "flash"),
-                 min_area: int = 8, exclude=None) -> list["Blob"]:
+    def __call__(
+        self,
+        rgb,
+        depth,
+        camera: "Camera",
+        kinds=("cube", "container", "target", "flash"),
+        min_area: int = 8,
+        exclude=None,
+    ) -> list["Blob"]:
         return detect(rgb, depth, camera, kinds, min_area, exclude, _detector=self)
 
     def _begin(self, camera: "Camera", rgb, depth, height) -> _Memo:
         now = (np.array(rgb), np.array(depth), np.array(height))  # copies: a caller may reuse its buffers
         last = None
-        if self._last is not None and self._last[1][0].shape == rgb.shape and self._last[1][1].shape == depth.shape \
-                and np.array_equal(self._last[0][0], camera.K) and np.array_equal(self._last[0][1], camera.E):
+        if (
+            self._last is not None
+            and self._last[1][0].shape == rgb.shape
+            and self._last[1][1].shape == depth.shape
+            and np.array_equal(self._last[0][0], camera.K)
+            and np.array_equal(self._last[0][1], camera.E)
+        ):
             last = self._last[1]
         return _Memo(self._blobs, last, now, (camera.K, camera.E))
 
@@ -434,8 +482,10 @@ class Detector:
 def _beside_fingers(blob: "Blob", hand) -> bool:
     """Whether the fingers stand close enough beside ``blob``, at its level, to hide its top (where
     :attr:`Blob.occluded` matters: :func:`hidden_by_fingers`)."""
-    return (hand[2] < blob.top + FINGERS_ABOVE
-            and float(np.linalg.norm(blob.position[:2] - np.asarray(hand)[:2])) < FINGERS_NEAR)
+    return (
+        hand[2] < blob.top + FINGERS_ABOVE
+        and float(np.linalg.norm(blob.position[:2] - np.asarray(hand)[:2])) < FINGERS_NEAR
+    )
 
 
 def _percentiles(values: np.ndarray, qs) -> list[np.ndarray]:
@@ -478,8 +528,15 @@ def depth_edges(depth: np.ndarray, jump: float = DEPTH_EDGE) -> np.ndarray:
     return edge
 
 
-def detect(rgb: np.ndarray, depth: np.ndarray, camera: Camera, kinds=("cube", "container", "target", "flash"),
-           min_area: int = 8, exclude: np.ndarray | None = None, _detector: "Detector | None" = None) -> list[Blob]:
+def detect(
+    rgb: np.ndarray,
+    depth: np.ndarray,
+    camera: Camera,
+    kinds=("cube", "container", "target", "flash"),
+    min_area: int = 8,
+    exclude: np.ndarray | None = None,
+    _detector: "Detector | None" = None,
+) -> list[Blob]:
     """Object proposals of the current front view.
 
     * ``cube``: saturated red/green/blue pixels standing off the table;
@@ -501,8 +558,7 @@ def detect(rgb: np.ndarray, depth: np.ndarray, camera: Camera, kinds=("cube", "c
     if (y0, y1, x0, x1) == (0, rgb.shape[0], 0, rgb.shape[1]):
         return _detect(rgb, depth, camera, kinds, min_area, exclude, _detector)
     # only the rows and columns that can show the workspace are looked at; pixels back in the image's frame
-    blobs = _detect(rgb[y0:y1, x0:x1], depth[y0:y1, x0:x1], camera.cropped(y0, x0), kinds, min_area, exclude,
-                    _detector)
+    blobs = _detect(rgb[y0:y1, x0:x1], depth[y0:y1, x0:x1], camera.cropped(y0, x0), kinds, min_area, exclude, _detector)
     for b in blobs:
         b.centroid = (b.centroid[0] + y0, b.centroid[1] + x0)
         b.bbox = (b.bbox[0] + y0, b.bbox[1] + x0, b.bbox[2] + y0, b.bbox[3] + x0)
@@ -541,23 +597,42 @@ def _detect(rgb, depth, camera, kinds, min_area, exclude, detector=None) -> list
         red = hue_mask(planes, FLASH_RED) & (raw_height < CUBE_HEIGHT[1])
         m = cv2.morphologyEx(red.astype(np.uint8), cv2.MORPH_CLOSE, np.ones((7, 7), np.uint8)) > 0
         m &= red | (planes[1] <= GREY_MAX_SAT)
-        discs = [b for b in _blobs("flash", "red", m & ~edges, camera, depth, hsv, FLASH_MIN_AREA, height=raw_height,
-                                  slot="flash", **measure)
-                 if b.flat and not hidden_by_fingers(b, exclude)]
+        discs = [
+            b
+            for b in _blobs(
+                "flash",
+                "red",
+                m & ~edges,
+                camera,
+                depth,
+                hsv,
+                FLASH_MIN_AREA,
+                height=raw_height,
+                slot="flash",
+                **measure,
+            )
+            if b.flat and not hidden_by_fingers(b, exclude)
+        ]
         cube_band = (raw_height > CUBE_HEIGHT[0]) & (raw_height < CUBE_HEIGHT[1]) & ~edges
         for color, spec in CUBE_COLORS.items():
             # saturated colours are never the robot's grey fingers: no exclusion (a held cube is seen)
             m = hue_mask(planes, spec) & cube_band
             # a piece of a red disc is no cube, however tall the renderer makes the disc
-            cubes += [b for b in _blobs("cube", color, m, camera, depth, hsv, min_area, height=raw_height,
-                                     slot=f"cube:{color}", **measure)
-                      if hidden_by_fingers(b, exclude)
-                      or not b.flat and not (color == "red" and _part_of_disc(b, discs))]
+            cubes += [
+                b
+                for b in _blobs(
+                    "cube", color, m, camera, depth, hsv, min_area, height=raw_height, slot=f"cube:{color}", **measure
+                )
+                if hidden_by_fingers(b, exclude) or not b.flat and not (color == "red" and _part_of_disc(b, discs))
+            ]
     if "cube" in kinds:
         out += cubes
     if "flash" in kinds:
-        out += [b for b in discs if not any(c.color == "red" and np.linalg.norm(c.position[:2] - b.position[:2]) < 0.03
-                                            for c in cubes)]
+        out += [
+            b
+            for b in discs
+            if not any(c.color == "red" and np.linalg.norm(c.position[:2] - b.position[:2]) < 0.03 for c in cubes)
+        ]
     grey = planes[1] <= GREY_MAX_SAT
     cont_mask = None
     if "container" in kinds or "button" in kinds:
@@ -565,8 +640,19 @@ def _detect(rgb, depth, camera, kinds, min_area, exclude, detector=None) -> list
         cont_mask = cv2.morphologyEx(m.astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))
     if "container" in kinds:
         # compact, not an arm's edge
-        out += _blobs("container", None, cont_mask > 0, camera, depth, hsv, 18 * min_area, shape=False, compact=True,
-                      slot="container", **measure)
+        out += _blobs(
+            "container",
+            None,
+            cont_mask > 0,
+            camera,
+            depth,
+            hsv,
+            18 * min_area,
+            shape=False,
+            compact=True,
+            slot="container",
+            **measure,
+        )
     if "button" in kinds:
         near_cont = cv2.dilate(cont_mask, np.ones((9, 9), np.uint8)) > 0
         m = grey & (height > 0.012) & (height < 0.04) & ~near_cont
@@ -582,17 +668,20 @@ def _detect(rgb, depth, camera, kinds, min_area, exclude, detector=None) -> list
             disc = cv2.morphologyEx(ring.astype(np.uint8), cv2.MORPH_CLOSE, np.ones((5, 5), np.uint8)) > 0
             m |= disc & (grey | ring)
         m = cv2.morphologyEx(m.astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8)) > 0
-        targets = [b for b in _blobs("target", None, m, camera, depth, hsv, 2 * min_area, split=True, slot="target",
-                                  **measure)
-                   if b.flat or b.top <= FLAT_MAX]
+        targets = [
+            b
+            for b in _blobs("target", None, m, camera, depth, hsv, 2 * min_area, split=True, slot="target", **measure)
+            if b.flat or b.top <= FLAT_MAX
+        ]
         target_mask = m
     if "target" in kinds:
         out += targets
     if "block" in kinds:
         m = (height > BLOCK_HEIGHT[0]) & (height < BLOCK_HEIGHT[1])
         if targets:  # a lit or raised target disc is no block, and a block on it stays a block of its own
-            m &= (~(cv2.dilate(target_mask.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0)
-                  | (height > max(b.top for b in targets) + 0.004))
+            m &= ~(cv2.dilate(target_mask.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0) | (
+                height > max(b.top for b in targets) + 0.004
+            )
         m = cv2.morphologyEx(m.astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8)) > 0
         out += _blobs("block", None, m, camera, depth, hsv, 2 * min_area, shape=False, slot="block", **measure)
     if "peg" in kinds:
@@ -612,14 +701,20 @@ def hidden_by_fingers(blob: Blob, hand) -> bool:
     """Whether the fingers (the hand's world ``xyz``, from proprioception) stand beside ``blob`` at
     its own level, and something taller borders it in the image: then what is left of a cube may look
     flat, so its shape says nothing."""
-    return (blob.occluded and hand is not None and hand[2] < blob.top + FINGERS_ABOVE
-            and float(np.linalg.norm(blob.position[:2] - np.asarray(hand)[:2])) < FINGERS_NEAR)
+    return (
+        blob.occluded
+        and hand is not None
+        and hand[2] < blob.top + FINGERS_ABOVE
+        and float(np.linalg.norm(blob.position[:2] - np.asarray(hand)[:2])) < FINGERS_NEAR
+    )
 
 
 def _part_of_disc(blob: Blob, discs: list[Blob]) -> bool:
     """Whether ``blob`` lies within one of the flat ``discs`` and stands no higher than it."""
-    return any(np.linalg.norm(blob.position[:2] - d.position[:2]) < max(0.01, d.extent / 2) and blob.top < d.top + 0.005
-               for d in discs)
+    return any(
+        np.linalg.norm(blob.position[:2] - d.position[:2]) < max(0.01, d.extent / 2) and blob.top < d.top + 0.005
+        for d in discs
+    )
 
 
 def hue_distance(a: float, b: float) -> float:
@@ -659,8 +754,9 @@ class FlowTracker:
     """Pyramidal Lucas-Kanade optical flow (OpenCV) that carries image points from frame to frame."""
 
     def __init__(self, win: int = 21, levels: int = 3):
-        self.params = dict(winSize=(win, win), maxLevel=levels,
-                           criteria=(cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, 20, 0.03))
+        self.params = dict(
+            winSize=(win, win), maxLevel=levels, criteria=(cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, 20, 0.03)
+        )
         self.prev = None
 
     def reset(self) -> None:

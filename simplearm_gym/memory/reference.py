@@ -12,6 +12,7 @@
 Like every module they see observations only: detections, proprioception, the demonstration flag
 of a frame, and the subgoals that were executed.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -66,13 +67,20 @@ class BlobTracker:
 
     def _shared(self, blob, ids, guess_px) -> bool:
         y0, x0, y1, x1 = blob.bbox
-        inside = [i for i in ids if self.color[i] == blob.color
-                  and y0 - 2 <= guess_px[i][0] <= y1 + 2 and x0 - 2 <= guess_px[i][1] <= x1 + 2]
+        inside = [
+            i
+            for i in ids
+            if self.color[i] == blob.color and y0 - 2 <= guess_px[i][0] <= y1 + 2 and x0 - 2 <= guess_px[i][1] <= x1 + 2
+        ]
         return len(inside) >= 2
 
     def _claim(self, ids, blobs, guess, gate, used_t, used_b, shared) -> None:
-        pairs = sorted((float(np.linalg.norm(guess[i] - b.position[:2])), i, k) for i in ids
-                       for k, b in enumerate(blobs) if self.color[i] == b.color)
+        pairs = sorted(
+            (float(np.linalg.norm(guess[i] - b.position[:2])), i, k)
+            for i in ids
+            for k, b in enumerate(blobs)
+            if self.color[i] == b.color
+        )
         for d, i, k in pairs:
             if d > gate or i in used_t or k in used_b or k in shared:
                 continue
@@ -116,8 +124,11 @@ class BlobTracker:
         if self.held is not None and hand is not None:
             self.xy[self.held] = hand[:2].copy()
         for k, b in enumerate(blobs):
-            if k in used_b or k in shared or any(np.linalg.norm(b.position[:2] - p) < self.spawn
-                                                 for p in self.xy.values()):
+            if (
+                k in used_b
+                or k in shared
+                or any(np.linalg.norm(b.position[:2] - p) < self.spawn for p in self.xy.values())
+            ):
                 continue
             i = self._next
             self.xy[i], self.vel[i] = b.position[:2].copy(), np.zeros(2)
@@ -221,8 +232,14 @@ class MarkModule(Module):
                 m["seen"] += 1
                 m["xy"] = cube.position[:2].copy()
                 if m["seen"] == 2 or (m["seen"] == 1 and "gates" in self.ctx.disabled):
-                    self.ctx.entities.write(f"mark:{k}", "highlighted", gate=True, evidence="on a disc in two frames",
-                                            status=VERIFIED, position=np.r_[m["xy"], 0.02])
+                    self.ctx.entities.write(
+                        f"mark:{k}",
+                        "highlighted",
+                        gate=True,
+                        evidence="on a disc in two frames",
+                        status=VERIFIED,
+                        position=np.r_[m["xy"], 0.02],
+                    )
                 return
         self.marks.append({"color": cube.color, "xy": cube.position[:2].copy(), "seen": 1, "picked": False})
         if "gates" in self.ctx.disabled:
@@ -249,8 +266,11 @@ class MarkModule(Module):
             self.lifted = True
             k = self.in_hand
             ok = k is not None and not self.marks[k]["picked"] and "count" not in self.ctx.disabled
-            if self.ctx.progress.add("pick_marked", gate=ok, evidence="lifted a marked cube" if k is not None
-                                     else "lifted a cube with no mark"):
+            if self.ctx.progress.add(
+                "pick_marked",
+                gate=ok,
+                evidence="lifted a marked cube" if k is not None else "lifted a cube with no mark",
+            ):
                 self.marks[k]["picked"] = True
 
     def wants(self, proposal):
@@ -268,9 +288,11 @@ class MarkModule(Module):
             return None
         if not left:
             if self.press_when_done:
-                return proposal if proposal.verb == "press" else button_press(self.ctx, self.buttons, view,
-                                                                              "press the button at <> again to stop",
-                                                                              self.name)
+                return (
+                    proposal
+                    if proposal.verb == "press"
+                    else button_press(self.ctx, self.buttons, view, "press the button at <> again to stop", self.name)
+                )
             return proposal
         m = self.marks[left[0]]
         px = _ground(self.ctx, view, m["xy"], "cube", m["color"])
@@ -329,16 +351,27 @@ class HandledModule(Module):
             self.tracker.held = self.in_hand
             self.lifted = False
             if frame.get("demonstration") and self.in_hand is not None:
-                self.ctx.entities.write("handled", "handled_in_demo", gate=True, status=VERIFIED,
-                                        evidence="the demonstration closed the gripper on it", bearer=self.in_hand,
-                                        position=np.r_[self.tracker.xy[self.in_hand], 0.02])
+                self.ctx.entities.write(
+                    "handled",
+                    "handled_in_demo",
+                    gate=True,
+                    status=VERIFIED,
+                    evidence="the demonstration closed the gripper on it",
+                    bearer=self.in_hand,
+                    position=np.r_[self.tracker.xy[self.in_hand], 0.02],
+                )
                 self.handled = self.in_hand
         elif event == "release":
             self.tracker.held = None
             if self.in_hand is not None and not frame.get("demonstration") and self.lifted:
                 ok = self.in_hand == self.handled and "count" not in self.ctx.disabled
-                self.ctx.progress.add("repick", gate=ok, evidence="put the demonstrated cube down again" if ok
-                                      else "put down a cube that was not the demonstrated one")
+                self.ctx.progress.add(
+                    "repick",
+                    gate=ok,
+                    evidence="put the demonstrated cube down again"
+                    if ok
+                    else "put down a cube that was not the demonstrated one",
+                )
             self.in_hand = None
         elif self.grip.was_holding and hand[2] > LIFTED_Z:
             self.lifted = True
@@ -358,16 +391,20 @@ class HandledModule(Module):
         if holding(self.ctx.current):
             return Subgoal("put_down", "put it down")
         if self.cycles >= self.target:
-            return proposal if proposal.verb == "press" else button_press(self.ctx, self.buttons, view,
-                                                                          "press the button at <> to finish", self.name)
+            return (
+                proposal
+                if proposal.verb == "press"
+                else button_press(self.ctx, self.buttons, view, "press the button at <> to finish", self.name)
+            )
         if self.handled is None:
             self.ctx.trace.log("abstain", module=self.name, reason="the demonstration's cube was not identified")
             return None
         xy = self.tracker.xy[self.handled]
         px = _ground(self.ctx, view, xy, "cube", self.tracker.color[self.handled])
         if px is None:
-            self.ctx.trace.log("abstain", module=self.name,
-                               reason="the demonstrated cube is not where it was followed to")
+            self.ctx.trace.log(
+                "abstain", module=self.name, reason="the demonstrated cube is not where it was followed to"
+            )
             return None
         return Subgoal("pick", f"pick up the correct cube at <> for the {ORD[min(self.cycles + 1, 10)]} time", (px,))
 
@@ -427,16 +464,20 @@ class PlacementModule(Module):
         event = self.grip.update(frame)
         if event == "release" and hand[2] < 0.12:
             where = self.tracker.nearest(hand, 0.06)
-            if self.ctx.progress.add("placement", gate=where is not None,
-                                     evidence="let go over a target" if where is not None else "let go off the targets",
-                                     value=where):
+            if self.ctx.progress.add(
+                "placement",
+                gate=where is not None,
+                evidence="let go over a target" if where is not None else "let go off the targets",
+                value=where,
+            ):
                 self.sequence.append(where)
         low = hand[2] < self.PRESS_Z and not holding(frame)
         near = any(np.linalg.norm(hand[:2] - b) < 0.04 for b in self.buttons)
         if low and near and not self._pressing:
             self._pressing = True
-            self.ctx.progress.add("button_press", gate=True, evidence="the empty gripper went down on a button",
-                                  value=len(self.sequence))
+            self.ctx.progress.add(
+                "button_press", gate=True, evidence="the empty gripper went down on a button", value=len(self.sequence)
+            )
             self.presses.append(len(self.sequence))
         elif hand[2] > self.PRESS_Z + 0.02:
             self._pressing = False
@@ -476,5 +517,9 @@ class PlacementModule(Module):
 
     def snapshot(self):
         track = self.answer()
-        return PlacementState(len(self.sequence), list(self.presses), None if track is None else self.tracker.xy[track],
-                              [self.tracker.xy[t] for t in self.sequence])
+        return PlacementState(
+            len(self.sequence),
+            list(self.presses),
+            None if track is None else self.tracker.xy[track],
+            [self.tracker.xy[t] for t in self.sequence],
+        )

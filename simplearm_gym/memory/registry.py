@@ -19,6 +19,7 @@ The vector's layout is append-only: :data:`VECTOR_LAYOUT` lists every slot ever 
 the order they were added.  A new family or module adds its slots at the end, so that a policy trained
 on the earlier vector still finds each old slot where it was.
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -27,12 +28,32 @@ from typing import Callable
 
 #: the memory vector's slots, append-only (``tests/test_module_registry.py`` holds the published prefix)
 VECTOR_LAYOUT: tuple[str, ...] = (
-    "family:", "family:bin_fill", "family:pick_times", "family:swing", "family:stop_cube", "family:unmask",
-    "family:highlight", "family:repick", "family:placement_button", "family:placement_sequence", "family:manner",
-    "family:insertion", "family:grid_route", "family:stick_route",
-    "count_progress", "count_done", "route_progress", "route_active", "bound:0", "bound:1", "bound:2",
-    "picks_progress", "rewritten", "read",
-    "family:tally", "shown_count_final",
+    "family:",
+    "family:bin_fill",
+    "family:pick_times",
+    "family:swing",
+    "family:stop_cube",
+    "family:unmask",
+    "family:highlight",
+    "family:repick",
+    "family:placement_button",
+    "family:placement_sequence",
+    "family:manner",
+    "family:insertion",
+    "family:grid_route",
+    "family:stick_route",
+    "count_progress",
+    "count_done",
+    "route_progress",
+    "route_active",
+    "bound:0",
+    "bound:1",
+    "bound:2",
+    "picks_progress",
+    "rewritten",
+    "read",
+    "family:tally",
+    "shown_count_final",
 )
 
 
@@ -98,7 +119,8 @@ def state_fields() -> dict[str, str]:
     for entry in registered():
         for f in dataclasses.fields(entry.cls.State):
             if f.name in out and out[f.name][1] != str(f.type):
-                raise TypeError(f"state field {f.name!r} is {out[f.name][1]} in {out[f.name][0]} but {f.type} in "
-                                f"{entry.cls.name}")
+                raise TypeError(
+                    f"state field {f.name!r} is {out[f.name][1]} in {out[f.name][0]} but {f.type} in {entry.cls.name}"
+                )
             out[f.name] = (entry.cls.name, str(f.type))
     return {k: v[1] for k, v in out.items()}

@@ -9,12 +9,14 @@ never which container or which move.  Text that names no known family compiles t
 :data:`EMPTY_SPEC`, with which the memory passes every proposal through; a family whose slot the
 text does not fill compiles with that slot listed in :attr:`StateSpec.missing`.
 """
+
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field
 from typing import Callable
 
 from .language import Reading, read_instruction
+
 
 @dataclass(frozen=True)
 class EntityRelation:
@@ -102,10 +104,13 @@ def compile_instruction(text) -> StateSpec:
 def build_spec(reading: Reading) -> StateSpec:
     """The specification of the best-supported family (see :func:`family_scores`), its slots filled."""
     scores = family_scores(reading)
-    candidates = [(score - SLOT_EVIDENCE * len(spec.missing), GRAMMAR[family].priority, spec)
-                  for family, score in scores.items() if score >= MIN_EVIDENCE
-                  for spec in (GRAMMAR[family].build(reading),)
-                  if score - SLOT_EVIDENCE * len(spec.missing) >= MIN_EVIDENCE]
+    candidates = [
+        (score - SLOT_EVIDENCE * len(spec.missing), GRAMMAR[family].priority, spec)
+        for family, score in scores.items()
+        if score >= MIN_EVIDENCE
+        for spec in (GRAMMAR[family].build(reading),)
+        if score - SLOT_EVIDENCE * len(spec.missing) >= MIN_EVIDENCE
+    ]
     if not candidates:
         return EMPTY_SPEC
     return max(candidates, key=lambda c: c[:2])[2]  # a tie goes to the higher priority
@@ -117,21 +122,80 @@ MIN_EVIDENCE = 3.0
 SLOT_EVIDENCE = 2.0
 
 # ------------------------------------------------------------------------------------------ evidence
-_PICK = ("pick", "lift", "grab", "grasp", "take", "raise", "collect", "hold", "grip", "retrieve", "fetch",
-         "seize", "open", "uncover", "remove")
-_PLACE = ("place", "put", "set", "drop", "lay", "lower", "load", "transfer", "deposit", "move", "bring", "carry",
-          "return", "go", "land", "deliver")
+_PICK = (
+    "pick",
+    "lift",
+    "grab",
+    "grasp",
+    "take",
+    "raise",
+    "collect",
+    "hold",
+    "grip",
+    "retrieve",
+    "fetch",
+    "seize",
+    "open",
+    "uncover",
+    "remove",
+)
+_PLACE = (
+    "place",
+    "put",
+    "set",
+    "drop",
+    "lay",
+    "lower",
+    "load",
+    "transfer",
+    "deposit",
+    "move",
+    "bring",
+    "carry",
+    "return",
+    "go",
+    "land",
+    "deliver",
+)
 _CONTAINERS = ("container", "cup", "bowl", "mug", "lid", "cover", "vessel", "jar", "shell")
-_MANNER = ("manner", "way", "method", "technique", "fashion", "style", "approach", "strategy", "mode", "motion",
-           "movement", "maneuver", "manoeuvre", "kind")
+_MANNER = (
+    "manner",
+    "way",
+    "method",
+    "technique",
+    "fashion",
+    "style",
+    "approach",
+    "strategy",
+    "mode",
+    "motion",
+    "movement",
+    "maneuver",
+    "manoeuvre",
+    "kind",
+)
 _HOW_MOVED = ("push", "hook", "drag", "slide", "roll", "shove", "nudge", "pull")
 _ROUTE = ("path", "route", "navigate", "around", "steer", "weave", "course", "trajectory")
 _PATTERN_NOUNS = ("pattern", "grid", "shape", "figure", "lock")
 _TRACE = ("trace", "retrace", "draw", "redraw")
 _COPY = ("imitate", "copy", "mimic", "replicate", "reproduce", "emulate")
 _HIGHLIGHT = ("highlight", "light", "glow", "illuminate", "spotlight", "flash", "white")
-_ARRIVE = ("reach", "arrive", "arrival", "visit", "pass", "land", "touch", "cross", "enter", "hit", "get", "come",
-           "show", "be")
+_ARRIVE = (
+    "reach",
+    "arrive",
+    "arrival",
+    "visit",
+    "pass",
+    "land",
+    "touch",
+    "cross",
+    "enter",
+    "hit",
+    "get",
+    "come",
+    "show",
+    "be",
+)
 
 
 def _demo_cue(r: Reading) -> bool:
@@ -147,8 +211,11 @@ def _demo_cue(r: Reading) -> bool:
             return True
         prev = toks[i - 1].lemma if i else ""
         nxt = toks[i + 1].form if i + 1 < len(toks) else "."
-        if prev in ("as", "from", "than", "like", "did", "do", "be", "pick", "use", "hold", "move", "grasp") or \
-                nxt in ",;:.?!()" or prev.endswith("ed"):
+        if (
+            prev in ("as", "from", "than", "like", "did", "do", "be", "pick", "use", "hold", "move", "grasp")
+            or nxt in ",;:.?!()"
+            or prev.endswith("ed")
+        ):
             return True
     return False
 
@@ -157,9 +224,12 @@ def _demo_object(r: Reading) -> bool:
     """An object named by the demonstration: "the cube from the video", "the video's cube"."""
     toks = r.tokens
     for i, t in enumerate(toks):
-        if t.lemma in ("cube", "block", "one", "object") and any(
-                "video" in x.concepts for x in toks[i + 1:i + 4]) and i + 1 < len(toks) and \
-                toks[i + 1].lemma in ("from", "in", "of", "shown", "see", "that", "the"):
+        if (
+            t.lemma in ("cube", "block", "one", "object")
+            and any("video" in x.concepts for x in toks[i + 1 : i + 4])
+            and i + 1 < len(toks)
+            and toks[i + 1].lemma in ("from", "in", "of", "shown", "see", "that", "the")
+        ):
             return True
         if t.form in ("video's", "demonstration's", "clip's", "recording's"):
             return True
@@ -171,22 +241,37 @@ def _picked_before(r: Reading) -> bool:
     toks = r.tokens
     for i, t in enumerate(toks):
         if t.lemma in ("pick", "lift", "grab", "take", "grasp", "handle", "choose", "select", "manipulate") and (
-                t.form.endswith(("ed", "ked")) or t.form in ("took", "taken", "got", "picked")):
-            before = [x.lemma for x in toks[max(0, i - 4):i]]
-            window = [x.lemma for x in toks[i + 1:i + 7]]
-            if any(b in ("be", "get", "have", "video", "robot", "see", "saw", "being") or "past" in x.concepts
-                   for b, x in zip(before, toks[max(0, i - 4):i])) or \
-                    any(w in ("video", "before", "previously", "earlier", "there", "clip", "recording", "in")
-                        for w in window):
+            t.form.endswith(("ed", "ked")) or t.form in ("took", "taken", "got", "picked")
+        ):
+            before = [x.lemma for x in toks[max(0, i - 4) : i]]
+            window = [x.lemma for x in toks[i + 1 : i + 7]]
+            if any(
+                b in ("be", "get", "have", "video", "robot", "see", "saw", "being") or "past" in x.concepts
+                for b, x in zip(before, toks[max(0, i - 4) : i])
+            ) or any(
+                w in ("video", "before", "previously", "earlier", "there", "clip", "recording", "in") for w in window
+            ):
                 return True
-        if t.lemma in ("pick", "lift", "grab", "take", "grasp") and i >= 2 and toks[i - 1].lemma == "be" and \
-                toks[i - 2].lemma in ("which", "that", "who"):
+        if (
+            t.lemma in ("pick", "lift", "grab", "take", "grasp")
+            and i >= 2
+            and toks[i - 1].lemma == "be"
+            and toks[i - 2].lemma in ("which", "that", "who")
+        ):
             return True  # "the cube which was pick up in the video" (the tense slipped)
-        if t.lemma in ("pick", "lift", "grab", "take", "grasp", "handle", "raise") and t.form != t.lemma and i and \
-                toks[i - 1].lemma in ("it", "robot", "arm", "demo", "video", "demonstration"):
+        if (
+            t.lemma in ("pick", "lift", "grab", "take", "grasp", "handle", "raise")
+            and t.form != t.lemma
+            and i
+            and toks[i - 1].lemma in ("it", "robot", "arm", "demo", "video", "demonstration")
+        ):
             return True  # "the cube it grabs", "the one the robot picked"
-        if t.lemma in ("pick", "lift", "grab", "take", "grasp", "handle") and t.form != t.lemma and \
-                i + 1 < len(toks) and toks[i + 1].lemma in ("cube", "block", "one", "object"):
+        if (
+            t.lemma in ("pick", "lift", "grab", "take", "grasp", "handle")
+            and t.form != t.lemma
+            and i + 1 < len(toks)
+            and toks[i + 1].lemma in ("cube", "block", "one", "object")
+        ):
             return True  # "the picked cube", "the lifted block"
     return r.has_lemma("video") and any(t.form in ("video's", "demonstration's") for t in toks)
 
@@ -194,6 +279,7 @@ def _picked_before(r: Reading) -> bool:
 @dataclass(frozen=True)
 class Cues:
     """Evidence several families weigh, worked out once per reading."""
+
     n_sticks: int  # stick, pole, rod... mentioned
     swing_words: bool  # swing, sway, back and forth
     right_left: bool  # both sides named
@@ -202,16 +288,19 @@ class Cues:
 
 
 def cues(r: Reading) -> Cues:
-    return Cues(n_sticks=sum(t.lemma in ("stick", "pole", "rod", "post", "pillar", "stake") for t in r.tokens),
-                swing_words=bool(r.has_lemma("swing", "sway", "oscillate", "shuttle")
-                                 or r.phrase("back", "and", "forth")),
-                right_left=bool(r.has("right") and r.has("left")), stops_cube=_stops_cube(r),
-                manner_verbs=len({t.lemma for t in r.tokens if t.lemma in _HOW_MOVED + ("pick",)}))
+    return Cues(
+        n_sticks=sum(t.lemma in ("stick", "pole", "rod", "post", "pillar", "stake") for t in r.tokens),
+        swing_words=bool(r.has_lemma("swing", "sway", "oscillate", "shuttle") or r.phrase("back", "and", "forth")),
+        right_left=bool(r.has("right") and r.has("left")),
+        stops_cube=_stops_cube(r),
+        manner_verbs=len({t.lemma for t in r.tokens if t.lemma in _HOW_MOVED + ("pick",)}),
+    )
 
 
 @dataclass(frozen=True)
 class GrammarRule:
     """A task family's rule: how much the text speaks for it, and the specification it compiles to."""
+
     family: str
     priority: int  # breaks a tie of evidence: the higher wins
     evidence: Callable[[Reading, Cues], float]
@@ -229,8 +318,10 @@ def grammar_rule(family: str, *, priority: int, evidence: Callable[[Reading, Cue
 
     def register(build: Callable[[Reading], StateSpec]) -> Callable[[Reading], StateSpec]:
         known = GRAMMAR.get(family)
-        if known is not None and (known.build.__module__, known.build.__qualname__) != (build.__module__,
-                                                                                         build.__qualname__):
+        if known is not None and (known.build.__module__, known.build.__qualname__) != (
+            build.__module__,
+            build.__qualname__,
+        ):
             raise ValueError(f"grammar family {family!r} is registered twice")
         taken = {rule.priority: name for name, rule in GRAMMAR.items() if name != family}
         if priority in taken:
@@ -278,9 +369,12 @@ def _sentence(toks, i) -> list:
 def _asks_in_sentence(toks, i, verbs) -> bool:
     """A verb of ``verbs`` in its plain form opens the sentence around token ``i`` or a clause of it."""
     sentence = _sentence(toks, i)
-    return any(t.lemma in verbs and t.form == t.lemma and (k == 0 or sentence[k - 1].form in
-                                                           (",", ":", "then", "and", "please", "now", "you"))
-               for k, t in enumerate(sentence))
+    return any(
+        t.lemma in verbs
+        and t.form == t.lemma
+        and (k == 0 or sentence[k - 1].form in (",", ":", "then", "and", "please", "now", "you"))
+        for k, t in enumerate(sentence)
+    )
 
 
 def _anchors(r: Reading) -> list[tuple[int, str]]:
@@ -290,19 +384,22 @@ def _anchors(r: Reading) -> list[tuple[int, str]]:
     for i, t in enumerate(toks):
         if t.lemma in ("before", "prior", "preceding", "precede"):
             word = "before"
-        elif t.lemma in ("after", "following", "follow", "next", "since", "subsequent") or (
-                t.lemma == "once" and i + 1 < len(toks) and toks[i + 1].lemma == "the") or (
-                t.lemma == "soon" and i and toks[i - 1].lemma == "as"):  # "as soon as the button was pressed"
+        elif (
+            t.lemma in ("after", "following", "follow", "next", "since", "subsequent")
+            or (t.lemma == "once" and i + 1 < len(toks) and toks[i + 1].lemma == "the")
+            or (t.lemma == "soon" and i and toks[i - 1].lemma == "as")
+        ):  # "as soon as the button was pressed"
             word = "after"
-        elif t.lemma in ("when", "while") and any(x.lemma in ("be", "sit", "rest", "lie", "stand", "stay")
-                                                  for x in toks[max(0, i - 3):i]):
+        elif t.lemma in ("when", "while") and any(
+            x.lemma in ("be", "sit", "rest", "lie", "stand", "stay") for x in toks[max(0, i - 3) : i]
+        ):
             word = "before"  # "the target it was sitting on when the button was pressed"
         else:
             continue
-        if any(x.lemma in ("not", "never", "instead", "rather") for x in toks[max(0, i - 3):i]):
+        if any(x.lemma in ("not", "never", "instead", "rather") for x in toks[max(0, i - 3) : i]):
             word = "after" if word == "before" else "before"  # "not the one before": the other one is wanted
         phrase = []
-        for x in toks[i + 1:i + 6]:
+        for x in toks[i + 1 : i + 6]:
             if x.form in ",;:.?!()":
                 break
             phrase.append(x)
@@ -312,9 +409,13 @@ def _anchors(r: Reading) -> list[tuple[int, str]]:
         happened = [x for x in toks[:i] if _press_mention(toks, x.index) and not _asked_press(toks, x.index)]
         if not phrase and happened:  # "... the button is pressed, the target it was on the moment before"
             out.append((i, word))
-        elif phrase and phrase[0].lemma in ("that", "this", "it") and len(phrase) > 1 and \
-                any(x in _sentence(toks, i) for x in happened) and \
-                not any(x.lemma in _PLACE for x in _sentence(toks, i) if x.index < i):
+        elif (
+            phrase
+            and phrase[0].lemma in ("that", "this", "it")
+            and len(phrase) > 1
+            and any(x in _sentence(toks, i) for x in happened)
+            and not any(x.lemma in _PLACE for x in _sentence(toks, i) if x.index < i)
+        ):
             out.append((i, word))  # "the button gets pressed, and right after that the cube is placed"
         elif any(x.clause == t.clause for x in happened) and any(x.lemma in _PLACE for x in phrase):
             out.append((i, "after" if word == "before" else "before"))  # "the press came right after it was placed"
@@ -328,8 +429,28 @@ def _asks(r: Reading, verbs) -> bool:
     for i, t in enumerate(toks):
         if t.lemma in verbs and t.form == t.lemma:
             prev = toks[i - 1].form if i else ","
-            if prev in (",", ";", ":", ".", "(", "then", "and", "to", "you", "please", "should", "must", "now",
-                        "first", "finally", "also", "just", "will", "can", "could"):
+            if prev in (
+                ",",
+                ";",
+                ":",
+                ".",
+                "(",
+                "then",
+                "and",
+                "to",
+                "you",
+                "please",
+                "should",
+                "must",
+                "now",
+                "first",
+                "finally",
+                "also",
+                "just",
+                "will",
+                "can",
+                "could",
+            ):
                 return True
     return False
 
@@ -351,28 +472,55 @@ def _asked_press(toks, i) -> bool:
         # "the button is to be pressed to stop": the press that the passive asks for
         ahead = next((k for k in range(i + 1, min(len(toks), i + 5)) if toks[k].lemma in ("press", "push")), None)
         return ahead is not None and toks[i + 1].lemma in ("be", "must", "should", "is") and _asked_press(toks, ahead)
-    ahead = [x.lemma for x in toks[i + 1:i + 6]]
+    ahead = [x.lemma for x in toks[i + 1 : i + 6]]
     for word in ("to", "for"):
-        if word in ahead and ahead[ahead.index(word) + 1:ahead.index(word) + 2] in (["stop"], ["finish"], ["end"]):
+        if word in ahead and ahead[ahead.index(word) + 1 : ahead.index(word) + 2] in (["stop"], ["finish"], ["end"]):
             return True  # "pressing the button to stop": the agent's own last act
     if t.form not in ("press", "push", "hit", "tap"):
         return False  # pressed, pressing, presses: a press that happened or is described
     prev = toks[i - 1].form if i else ""
-    if prev in ("that", "this", "which") and i >= 2 and toks[i - 2].lemma == "after" and i + 1 < len(toks) and (
-            toks[i + 1].lemma in ("the", "a", "both", "each", "it") or "button" in toks[i + 1].concepts):
+    if (
+        prev in ("that", "this", "which")
+        and i >= 2
+        and toks[i - 2].lemma == "after"
+        and i + 1 < len(toks)
+        and (toks[i + 1].lemma in ("the", "a", "both", "each", "it") or "button" in toks[i + 1].concepts)
+    ):
         return True  # "after that press the button" (but not "right after that press.")
-    return i == 0 or prev in (",", ";", ":", ".", "then", "and", "to", "you", "please", "we", "i", "finally",
-                              "first", "just", "also", "should", "afterwards", "afterward", "next", "lastly",
-                              "now", "subsequently")
+    return i == 0 or prev in (
+        ",",
+        ";",
+        ":",
+        ".",
+        "then",
+        "and",
+        "to",
+        "you",
+        "please",
+        "we",
+        "i",
+        "finally",
+        "first",
+        "just",
+        "also",
+        "should",
+        "afterwards",
+        "afterward",
+        "next",
+        "lastly",
+        "now",
+        "subsequently",
+    )
 
 
 def _filled_into(r: Reading) -> bool:
     """Cubes go *into* something ("into the bin", "in the basket", "fill the container")."""
     toks = r.tokens
     for i, t in enumerate(toks):
-        if t.lemma in ("into", "in", "inside") and any(x.lemma in _CONTAINERS or "bin" in x.concepts
-                                                      for x in toks[i + 1:i + 4]):
-            before = [x.lemma for x in toks[max(0, i - 8):i]]
+        if t.lemma in ("into", "in", "inside") and any(
+            x.lemma in _CONTAINERS or "bin" in x.concepts for x in toks[i + 1 : i + 4]
+        ):
+            before = [x.lemma for x in toks[max(0, i - 8) : i]]
             if any(b in _PLACE or b in ("go", "end", "cube", "block") for b in before):
                 return True
     return r.has_lemma("fill", "load")
@@ -383,11 +531,12 @@ def _as_it_was(r: Reading) -> bool:
     toks = r.tokens
     for i, t in enumerate(toks):
         if t.lemma in ("as", "way", "how", "like"):
-            for x in toks[i + 1:i + 5]:
+            for x in toks[i + 1 : i + 5]:
                 if x.form in ",;:.?!()":
                     break
-                if x.lemma in _PLACE + _HOW_MOVED + ("do",) and (x.form.endswith("ed") or x.form in ("did", "done",
-                                                                                                   "got", "went")):
+                if x.lemma in _PLACE + _HOW_MOVED + ("do",) and (
+                    x.form.endswith("ed") or x.form in ("did", "done", "got", "went")
+                ):
                     return True
     return False
 
@@ -398,9 +547,12 @@ def _under(r: Reading) -> bool:
     for i, t in enumerate(toks):
         if not ({"hide", "under"} & t.concepts):
             continue
-        after = [x.lemma for x in toks[i + 1:i + 3]]
-        if t.lemma == "over" and (after[:2] == ["and", "over"] or after[:1] in (["again"], ["time"]) or
-                                  [x.lemma for x in toks[max(0, i - 2):i]] == ["over", "and"]):
+        after = [x.lemma for x in toks[i + 1 : i + 3]]
+        if t.lemma == "over" and (
+            after[:2] == ["and", "over"]
+            or after[:1] in (["again"], ["time"])
+            or [x.lemma for x in toks[max(0, i - 2) : i]] == ["over", "and"]
+        ):
             continue
         return True
     return False
@@ -412,16 +564,20 @@ def _stops_cube(r: Reading) -> bool:
     for i, t in enumerate(toks):
         if t.lemma not in ("stop", "halt", "freeze"):
             continue
-        ahead = [x.lemma for x in toks[i + 1:i + 3]]
-        behind = [x.lemma for x in toks[max(0, i - 3):i]]
-        if "cube" in ahead or "block" in ahead or "cube" in behind or (ahead[:1] == ["it"] and r.has("cube")
-                                                                      and not any(x.lemma in _PICK for x in toks)):
+        ahead = [x.lemma for x in toks[i + 1 : i + 3]]
+        behind = [x.lemma for x in toks[max(0, i - 3) : i]]
+        if (
+            "cube" in ahead
+            or "block" in ahead
+            or "cube" in behind
+            or (ahead[:1] == ["it"] and r.has("cube") and not any(x.lemma in _PICK for x in toks))
+        ):
             return True
     return False
 
 
 def _arrival_count(r: Reading) -> int | None:
-    """"the count of arrivals hits three", "arrival three": a cardinal that counts arrivals."""
+    """ "the count of arrivals hits three", "arrival three": a cardinal that counts arrivals."""
     for n in r.numbers:
         if n.kind == "ordinal" and n.counts == "time":
             return n.value
@@ -432,11 +588,16 @@ def _arrival_count(r: Reading) -> int | None:
 # One rule per family: its evidence, then its builder.  Priorities are spaced by ten so that a new
 # family can go between two others.
 
+
 def _stick_route_evidence(r, c):
     L = r.has_lemma
-    return (2.0 * L(*_ROUTE) + 1.0 * (c.n_sticks > 0)
-            + 1.0 * (c.n_sticks > 1 or any(t.form in ("sticks", "poles", "rods") for t in r.tokens))
-            + 0.5 * _demo_cue(r) - 3.0 * L(*_PATTERN_NOUNS))
+    return (
+        2.0 * L(*_ROUTE)
+        + 1.0 * (c.n_sticks > 0)
+        + 1.0 * (c.n_sticks > 1 or any(t.form in ("sticks", "poles", "rods") for t in r.tokens))
+        + 0.5 * _demo_cue(r)
+        - 3.0 * L(*_PATTERN_NOUNS)
+    )
 
 
 @grammar_rule("stick_route", priority=130, evidence=_stick_route_evidence)
@@ -456,24 +617,44 @@ def _grid_route(r):
 
 def _insertion_evidence(r, c):
     L = r.has_lemma
-    return (3.0 * r.has("peg") + 1.5 * L("insert", "plug") + 1.0 * L("side") + 1.0 * L("end")
-            + 2.0 * (L("end") and L("side") and L("box")) - 1.5 * (L(*_MANNER) and not L("insert", "side")))
+    return (
+        3.0 * r.has("peg")
+        + 1.5 * L("insert", "plug")
+        + 1.0 * L("side")
+        + 1.0 * L("end")
+        + 2.0 * (L("end") and L("side") and L("box"))
+        - 1.5 * (L(*_MANNER) and not L("insert", "side"))
+    )
 
 
 @grammar_rule("insertion", priority=110, evidence=_insertion_evidence)
 def _insertion(r):
-    return StateSpec("insertion", relations=(EntityRelation("handled_in_demo", source="demonstration"),),
-                     procedures=(Procedure("insertion"),), uses_demonstration=True)
+    return StateSpec(
+        "insertion",
+        relations=(EntityRelation("handled_in_demo", source="demonstration"),),
+        procedures=(Procedure("insertion"),),
+        uses_demonstration=True,
+    )
 
 
 def _manner_evidence(r, c):
     L = r.has_lemma
-    return (3.0 * L(*_MANNER) + 2.0 * (c.manner_verbs >= 2) + 1.0 * r.phrase("as", "the", "arm", "do")
-            + 1.0 * (r.phrase("the", "arm", "do") or r.phrase("just", "as")) + 1.5 * L(*_COPY)
-            + 2.0 * _as_it_was(r) + 0.5 * L("cube") + 0.5 * L("target")
-            + 0.5 * _demo_cue(r) - 3.0 * r.has("button") - 3.0 * c.right_left
-            - 3.0 * (r.has("peg") and L("side", "end", "insert"))
-            - 2.0 * L(*_ROUTE) - 1.0 * (c.n_sticks > 0))
+    return (
+        3.0 * L(*_MANNER)
+        + 2.0 * (c.manner_verbs >= 2)
+        + 1.0 * r.phrase("as", "the", "arm", "do")
+        + 1.0 * (r.phrase("the", "arm", "do") or r.phrase("just", "as"))
+        + 1.5 * L(*_COPY)
+        + 2.0 * _as_it_was(r)
+        + 0.5 * L("cube")
+        + 0.5 * L("target")
+        + 0.5 * _demo_cue(r)
+        - 3.0 * r.has("button")
+        - 3.0 * c.right_left
+        - 3.0 * (r.has("peg") and L("side", "end", "insert"))
+        - 2.0 * L(*_ROUTE)
+        - 1.0 * (c.n_sticks > 0)
+    )
 
 
 @grammar_rule("manner", priority=100, evidence=_manner_evidence)
@@ -483,45 +664,77 @@ def _manner(r):
 
 def _placement_sequence_evidence(r, c):
     L = r.has_lemma
-    return (3.0 * (r.ordinal is not None) + 1.0 * L(*_PLACE) + 1.0 * r.has("target")
-            + 1.0 * _demo_cue(r) - 3.0 * r.has("button") - 3.0 * L(*_CONTAINERS)
-            - 2.0 * (not r.has("target"))
-            - 2.0 * L(*_ARRIVE[:6]) * (not L(*_PLACE[:5])))
+    return (
+        3.0 * (r.ordinal is not None)
+        + 1.0 * L(*_PLACE)
+        + 1.0 * r.has("target")
+        + 1.0 * _demo_cue(r)
+        - 3.0 * r.has("button")
+        - 3.0 * L(*_CONTAINERS)
+        - 2.0 * (not r.has("target"))
+        - 2.0 * L(*_ARRIVE[:6]) * (not L(*_PLACE[:5]))
+    )
 
 
 @grammar_rule("placement_sequence", priority=90, evidence=_placement_sequence_evidence)
 def _placement_sequence(r):
     k = r.ordinal
-    return StateSpec("placement_sequence",
-                     relations=(EntityRelation("placed_on", r.colors[:1], "demonstration", track_motion=True),),
-                     procedures=(Procedure("placement_sequence", ordinal=k),), uses_demonstration=True,
-                     missing=() if k is not None else ("which placement (an ordinal: 'the second target')",))
+    return StateSpec(
+        "placement_sequence",
+        relations=(EntityRelation("placed_on", r.colors[:1], "demonstration", track_motion=True),),
+        procedures=(Procedure("placement_sequence", ordinal=k),),
+        uses_demonstration=True,
+        missing=() if k is not None else ("which placement (an ordinal: 'the second target')",),
+    )
 
 
 def _placement_button_evidence(r, c):
     L = r.has_lemma
-    return (-9.0 * (not r.has("button")) + 1.0 * r.has("button") + 3.0 * bool(_anchor(r))
-            + 1.0 * L(*_PLACE) + 1.0 * r.has("target") + 1.5 * _demo_cue(r) - 3.0 * L(*_CONTAINERS)
-            - 2.0 * L(*_HIGHLIGHT) - 2.0 * (r.repetitions is not None) - 3.0 * c.swing_words
-            - 2.0 * c.right_left - 2.0 * c.stops_cube - 2.0 * (not r.has("target")))
+    return (
+        -9.0 * (not r.has("button"))
+        + 1.0 * r.has("button")
+        + 3.0 * bool(_anchor(r))
+        + 1.0 * L(*_PLACE)
+        + 1.0 * r.has("target")
+        + 1.5 * _demo_cue(r)
+        - 3.0 * L(*_CONTAINERS)
+        - 2.0 * L(*_HIGHLIGHT)
+        - 2.0 * (r.repetitions is not None)
+        - 3.0 * c.swing_words
+        - 2.0 * c.right_left
+        - 2.0 * c.stops_cube
+        - 2.0 * (not r.has("target"))
+    )
 
 
 @grammar_rule("placement_button", priority=80, evidence=_placement_button_evidence)
 def _placement_button(r):
     rel = _anchor(r)
-    return StateSpec("placement_button",
-                     relations=(EntityRelation("placed_on", r.colors[:1], "demonstration", track_motion=True),),
-                     procedures=(Procedure("placement_sequence", anchor="button_press", relative=rel),),
-                     uses_demonstration=True, missing=() if rel else ("before or after the button press",))
+    return StateSpec(
+        "placement_button",
+        relations=(EntityRelation("placed_on", r.colors[:1], "demonstration", track_motion=True),),
+        procedures=(Procedure("placement_sequence", anchor="button_press", relative=rel),),
+        uses_demonstration=True,
+        missing=() if rel else ("before or after the button press",),
+    )
 
 
 def _repick_evidence(r, c):
     L = r.has_lemma
-    return (1.0 * L(*_PICK) + 0.5 * r.has("cube") + 1.5 * (L("same") or r.phrase("that", "cube")
-                                                        or r.phrase("that", "block"))
-            + 2.0 * (_picked_before(r) or _demo_object(r)) + 1.0 * _demo_cue(r) - 2.0 * r.has("target")
-            - 3.0 * L(*_CONTAINERS) - 3.0 * L(*_HIGHLIGHT) - 3.0 * r.has("bin") - 3.0 * r.has("peg")
-            - 2.0 * (c.n_sticks > 0) - 2.0 * (L("end") and L("side") and L("box")))
+    return (
+        1.0 * L(*_PICK)
+        + 0.5 * r.has("cube")
+        + 1.5 * (L("same") or r.phrase("that", "cube") or r.phrase("that", "block"))
+        + 2.0 * (_picked_before(r) or _demo_object(r))
+        + 1.0 * _demo_cue(r)
+        - 2.0 * r.has("target")
+        - 3.0 * L(*_CONTAINERS)
+        - 3.0 * L(*_HIGHLIGHT)
+        - 3.0 * r.has("bin")
+        - 3.0 * r.has("peg")
+        - 2.0 * (c.n_sticks > 0)
+        - 2.0 * (L("end") and L("side") and L("box"))
+    )
 
 
 @grammar_rule("repick", priority=70, evidence=_repick_evidence)
@@ -529,10 +742,13 @@ def _repick(r):
     n = r.repetitions
     if n is None and r.any("again"):
         n = 1  # "pick it up again", "one more time"
-    return StateSpec("repick",
-                     relations=(EntityRelation("handled_in_demo", source="demonstration", track_motion=True),),
-                     counters=(ProgressCounter("repick", target=n, then="press_button"),), uses_demonstration=True,
-                     missing=() if n is not None else ("how many times to pick the cube up",))
+    return StateSpec(
+        "repick",
+        relations=(EntityRelation("handled_in_demo", source="demonstration", track_motion=True),),
+        counters=(ProgressCounter("repick", target=n, then="press_button"),),
+        uses_demonstration=True,
+        missing=() if n is not None else ("how many times to pick the cube up",),
+    )
 
 
 def _highlight_evidence(r, c):
@@ -545,26 +761,49 @@ def _highlight(r):
     counters = []
     picks = [t.index for t in r.tokens if t.lemma in _PICK]
     presses = [t.index for t in r.tokens if "button" in t.concepts or t.lemma == "press"]
-    asked_picks = [i for i in picks if r.tokens[i].form == r.tokens[i].lemma and (
-        i == 0 or r.tokens[i - 1].form in (",", ";", ":", ".", "then", "and", "you", "please", "now"))]
-    first_press = bool(presses) and bool(picks) and (min(presses) < min(picks) or r.phrase("button", "first")
-                                                      or r.has_lemma("first", "begin", "start", "after", "once")
-                                                      or any(r.tokens[i - 1].lemma == "before" for i in picks if i)
-                                                      or bool(asked_picks) and min(presses) < min(asked_picks))
+    asked_picks = [
+        i
+        for i in picks
+        if r.tokens[i].form == r.tokens[i].lemma
+        and (i == 0 or r.tokens[i - 1].form in (",", ";", ":", ".", "then", "and", "you", "please", "now"))
+    ]
+    first_press = (
+        bool(presses)
+        and bool(picks)
+        and (
+            min(presses) < min(picks)
+            or r.phrase("button", "first")
+            or r.has_lemma("first", "begin", "start", "after", "once")
+            or any(r.tokens[i - 1].lemma == "before" for i in picks if i)
+            or bool(asked_picks)
+            and min(presses) < min(asked_picks)
+        )
+    )
     if first_press:
         counters.append(ProgressCounter("button_press", target=1))
     # once every marked cube is picked, the button is all that is left to do
     counters.append(ProgressCounter("pick_marked", target=None, then="press_button"))
-    return StateSpec("highlight", relations=(EntityRelation("highlighted", source="live", track_motion=True),),
-                     counters=tuple(counters))
+    return StateSpec(
+        "highlight",
+        relations=(EntityRelation("highlighted", source="live", track_motion=True),),
+        counters=tuple(counters),
+    )
 
 
 def _unmask_evidence(r, c):
     L = r.has_lemma
-    return (-3.0 * bool(r.color_counts) - 2.0 * _filled_into(r) + 3.0 * L(*_CONTAINERS)
-            + 1.5 * (L("box") and _under(r)) + 1.5 * _under(r)
-            + 1.0 * bool(r.colors) + 0.5 * L(*_PICK) - 3.0 * r.has("peg") - 2.0 * L(*_HIGHLIGHT)
-            - 2.0 * r.has("bin") * (not L(*_CONTAINERS)))
+    return (
+        -3.0 * bool(r.color_counts)
+        - 2.0 * _filled_into(r)
+        + 3.0 * L(*_CONTAINERS)
+        + 1.5 * (L("box") and _under(r))
+        + 1.5 * _under(r)
+        + 1.0 * bool(r.colors)
+        + 0.5 * L(*_PICK)
+        - 3.0 * r.has("peg")
+        - 2.0 * L(*_HIGHLIGHT)
+        - 2.0 * r.has("bin") * (not L(*_CONTAINERS))
+    )
 
 
 @grammar_rule("unmask", priority=50, evidence=_unmask_evidence)
@@ -575,47 +814,76 @@ def _unmask(r):
     if buttons:
         counters.append(ProgressCounter("button_press", target=min(buttons, 2)))
     source = "live" if counters or not _demo_cue(r) else "demonstration"
-    return StateSpec("unmask", relations=(EntityRelation("hidden_under", colors, source, track_motion=True),),
-                     counters=tuple(counters), uses_demonstration=source == "demonstration",
-                     missing=() if colors else ("the colour of the hidden cube",))
+    return StateSpec(
+        "unmask",
+        relations=(EntityRelation("hidden_under", colors, source, track_motion=True),),
+        counters=tuple(counters),
+        uses_demonstration=source == "demonstration",
+        missing=() if colors else ("the colour of the hidden cube",),
+    )
 
 
 def _stop_cube_evidence(r, c):
     L = r.has_lemma
-    return (1.5 * L("stop") + 1.5 * c.stops_cube + 1.5 * (L(*_ARRIVE[:9]) or r.phrase("get", "there")
-                                                        or r.phrase("get", "to"))
-            + 2.0 * (r.ordinal is not None or _arrival_count(r) is not None)
-            + 0.5 * r.has("target") + 0.5 * r.has("cube") - 3.0 * L(*_PICK) - 3.0 * _asks(r, _PLACE[:13])
-            - 3.0 * (not r.has("button") and not L("stop", "halt", "freeze"))
-            - 2.0 * c.right_left)
+    return (
+        1.5 * L("stop")
+        + 1.5 * c.stops_cube
+        + 1.5 * (L(*_ARRIVE[:9]) or r.phrase("get", "there") or r.phrase("get", "to"))
+        + 2.0 * (r.ordinal is not None or _arrival_count(r) is not None)
+        + 0.5 * r.has("target")
+        + 0.5 * r.has("cube")
+        - 3.0 * L(*_PICK)
+        - 3.0 * _asks(r, _PLACE[:13])
+        - 3.0 * (not r.has("button") and not L("stop", "halt", "freeze"))
+        - 2.0 * c.right_left
+    )
 
 
 @grammar_rule("stop_cube", priority=40, evidence=_stop_cube_evidence)
 def _stop_cube(r):
     k = r.ordinal if r.ordinal is not None else _arrival_count(r)
-    return StateSpec("stop_cube", counters=(ProgressCounter("visit", target=k, then="press_button"),),
-                     missing=() if k is not None else ("which arrival at the target to stop on",))
+    return StateSpec(
+        "stop_cube",
+        counters=(ProgressCounter("visit", target=k, then="press_button"),),
+        missing=() if k is not None else ("which arrival at the target to stop on",),
+    )
 
 
 def _bin_fill_evidence(r, c):
     L = r.has_lemma
-    return (3.0 * r.has("bin") + 2.5 * bool(r.color_counts) + 1.5 * _filled_into(r) + 0.5 * L(*_PLACE)
-            - 2.0 * r.has("target") - 1.0 * L(*_CONTAINERS))
+    return (
+        3.0 * r.has("bin")
+        + 2.5 * bool(r.color_counts)
+        + 1.5 * _filled_into(r)
+        + 0.5 * L(*_PLACE)
+        - 2.0 * r.has("target")
+        - 1.0 * L(*_CONTAINERS)
+    )
 
 
 @grammar_rule("bin_fill", priority=30, evidence=_bin_fill_evidence)
 def _bin_fill(r):
     per = r.color_counts
-    return StateSpec("bin_fill", counters=(ProgressCounter("deposit", target=sum(per.values()) or None,
-                                                           per_color=tuple(sorted(per.items())),
-                                                           then="press_button"),),
-                     missing=() if per else ("how many cubes of which colour",))
+    return StateSpec(
+        "bin_fill",
+        counters=(
+            ProgressCounter(
+                "deposit", target=sum(per.values()) or None, per_color=tuple(sorted(per.items())), then="press_button"
+            ),
+        ),
+        missing=() if per else ("how many cubes of which colour",),
+    )
 
 
 def _swing_evidence(r, c):
     L = r.has_lemma
-    return (3.0 * c.swing_words * (c.right_left or L(*_PICK)) + 2.0 * c.right_left + 1.0 * r.has("target")
-            + 0.5 * L(*_PICK) - 2.0 * L(*_ARRIVE[:4]) * (not L(*_PICK)))
+    return (
+        3.0 * c.swing_words * (c.right_left or L(*_PICK))
+        + 2.0 * c.right_left
+        + 1.0 * r.has("target")
+        + 0.5 * L(*_PICK)
+        - 2.0 * L(*_ARRIVE[:4]) * (not L(*_PICK))
+    )
 
 
 @grammar_rule("swing", priority=20, evidence=_swing_evidence)
@@ -624,35 +892,92 @@ def _swing(r):
     if n is None and not r.has_lemma("repeat", "repeatedly"):
         n = 1
     colors = r.colors
-    return StateSpec("swing", counters=(ProgressCounter("swing", target=n, then="put_down_then_press"),),
-                     relations=(EntityRelation("handled", colors[:1]),) if colors else (),
-                     missing=() if n is not None else ("how many swings",))
+    return StateSpec(
+        "swing",
+        counters=(ProgressCounter("swing", target=n, then="put_down_then_press"),),
+        relations=(EntityRelation("handled", colors[:1]),) if colors else (),
+        missing=() if n is not None else ("how many swings",),
+    )
 
 
 def _pick_times_evidence(r, c):
     L = r.has_lemma
-    return (1.0 * L(*_PICK) + 1.0 * L(*_PLACE) + 1.5 * r.has("target") + 0.5 * r.has("cube")
-            + 1.0 * (r.repetitions is not None) - 3.0 * c.right_left - 2.0 * _demo_cue(r) - 2.0 * c.swing_words
-            - 3.0 * L(*_CONTAINERS) - 3.0 * L(*_HIGHLIGHT) - 3.0 * r.has("bin") - 3.0 * c.stops_cube)
+    return (
+        1.0 * L(*_PICK)
+        + 1.0 * L(*_PLACE)
+        + 1.5 * r.has("target")
+        + 0.5 * r.has("cube")
+        + 1.0 * (r.repetitions is not None)
+        - 3.0 * c.right_left
+        - 2.0 * _demo_cue(r)
+        - 2.0 * c.swing_words
+        - 3.0 * L(*_CONTAINERS)
+        - 3.0 * L(*_HIGHLIGHT)
+        - 3.0 * r.has("bin")
+        - 3.0 * c.stops_cube
+    )
 
 
 @grammar_rule("pick_times", priority=10, evidence=_pick_times_evidence)
 def _pick_times(r):
     n = r.repetitions or 1
     colors = r.object_colors
-    return StateSpec("pick_times", counters=(ProgressCounter("pick_place", target=n, then="press_button"),),
-                     relations=(EntityRelation("handled", colors[:1]),) if colors else ())
+    return StateSpec(
+        "pick_times",
+        counters=(ProgressCounter("pick_place", target=n, then="press_button"),),
+        relations=(EntityRelation("handled", colors[:1]),) if colors else (),
+    )
 
 
-_COUNT_BY = (("as", "many"), ("as", "often"), ("so", "many"), ("so", "often"), ("for", "each"), ("for", "every"),
-             ("number", "of"), ("how", "many"), ("per",), ("count", "of"), ("one", "for"), ("match",), ("equal",),
-             ("correspond",), ("however", "many"), ("however", "often"))
+_COUNT_BY = (
+    ("as", "many"),
+    ("as", "often"),
+    ("so", "many"),
+    ("so", "often"),
+    ("for", "each"),
+    ("for", "every"),
+    ("number", "of"),
+    ("how", "many"),
+    ("per",),
+    ("count", "of"),
+    ("one", "for"),
+    ("match",),
+    ("equal",),
+    ("correspond",),
+    ("however", "many"),
+    ("however", "often"),
+)
 
 
-_BEFORE_NOUN = ("of", "to", "with", "the", "a", "an", "those", "these", "its", "their", "single", "little", "small",
-                "one", "tiny", "round", "flat")
-_COUNT_AS_MANY = (("as", "many"), ("as", "often"), ("so", "many"), ("so", "often"), ("how", "many"),
-                  ("however", "many"), ("however", "often"), ("number", "of"))
+_BEFORE_NOUN = (
+    "of",
+    "to",
+    "with",
+    "the",
+    "a",
+    "an",
+    "those",
+    "these",
+    "its",
+    "their",
+    "single",
+    "little",
+    "small",
+    "one",
+    "tiny",
+    "round",
+    "flat",
+)
+_COUNT_AS_MANY = (
+    ("as", "many"),
+    ("as", "often"),
+    ("so", "many"),
+    ("so", "often"),
+    ("how", "many"),
+    ("however", "many"),
+    ("however", "often"),
+    ("number", "of"),
+)
 
 
 def _shown_tally(r: Reading) -> bool:
@@ -664,36 +989,53 @@ def _shown_tally(r: Reading) -> bool:
         if t.lemma == "tally":
             return True
         for cue in _COUNT_BY:
-            if tuple(lemmas[i:i + len(cue)]) != cue:
+            if tuple(lemmas[i : i + len(cue)]) != cue:
                 continue
             if cue not in _COUNT_AS_MANY:
                 # "for every <noun>" counts the noun that follows it, past "of the", colours and
                 # adjectives: "for each of the red discs", not "for every placement on the marker"
-                noun = next((x for x in toks[i + len(cue):] if x.lemma not in _BEFORE_NOUN
-                             and "color" not in x.concepts), None)
+                noun = next(
+                    (x for x in toks[i + len(cue) :] if x.lemma not in _BEFORE_NOUN and "color" not in x.concepts), None
+                )
                 if noun is not None and "tally" in noun.concepts:
                     return True
                 continue
-            for x in toks[i + len(cue):i + len(cue) + 24]:  # "as many times as ... discs": the sentence
+            for x in toks[i + len(cue) : i + len(cue) + 24]:  # "as many times as ... discs": the sentence
                 if x.form in (".", ";", "?", "!"):
                     break
                 if "tally" in x.concepts:
                     return True
-        if t.lemma in ("each", "every") and i and lemmas[i - 1] == "for" and (
-                lemmas[i + 1:i + 2] in ([","], ["one"]) or lemmas[i + 1:i + 3] in (["of", "them"], ["of", "those"]))\
-                and any("tally" in x.concepts for x in toks[:i]):
+        if (
+            t.lemma in ("each", "every")
+            and i
+            and lemmas[i - 1] == "for"
+            and (
+                lemmas[i + 1 : i + 2] in ([","], ["one"]) or lemmas[i + 1 : i + 3] in (["of", "them"], ["of", "those"])
+            )
+            and any("tally" in x.concepts for x in toks[:i])
+        ):
             return True  # "mark the red discs ...; for each, lift the cube", "once for each of them"
-        if t.lemma in ("each", "every") and any("tally" in x.concepts for x in toks[i + 1:i + 3]) and any(
-                x.lemma in ("time", "once") for x in _sentence(toks, i) if x.index > i):
+        if (
+            t.lemma in ("each", "every")
+            and any("tally" in x.concepts for x in toks[i + 1 : i + 3])
+            and any(x.lemma in ("time", "once") for x in _sentence(toks, i) if x.index > i)
+        ):
             return True  # "every red circle ... means one more time you pick up the cube"
-        if t.lemma in ("that", "so", "however") and lemmas[i + 1:i + 2] in (["many"], ["often"]) and any(
-                "tally" in x.concepts for x in toks[:i]):
+        if (
+            t.lemma in ("that", "so", "however")
+            and lemmas[i + 1 : i + 2] in (["many"], ["often"])
+            and any("tally" in x.concepts for x in toks[:i])
+        ):
             return True  # "how many discs were there? ... that many times"
-        if (t.lemma, lemmas[i + 1:i + 2]) in (("how", ["many"]), ("their", ["number"])) and any(
-                "tally" in x.concepts and x.form.endswith("s") for x in _sentence(toks, i) if x.index < i):
+        if (t.lemma, lemmas[i + 1 : i + 2]) in (("how", ["many"]), ("their", ["number"])) and any(
+            "tally" in x.concepts and x.form.endswith("s") for x in _sentence(toks, i) if x.index < i
+        ):
             return True  # "look at the red disks ..., because their number tells you how many times"
-        if t.lemma == "time" and any("tally" in x.concepts for x in toks[i + 1:i + 3]) and all(
-                "tally" in x.concepts or "color" in x.concepts for x in toks[i + 1:i + 3][:1]):
+        if (
+            t.lemma == "time"
+            and any("tally" in x.concepts for x in toks[i + 1 : i + 3])
+            and all("tally" in x.concepts or "color" in x.concepts for x in toks[i + 1 : i + 3][:1])
+        ):
             return True  # "(times = red dots at the outset)"
     return False
 
@@ -704,18 +1046,31 @@ def _tally_evidence(r, c):
     # the marks were on show at the start: a count of them is no count told ("three times"), no
     # highlight ("each cube marked with a white spot") and no stop at a visit
     at_start = r.any("first", "past") or L("outset", "initial", "dawn")
-    return (1.0 * L(*_PICK) + 1.0 * L(*_PLACE) + 1.5 * r.has("target") + 0.5 * r.has("cube")
-            + 4.0 * (shown and at_start) - 4.0 * (not shown) - 3.0 * ((r.repetitions or 1) > 1)
-            - 3.0 * L("highlight", "white", "glow", "illuminate", "spotlight") - 3.0 * c.right_left
-            - 2.0 * c.swing_words - 3.0 * L(*_CONTAINERS) - 3.0 * r.has("bin") - 3.0 * c.stops_cube)
+    return (
+        1.0 * L(*_PICK)
+        + 1.0 * L(*_PLACE)
+        + 1.5 * r.has("target")
+        + 0.5 * r.has("cube")
+        + 4.0 * (shown and at_start)
+        - 4.0 * (not shown)
+        - 3.0 * ((r.repetitions or 1) > 1)
+        - 3.0 * L("highlight", "white", "glow", "illuminate", "spotlight")
+        - 3.0 * c.right_left
+        - 2.0 * c.swing_words
+        - 3.0 * L(*_CONTAINERS)
+        - 3.0 * r.has("bin")
+        - 3.0 * c.stops_cube
+    )
 
 
 @grammar_rule("tally", priority=15, evidence=_tally_evidence)
 def _tally(r):
     colors = r.object_colors
-    return StateSpec("tally", counters=(ProgressCounter("pick_place", target=None, then="press_button",
-                                                        target_source="scene"),),
-                     relations=(EntityRelation("handled", colors[:1]),) if colors else ())
+    return StateSpec(
+        "tally",
+        counters=(ProgressCounter("pick_place", target=None, then="press_button", target_source="scene"),),
+        relations=(EntityRelation("handled", colors[:1]),) if colors else (),
+    )
 
 
 #: the families, highest priority first (the order that breaks a tie of evidence)

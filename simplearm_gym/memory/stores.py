@@ -4,6 +4,7 @@ A write is committed only when its evidence gate accepts it; callers pass the ga
 the evidence, and the store records both.  Entity records move through
 candidate -> verified -> uncertain -> reacquired (at most ``MAX_RECOVERIES`` widening recoveries).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -77,8 +78,15 @@ class EntityStore:
         for k, v in values.items():
             setattr(rec, k, v)
         self.records[key] = rec
-        self.trace.log("write", store="entity", key=key, status=rec.status, evidence=evidence,
-                       position=rec.position, bearer=rec.bearer)
+        self.trace.log(
+            "write",
+            store="entity",
+            key=key,
+            status=rec.status,
+            evidence=evidence,
+            position=rec.position,
+            bearer=rec.bearer,
+        )
         return rec
 
     def mark(self, key: str, status: str, reason: str) -> None:
@@ -88,8 +96,14 @@ class EntityStore:
         if status == REACQUIRED:
             rec.recoveries += 1
         rec.status = status
-        self.trace.log("recovery" if status == REACQUIRED else "status", store="entity", key=key,
-                       status=status, reason=reason, recoveries=rec.recoveries)
+        self.trace.log(
+            "recovery" if status == REACQUIRED else "status",
+            store="entity",
+            key=key,
+            status=status,
+            reason=reason,
+            recoveries=rec.recoveries,
+        )
 
 
 class ProgressStore:
@@ -109,8 +123,7 @@ class ProgressStore:
             return False
         self.counts[name] = self.count(name) + 1
         self.history.setdefault(name, []).append(value)
-        self.trace.log("write", store="progress", counter=name, count=self.counts[name], evidence=evidence,
-                       value=value)
+        self.trace.log("write", store="progress", counter=name, count=self.counts[name], evidence=evidence, value=value)
         return True
 
 

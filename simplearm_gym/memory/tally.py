@@ -6,6 +6,7 @@ pick-and-place counter as its target as soon as it has one (again if it grows wh
 The discs are gone before the count matters, so the current view never shows it.  It sees
 detections only, like every module.
 """
+
 from __future__ import annotations
 
 from collections import Counter
@@ -66,8 +67,13 @@ class ShownCountModule(Module):
             self._without += 1
             if self._without >= self.GONE_AFTER:
                 self.phase = "over"
-                self.ctx.trace.log("write", store="progress", key="shown_count", value=self.count,
-                                   evidence=f"no disc in view for {self.GONE_AFTER} frames")
+                self.ctx.trace.log(
+                    "write",
+                    store="progress",
+                    key="shown_count",
+                    value=self.count,
+                    evidence=f"no disc in view for {self.GONE_AFTER} frames",
+                )
         if self.counter is not None and self.count is not None:
             self.counter.set_target(self.count, f"{self.count} discs in view at once")
 

@@ -10,6 +10,7 @@ them) before it resolves the proposal.  Whatever happened outside the selection 
 - :class:`Keyframes` keeps at most ``budget`` frames chosen by visual change: the frames where the
   view changed most since the keyframe before them.
 """
+
 from __future__ import annotations
 
 import copy

@@ -17,6 +17,7 @@ composer's proposal (option 0 of the plain offer), ``memory`` MemoryWrapper's su
 under the memory: what ``ppo-memory`` would reach by always choosing it), ``oracle`` the
 privileged composer's.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -83,8 +84,16 @@ class SplitEpisodes(gym.Wrapper):
         return self.env.reset(options=options)
 
 
-def make_rl_env(task: str, agent: RLAgent | str, *, split: str = "train", executor: str = "fast",
-                max_options: int = 8, composer_seed: int | None = None, image_size: int | None = None) -> gym.Env:
+def make_rl_env(
+    task: str,
+    agent: RLAgent | str,
+    *,
+    split: str = "train",
+    executor: str = "fast",
+    max_options: int = 8,
+    composer_seed: int | None = None,
+    image_size: int | None = None,
+) -> gym.Env:
     """The environment ``agent`` acts in on ``task``: SubgoalChoiceWrapper over the task (under
     MemoryWrapper for ``ppo-memory``), stacked for ``ppo-stackK``; episodes drawn from ``split``;
     ``image_size`` adds the current view as a small image (not with stacking)."""
@@ -94,14 +103,31 @@ def make_rl_env(task: str, agent: RLAgent | str, *, split: str = "train", execut
 
     agent = rl_agent(agent) if isinstance(agent, str) else agent
     if image_size and agent.stack:
-        raise ValueError(f"image_size={image_size} not accepted for {agent.name}: stacked images are not offered; "
-                         "accepted with an image: ppo, recurrent, ppo-memory and the references")
+        raise ValueError(
+            f"image_size={image_size} not accepted for {agent.name}: stacked images are not offered; "
+            "accepted with an image: ppo, recurrent, ppo-memory and the references"
+        )
     if agent.memory:  # the memory needs the frames between decisions; the others act on decision frames
-        env = MemoryWrapper(gym.make(f"SimpleARM/{task}-v0", executor=executor, split=split, frame_views="front",
-                                     composer=agent.composer, composer_seed=composer_seed), memory_vector=True)
+        env = MemoryWrapper(
+            gym.make(
+                f"SimpleARM/{task}-v0",
+                executor=executor,
+                split=split,
+                frame_views="front",
+                composer=agent.composer,
+                composer_seed=composer_seed,
+            ),
+            memory_vector=True,
+        )
     else:
-        env = gym.make(f"SimpleARM/{task}-v0", executor=executor, split=split, frame_interval=0,
-                       composer=agent.composer, composer_seed=composer_seed)
+        env = gym.make(
+            f"SimpleARM/{task}-v0",
+            executor=executor,
+            split=split,
+            frame_interval=0,
+            composer=agent.composer,
+            composer_seed=composer_seed,
+        )
     env = SubgoalChoiceWrapper(SplitEpisodes(env), max_options=max_options, image_size=image_size)
     if agent.stack:
         env = gym.wrappers.FrameStackObservation(env, agent.stack, padding_type="zero")

@@ -8,6 +8,7 @@ visible container, which repetition, stop or go on, which move).  A learning age
 the right option from what it observes does no better than the composer's guess; one that can
 (through memory, frame stacking or recurrence) may do better.
 """
+
 from __future__ import annotations
 
 from ..subgoal import VERBS, Subgoal

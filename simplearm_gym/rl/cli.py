@@ -9,6 +9,7 @@
 each over ``--envs`` environment processes.  ``report`` writes the learning curves (PNG) and the
 final-success and throughput tables (markdown).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -52,18 +53,30 @@ def train_main(args) -> int:
     from .wrappers import IMAGE_SIZES
 
     if args.image_size is not None and args.image_size not in IMAGE_SIZES:
-        raise SystemExit(f"simplearm rl train: --image-size {args.image_size} not accepted; "
-                         f"accepted: {IMAGE_SIZES.start}..{IMAGE_SIZES.stop - 1}")
+        raise SystemExit(
+            f"simplearm rl train: --image-size {args.image_size} not accepted; "
+            f"accepted: {IMAGE_SIZES.start}..{IMAGE_SIZES.stop - 1}"
+        )
     stacked = [a for a in agents if rl_agent(a).stack]
     if args.image_size is not None and stacked:
-        raise SystemExit(f"simplearm rl train: --image-size is not offered for {', '.join(stacked)} (stacked images); "
-                         "leave them out or drop --image-size")
-    kw = {"steps": args.steps, "out": args.out, "envs": args.envs, "eval_episodes": args.eval_episodes,
-          "executor": args.executor, "image_size": args.image_size}
+        raise SystemExit(
+            f"simplearm rl train: --image-size is not offered for {', '.join(stacked)} (stacked images); "
+            "leave them out or drop --image-size"
+        )
+    kw = {
+        "steps": args.steps,
+        "out": args.out,
+        "envs": args.envs,
+        "eval_episodes": args.eval_episodes,
+        "executor": args.executor,
+        "image_size": args.image_size,
+    }
     # every agent on a seed before the next seed
     jobs = [(t, a, s, kw) for s in args.seeds for t in tasks for a in agents]
-    print(f"{len(tasks)} tasks x {len(agents)} agents x {len(args.seeds)} seeds = {len(jobs)} runs of {args.steps} "
-          f"environment steps ({args.envs} envs each, {args.jobs} at a time) -> {args.out}")
+    print(
+        f"{len(tasks)} tasks x {len(agents)} agents x {len(args.seeds)} seeds = {len(jobs)} runs of {args.steps} "
+        f"environment steps ({args.envs} envs each, {args.jobs} at a time) -> {args.out}"
+    )
     t0 = time.time()
     if args.jobs == 1:
         summaries = [_one(j) for j in jobs]
@@ -93,22 +106,32 @@ def report_main(args) -> int:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="simplearm rl", description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(
+        prog="simplearm rl", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     sub = ap.add_subparsers(dest="command", required=True)
     t = sub.add_parser("train", help="train the RL agents (resumable)")
-    t.add_argument("--tasks", nargs="+", default=["ButtonUnmaskSwap", "SwingXtimes", "PatternLock"],
-                   help="task names, suite names or 'all'")
-    t.add_argument("--agents", nargs="+", default=["all"],
-                   help=f"{', '.join(RL_AGENTS)}; or 'all', 'learned', 'references'")
+    t.add_argument(
+        "--tasks",
+        nargs="+",
+        default=["ButtonUnmaskSwap", "SwingXtimes", "PatternLock"],
+        help="task names, suite names or 'all'",
+    )
+    t.add_argument(
+        "--agents", nargs="+", default=["all"], help=f"{', '.join(RL_AGENTS)}; or 'all', 'learned', 'references'"
+    )
     t.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2])
     t.add_argument("--steps", type=int, default=512, help="environment steps (subgoal decisions) per run")
     t.add_argument("--envs", type=int, default=2, help="environment processes per run (SubprocVecEnv)")
     t.add_argument("--jobs", type=int, default=1, help="runs at a time")
     t.add_argument("--eval-episodes", type=int, default=10, help="test-split episodes measured after training")
     t.add_argument("--executor", default="fast", choices=["fast", "motion_planning"])
-    t.add_argument("--image-size", type=int, default=None,
-                   help="also observe the current view as an S x S image (SB3's CNN; 36..256; not with ppo-stackK)")
+    t.add_argument(
+        "--image-size",
+        type=int,
+        default=None,
+        help="also observe the current view as an S x S image (SB3's CNN; 36..256; not with ppo-stackK)",
+    )
     t.add_argument("--out", default="results/rl", help="folder of the runs")
     r = sub.add_parser("report", help="learning curves and tables from a folder of runs")
     r.add_argument("results", help="folder of the runs (simplearm rl train --out)")

@@ -1,4 +1,5 @@
 """``simplearm rl report``: learning curves, final-success and throughput tables from a folder of runs."""
+
 from __future__ import annotations
 
 import warnings
@@ -64,15 +65,19 @@ def throughput_table(runs: list[dict]) -> str:
             by[r["agent"]].append(r)
     if not by:
         return "(no training runs)"
-    lines = ["| agent | algorithm | steps/s (mean over runs, while they shared the machine) | min–max | runs | envs | "
-             "machine (cpus) |",
-             "|---|---|---|---|---|---|---|"]
+    lines = [
+        "| agent | algorithm | steps/s (mean over runs, while they shared the machine) | min–max | runs | envs | "
+        "machine (cpus) |",
+        "|---|---|---|---|---|---|---|",
+    ]
     for a in _order(by):
         rs = by[a]
         v = [r["steps_per_second"] for r in rs]
         machines = sorted({f"{r['machine']} ({r['cpus']})" for r in rs})
-        lines.append(f"| {a} | {rs[0]['algorithm']} | {np.mean(v):.2f} | {min(v):.2f}–{max(v):.2f} | {len(rs)} | "
-                     f"{', '.join(sorted({str(r['envs']) for r in rs}))} | {', '.join(machines)} |")
+        lines.append(
+            f"| {a} | {rs[0]['algorithm']} | {np.mean(v):.2f} | {min(v):.2f}–{max(v):.2f} | {len(rs)} | "
+            f"{', '.join(sorted({str(r['envs']) for r in rs}))} | {', '.join(machines)} |"
+        )
     return "\n".join(lines)
 
 

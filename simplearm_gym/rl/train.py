@@ -13,6 +13,7 @@ A run lives in ``OUT/TASK/AGENT/seedS/``:
 
 References (``nomem``, ``oracle``) learn nothing: their run is the test-split measurement alone.
 """
+
 from __future__ import annotations
 
 import csv
@@ -29,8 +30,16 @@ import numpy as np
 from .agents import RLAgent, make_rl_env, rl_agent
 
 # One set of hyperparameters for every learned agent: the comparison is about what they observe.
-HYPERPARAMETERS = {"learning_rate": 1e-3, "n_steps": 64, "batch_size": 64, "n_epochs": 10, "gamma": 0.99,
-                   "gae_lambda": 0.95, "ent_coef": 0.01, "clip_range": 0.2}
+HYPERPARAMETERS = {
+    "learning_rate": 1e-3,
+    "n_steps": 64,
+    "batch_size": 64,
+    "n_epochs": 10,
+    "gamma": 0.99,
+    "gae_lambda": 0.95,
+    "ent_coef": 0.01,
+    "clip_range": 0.2,
+}
 NET_ARCH = [64, 64]
 CHECKPOINTS_PER_RUN = 4
 
@@ -132,8 +141,17 @@ def _latest_checkpoint(folder: Path) -> tuple[Path | None, int]:
     return best, steps
 
 
-def evaluate(task: str, agent: RLAgent, model=None, *, episodes: int = 20, split: str = "test",
-             executor: str = "fast", seed: int = 0, image_size: int | None = None) -> list[int]:
+def evaluate(
+    task: str,
+    agent: RLAgent,
+    model=None,
+    *,
+    episodes: int = 20,
+    split: str = "test",
+    executor: str = "fast",
+    seed: int = 0,
+    image_size: int | None = None,
+) -> list[int]:
     """Success (0/1) of each of the split's first ``episodes`` episodes: the model's deterministic
     choice, or option 0 (the composer's subgoal) for a reference."""
     env = make_rl_env(task, agent, split=split, executor=executor, composer_seed=seed, image_size=image_size)
@@ -158,8 +176,19 @@ def evaluate(task: str, agent: RLAgent, model=None, *, episodes: int = 20, split
     return outcomes
 
 
-def train_run(task: str, agent_name: str, seed: int, *, steps: int, out: str | os.PathLike, envs: int = 2,
-              eval_episodes: int = 20, executor: str = "fast", image_size: int | None = None, log=print) -> dict:
+def train_run(
+    task: str,
+    agent_name: str,
+    seed: int,
+    *,
+    steps: int,
+    out: str | os.PathLike,
+    envs: int = 2,
+    eval_episodes: int = 20,
+    executor: str = "fast",
+    image_size: int | None = None,
+    log=print,
+) -> dict:
     """Train (or, for a reference, only measure) and write the run's folder; returns its summary.
     A finished run is not redone (one made with another budget or observation is an error: give
     another ``out``); an interrupted one resumes from its latest checkpoint."""
@@ -169,54 +198,103 @@ def train_run(task: str, agent_name: str, seed: int, *, steps: int, out: str | o
     folder = run_dir(out, task, agent.name, seed)
     done = load_summary(folder)
     if done is not None:
-        asked = {"steps": steps if agent.learns else 0, "executor": executor, "eval_episodes": eval_episodes,
-                 "image_size": image_size}
+        asked = {
+            "steps": steps if agent.learns else 0,
+            "executor": executor,
+            "eval_episodes": eval_episodes,
+            "image_size": image_size,
+        }
         differs = {k: (done.get(k), v) for k, v in asked.items() if done.get(k) != v}
         if differs:
-            raise ValueError(f"{folder} holds a finished run made with "
-                             + ", ".join(f"{k}={was!r}" for k, (was, _) in differs.items()) + "; this one asks "
-                             + ", ".join(f"{k}={now!r}" for k, (_, now) in differs.items())
-                             + ": give another output folder, or the same settings to reuse it")
+            raise ValueError(
+                f"{folder} holds a finished run made with "
+                + ", ".join(f"{k}={was!r}" for k, (was, _) in differs.items())
+                + "; this one asks "
+                + ", ".join(f"{k}={now!r}" for k, (_, now) in differs.items())
+                + ": give another output folder, or the same settings to reuse it"
+            )
         return done
     folder.mkdir(parents=True, exist_ok=True)
     import torch
 
     torch.set_num_threads(1)  # SB3 on small networks: one thread was ~10x faster than two here (another ManiSkill task)
-    summary = {"task": task, "agent": agent.name, "seed": seed, "steps": steps if agent.learns else 0,
-               "envs": envs, "executor": executor, "eval_split": "test", "eval_episodes": eval_episodes,
-               "image_size": image_size, "machine": platform.node(), "cpus": os.cpu_count()}
+    summary = {
+        "task": task,
+        "agent": agent.name,
+        "seed": seed,
+        "steps": steps if agent.learns else 0,
+        "envs": envs,
+        "executor": executor,
+        "eval_split": "test",
+        "eval_episodes": eval_episodes,
+        "image_size": image_size,
+        "machine": platform.node(),
+        "cpus": os.cpu_count(),
+    }
     model = None
     if agent.learns:
-        model, seconds, trained = _learn(task, agent, seed, steps=steps, envs=envs, executor=executor,
-                                         image_size=image_size, folder=folder, log=log)
+        model, seconds, trained = _learn(
+            task, agent, seed, steps=steps, envs=envs, executor=executor, image_size=image_size, folder=folder, log=log
+        )
         # throughput of the last (uninterrupted) stretch of training, environment time included
-        summary.update(trained_steps=int(model.num_timesteps), train_seconds=round(seconds, 1),
-                       steps_per_second=round(trained / max(seconds, 1e-9), 2),
-                       algorithm=agent.algorithm, policy=agent.policy, hyperparameters=HYPERPARAMETERS,
-                       net_arch=NET_ARCH)
+        summary.update(
+            trained_steps=int(model.num_timesteps),
+            train_seconds=round(seconds, 1),
+            steps_per_second=round(trained / max(seconds, 1e-9), 2),
+            algorithm=agent.algorithm,
+            policy=agent.policy,
+            hyperparameters=HYPERPARAMETERS,
+            net_arch=NET_ARCH,
+        )
     t0 = time.time()
-    outcomes = evaluate(task, agent, model, episodes=eval_episodes, executor=executor, seed=seed,
-                        image_size=image_size)
-    summary.update(eval_successes=int(sum(outcomes)), eval_success_rate=float(np.mean(outcomes)),
-                   eval_outcomes=outcomes, eval_seconds=round(time.time() - t0, 1))
+    outcomes = evaluate(task, agent, model, episodes=eval_episodes, executor=executor, seed=seed, image_size=image_size)
+    summary.update(
+        eval_successes=int(sum(outcomes)),
+        eval_success_rate=float(np.mean(outcomes)),
+        eval_outcomes=outcomes,
+        eval_seconds=round(time.time() - t0, 1),
+    )
     (folder / "summary.json").write_text(json.dumps(summary, indent=1))
     shutil.rmtree(folder / "checkpoints", ignore_errors=True)  # finished: model.zip is the policy
-    log(f"{task} {agent.name} seed {seed}: test success {sum(outcomes)}/{len(outcomes)}"
-        + (f", {summary['steps_per_second']} steps/s" if agent.learns else ""))
+    log(
+        f"{task} {agent.name} seed {seed}: test success {sum(outcomes)}/{len(outcomes)}"
+        + (f", {summary['steps_per_second']} steps/s" if agent.learns else "")
+    )
     return summary
 
 
-def _learn(task: str, agent: RLAgent, seed: int, *, steps: int, envs: int, executor: str,
-           image_size: int | None, folder: Path, log):
+def _learn(
+    task: str,
+    agent: RLAgent,
+    seed: int,
+    *,
+    steps: int,
+    envs: int,
+    executor: str,
+    image_size: int | None,
+    folder: Path,
+    log,
+):
     from stable_baselines3.common.callbacks import CallbackList
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
-    vec = make_vec_env(make_rl_env, n_envs=envs, seed=seed,
-                       env_kwargs={"task": task, "agent": agent.name, "split": "train", "executor": executor,
-                                   "composer_seed": seed, "image_size": image_size},
-                       monitor_dir=str(folder / "monitor"), monitor_kwargs={"info_keywords": ("is_success",)},
-                       vec_env_cls=SubprocVecEnv if envs > 1 else DummyVecEnv)
+    vec = make_vec_env(
+        make_rl_env,
+        n_envs=envs,
+        seed=seed,
+        env_kwargs={
+            "task": task,
+            "agent": agent.name,
+            "split": "train",
+            "executor": executor,
+            "composer_seed": seed,
+            "image_size": image_size,
+        },
+        monitor_dir=str(folder / "monitor"),
+        monitor_kwargs={"info_keywords": ("is_success",)},
+        vec_env_cls=SubprocVecEnv if envs > 1 else DummyVecEnv,
+    )
     algo = _algorithm(agent)
     checkpoint, done_steps = _latest_checkpoint(folder / "checkpoints")
     tb = str(folder / "tb") if _has_tensorboard() else None
@@ -224,16 +302,27 @@ def _learn(task: str, agent: RLAgent, seed: int, *, steps: int, envs: int, execu
         log(f"{task} {agent.name} seed {seed}: resuming from {checkpoint.name}")
         model = algo.load(checkpoint, env=vec, tensorboard_log=tb)
     else:
-        model = algo(agent.policy, vec, seed=seed, verbose=0, tensorboard_log=tb,
-                     policy_kwargs={"net_arch": NET_ARCH}, **HYPERPARAMETERS)
+        model = algo(
+            agent.policy,
+            vec,
+            seed=seed,
+            verbose=0,
+            tensorboard_log=tb,
+            policy_kwargs={"net_arch": NET_ARCH},
+            **HYPERPARAMETERS,
+        )
     rollouts = steps // (HYPERPARAMETERS["n_steps"] * envs)
-    callbacks = CallbackList([_rollout_checkpoint_callback(folder / "checkpoints",
-                                                           max(1, rollouts // CHECKPOINTS_PER_RUN)),
-                              _success_curve_callback(folder / "curve.csv", keep_until=done_steps)])
+    callbacks = CallbackList(
+        [
+            _rollout_checkpoint_callback(folder / "checkpoints", max(1, rollouts // CHECKPOINTS_PER_RUN)),
+            _success_curve_callback(folder / "curve.csv", keep_until=done_steps),
+        ]
+    )
     t0 = time.time()
     try:
-        model.learn(max(0, steps - done_steps), callback=callbacks, reset_num_timesteps=checkpoint is None,
-                    tb_log_name="run")
+        model.learn(
+            max(0, steps - done_steps), callback=callbacks, reset_num_timesteps=checkpoint is None, tb_log_name="run"
+        )
     finally:
         vec.close()
     seconds = time.time() - t0

@@ -1,4 +1,5 @@
 """The RL view of a SimpleARM environment: discrete subgoal choices and a compact vector observation."""
+
 from __future__ import annotations
 
 import cv2
@@ -50,17 +51,27 @@ class SubgoalChoiceWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
         (8, True)
     """
 
-    def __init__(self, env: gym.Env, *, max_options: int = 8, max_objects: int = 12, full_info: bool = False,
-                 image_size: int | None = None):
-        gym.utils.RecordConstructorArgs.__init__(self, max_options=max_options, max_objects=max_objects,
-                                                 full_info=full_info, image_size=image_size)
+    def __init__(
+        self,
+        env: gym.Env,
+        *,
+        max_options: int = 8,
+        max_objects: int = 12,
+        full_info: bool = False,
+        image_size: int | None = None,
+    ):
+        gym.utils.RecordConstructorArgs.__init__(
+            self, max_options=max_options, max_objects=max_objects, full_info=full_info, image_size=image_size
+        )
         self.full_info = bool(full_info)
         super().__init__(env)
         if max_options < 2:
             raise ValueError(f"max_options={max_options!r} not accepted; accepted: an int >= 2")
         if image_size is not None and not (isinstance(image_size, (int, np.integer)) and image_size in IMAGE_SIZES):
-            raise ValueError(f"image_size={image_size!r} not accepted; accepted: None (no image) or an int in "
-                             "36..256 (SB3's CNN needs at least 36 pixels a side)")
+            raise ValueError(
+                f"image_size={image_size!r} not accepted; accepted: None (no image) or an int in "
+                "36..256 (SB3's CNN needs at least 36 pixels a side)"
+            )
         self.image_size = None if image_size is None else int(image_size)
         self.max_options, self.max_objects = int(max_options), int(max_objects)
         base = env.unwrapped
@@ -97,7 +108,7 @@ class SubgoalChoiceWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
         for i, sg in enumerate(self.options):
             opts[i, VERBS.index(sg.verb)] = 1.0
             if sg.points:
-                opts[i, len(VERBS):len(VERBS) + 2] = np.clip(np.asarray(sg.points[0], np.float32) / IMAGE_SIZE, 0, 1)
+                opts[i, len(VERBS) : len(VERBS) + 2] = np.clip(np.asarray(sg.points[0], np.float32) / IMAGE_SIZE, 0, 1)
                 opts[i, len(VERBS) + 2] = 1.0
             opts[i, len(VERBS) + 3] = 1.0
         objs = np.zeros((self.max_objects, OBJECT_FEATURES), np.float32)
@@ -108,17 +119,28 @@ class SubgoalChoiceWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
                 objs[i, len(KINDS) + COLORS.index(o.color)] = 1.0
             objs[i, -3:-1] = np.clip(np.asarray(o.pixel, np.float32) / IMAGE_SIZE, 0, 1)
             objs[i, -1] = 1.0
-        proprio = np.concatenate([np.asarray(obs["ee_pose"], np.float32).reshape(-1)[:7],
-                                  np.asarray(obs["gripper"], np.float32).reshape(-1)[:1]])
-        progress = np.array([min(1.0, base._decisions / base.max_decisions),
-                             min(1.0, base.task.clock / base.max_steps)], np.float32)
-        out = {"options": opts, "mask": np.array([i < len(self.options) for i in range(self.max_options)], np.int8),
-               "view": objs, "proprio": np.clip(proprio, -10, 10), "progress": progress}
+        proprio = np.concatenate(
+            [
+                np.asarray(obs["ee_pose"], np.float32).reshape(-1)[:7],
+                np.asarray(obs["gripper"], np.float32).reshape(-1)[:1],
+            ]
+        )
+        progress = np.array(
+            [min(1.0, base._decisions / base.max_decisions), min(1.0, base.task.clock / base.max_steps)], np.float32
+        )
+        out = {
+            "options": opts,
+            "mask": np.array([i < len(self.options) for i in range(self.max_options)], np.int8),
+            "view": objs,
+            "proprio": np.clip(proprio, -10, 10),
+            "progress": progress,
+        }
         if "memory" in self.observation_space.spaces:
             out["memory"] = np.asarray(obs["memory"], np.float32)
         if self.image_size:
-            out["image"] = cv2.resize(np.asarray(obs["front_rgb"], np.uint8), (self.image_size, self.image_size),
-                                      interpolation=cv2.INTER_AREA)
+            out["image"] = cv2.resize(
+                np.asarray(obs["front_rgb"], np.uint8), (self.image_size, self.image_size), interpolation=cv2.INTER_AREA
+            )
         return out
 
     def _lean(self, info: dict) -> dict:

@@ -1,4 +1,5 @@
 """History baselines as wrappers: the memory's tools on recent frames or keyframes, no kept state."""
+
 from __future__ import annotations
 
 import gymnasium as gym
@@ -33,8 +34,9 @@ class RecentFramesWrapper(MemoryWrapper):
     def __init__(self, env: gym.Env, *, window: int = 16, **kwargs):
         super().__init__(env, **kwargs)
         gym.utils.RecordConstructorArgs.__init__(self, window=window, **kwargs)
-        self.memory = FrameSelectionMemory(RecentFrames(window), disable=self.memory.disabled,
-                                           access=self.memory.access, compiler=self.memory.compiler)
+        self.memory = FrameSelectionMemory(
+            RecentFrames(window), disable=self.memory.disabled, access=self.memory.access, compiler=self.memory.compiler
+        )
 
 
 class KeyframeWrapper(MemoryWrapper):
@@ -59,5 +61,9 @@ class KeyframeWrapper(MemoryWrapper):
     def __init__(self, env: gym.Env, *, budget: int = 16, threshold: float = 0.5, **kwargs):
         super().__init__(env, **kwargs)
         gym.utils.RecordConstructorArgs.__init__(self, budget=budget, threshold=threshold, **kwargs)
-        self.memory = FrameSelectionMemory(Keyframes(budget, threshold), disable=self.memory.disabled,
-                                           access=self.memory.access, compiler=self.memory.compiler)
+        self.memory = FrameSelectionMemory(
+            Keyframes(budget, threshold),
+            disable=self.memory.disabled,
+            access=self.memory.access,
+            compiler=self.memory.compiler,
+        )

@@ -1,4 +1,5 @@
 """MemoryWrapper: the SimpleARM memory layer as a drop-in Gymnasium wrapper."""
+
 from __future__ import annotations
 
 import json
@@ -16,8 +17,16 @@ from ..subgoal import VERB_IDS, Subgoal, coerce_subgoal, parse_subgoal
 from .robomme import ForeignEnv, make_adapter
 
 #: Observation keys copied into the frame the memory reads when an environment gives no ``info["frames"]``.
-FRAME_KEYS = ("front_rgb", "front_depth", "wrist_rgb", "wrist_depth", "ee_pose", "joint_pos", "gripper",
-              "wrist_extrinsic")
+FRAME_KEYS = (
+    "front_rgb",
+    "front_depth",
+    "wrist_rgb",
+    "wrist_depth",
+    "ee_pose",
+    "joint_pos",
+    "gripper",
+    "wrist_extrinsic",
+)
 
 
 class InstructionNotUnderstood(ValueError):
@@ -66,11 +75,22 @@ class MemoryWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
         True
     """
 
-    def __init__(self, env: gym.Env, *, disable=(), access: str = "structured",
-                 compiler: Callable = compile_instruction, adapter=None, composer: Callable | None = None,
-                 memory_vector: bool | int = False, record_episode: bool = False, strict: bool = False):
-        gym.utils.RecordConstructorArgs.__init__(self, disable=tuple(disable), access=access,
-                                                 memory_vector=memory_vector)
+    def __init__(
+        self,
+        env: gym.Env,
+        *,
+        disable=(),
+        access: str = "structured",
+        compiler: Callable = compile_instruction,
+        adapter=None,
+        composer: Callable | None = None,
+        memory_vector: bool | int = False,
+        record_episode: bool = False,
+        strict: bool = False,
+    ):
+        gym.utils.RecordConstructorArgs.__init__(
+            self, disable=tuple(disable), access=access, memory_vector=memory_vector
+        )
         self.adapter = make_adapter(adapter)
         if not isinstance(env, gym.Env):  # e.g. RoboMME's gymnasium 0.29 environments
             env = ForeignEnv(env)
@@ -80,13 +100,14 @@ class MemoryWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
         if memory_vector is True:
             memory_vector = VECTOR_SIZE
         elif memory_vector is not False and not (isinstance(memory_vector, int) and 1 <= memory_vector <= VECTOR_SIZE):
-            raise ValueError(f"memory_vector={memory_vector!r}; accepted: True, False, or a number of slots "
-                             f"from 1 to {VECTOR_SIZE}")
+            raise ValueError(
+                f"memory_vector={memory_vector!r}; accepted: True, False, or a number of slots from 1 to {VECTOR_SIZE}"
+            )
         self.memory_vector = int(memory_vector)
         if memory_vector:
             self.observation_space = gym.spaces.Dict(
-                {**env.observation_space.spaces,
-                 "memory": gym.spaces.Box(0.0, 1.0, (self.memory_vector,), np.float32)})
+                {**env.observation_space.spaces, "memory": gym.spaces.Box(0.0, 1.0, (self.memory_vector,), np.float32)}
+            )
         self.memory = SimpleARMMemory(disable=disable, access=access, compiler=compiler)
         self.composer = composer
         self.records: list[dict] = []
@@ -114,8 +135,11 @@ class MemoryWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
             # an environment that records nothing between decisions: the memory reads each observation
             # as the one frame of its step, and says once that it sees no more than that
             if not self._warned_no_frames:
-                warnings.warn("the environment gives no info['frames']; the memory reads one observation per "
-                              "step and misses whatever happened between steps", stacklevel=3)
+                warnings.warn(
+                    "the environment gives no info['frames']; the memory reads one observation per "
+                    "step and misses whatever happened between steps",
+                    stacklevel=3,
+                )
                 self._warned_no_frames = True
             frame = {k: obs[k] for k in FRAME_KEYS if k in obs}
             self._clock = 0 if reset else self._clock + 1
@@ -127,8 +151,14 @@ class MemoryWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
     def _apply(self, obs, info, executed: Subgoal | None = None):
         proposal = self._proposal(obs)
         if self.record_episode:
-            self.episode.append({"obs": dict(obs), "frames": list(info.get("frames", [])),
-                                 "proposal": proposal.text(), "executed": executed.text() if executed else None})
+            self.episode.append(
+                {
+                    "obs": dict(obs),
+                    "frames": list(info.get("frames", [])),
+                    "proposal": proposal.text(),
+                    "executed": executed.text() if executed else None,
+                }
+            )
         sg, record = self.memory.rewrite(proposal, obs)
         obs = dict(obs)
         obs["subgoal"] = sg.text()
@@ -136,7 +166,7 @@ class MemoryWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
         obs["subgoal_point"] = np.array(sg.point if sg.point else (0, 0), dtype=np.int64)
         obs["subgoal_has_point"] = int(sg.point is not None)
         if self.memory_vector:
-            obs["memory"] = memory_vector(self.memory, record)[:self.memory_vector]
+            obs["memory"] = memory_vector(self.memory, record)[: self.memory_vector]
         record["trace"] = self.memory.trace.since(self._trace_mark)
         self._trace_mark = len(self.memory.trace.events)
         info = dict(info)
@@ -153,16 +183,23 @@ class MemoryWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
         self.episode = []
         self.memory.reset(obs, info.get("frames", []))
         spec = self.memory.spec
-        self._spec_info = {"family": spec.family, "summary": spec.summary(), "understood": spec.understood,
-                           "missing": spec.problem()}
+        self._spec_info = {
+            "family": spec.family,
+            "summary": spec.summary(),
+            "understood": spec.understood,
+            "missing": spec.problem(),
+        }
         if not spec.understood:
-            said = (f"the instruction {str(obs.get('instruction', ''))!r} was not understood "
-                    f"({spec.problem()})")
+            said = f"the instruction {str(obs.get('instruction', ''))!r} was not understood ({spec.problem()})"
             if self.strict:
-                raise InstructionNotUnderstood(f"MemoryWrapper(strict=True): {said}; the memory cannot "
-                                               f"tell which history to keep")
-            consequence = ("every proposal passes through unchanged this episode" if spec.empty else
-                           f"the memory keeps {spec.summary()} without it, and may rewrite less or wrongly")
+                raise InstructionNotUnderstood(
+                    f"MemoryWrapper(strict=True): {said}; the memory cannot tell which history to keep"
+                )
+            consequence = (
+                "every proposal passes through unchanged this episode"
+                if spec.empty
+                else f"the memory keeps {spec.summary()} without it, and may rewrite less or wrongly"
+            )
             warnings.warn(f"MemoryWrapper: {said}: {consequence} (strict=True raises instead)", stacklevel=2)
         self._trace_mark = 0
         obs, info = self._apply(obs, info)

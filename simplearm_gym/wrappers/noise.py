@@ -1,4 +1,5 @@
 """ImageNoise: perturb the camera images an agent sees, for robustness sweeps."""
+
 from __future__ import annotations
 
 import gymnasium as gym
@@ -49,8 +50,9 @@ class ImageNoise(gym.Wrapper):
         obs = {k: (self.perturb(v) if k in RGB_KEYS else v) for k, v in obs.items()}
         if "frames" in info:
             info = dict(info)
-            info["frames"] = [{k: (self.perturb(v) if k in RGB_KEYS else v) for k, v in f.items()}
-                              for f in info["frames"]]
+            info["frames"] = [
+                {k: (self.perturb(v) if k in RGB_KEYS else v) for k, v in f.items()} for f in info["frames"]
+            ]
         return obs, info
 
     def reset(self, *, seed=None, options=None):
@@ -71,9 +73,9 @@ def parse_noise(spec: str) -> dict:
         if part == "clean":
             continue
         if part.startswith("gauss"):
-            kwargs["sigma"] = float(part[len("gauss"):])
+            kwargs["sigma"] = float(part[len("gauss") :])
         elif part.startswith("bright"):
-            kwargs["brightness"] = 1.0 + float(part[len("bright"):]) / 100.0
+            kwargs["brightness"] = 1.0 + float(part[len("bright") :]) / 100.0
         else:
             raise ValueError(f"noise {part!r} not understood; accepted: clean, gauss<sigma>, bright<+-percent>")
     return kwargs

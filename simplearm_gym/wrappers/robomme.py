@@ -21,6 +21,7 @@ oracle's: the adapter leaves them where RoboMME put them, for evaluation
 simulator or relies on gymnasium 1.x behaviour of the environment, which on RoboMME is a gymnasium
 0.29 one.
 """
+
 from __future__ import annotations
 
 import re
@@ -32,8 +33,13 @@ import numpy as np
 from ..subgoal import SLOT, Subgoal, infer_verb, parse_subgoal
 
 #: Observation keys the adapter needs, and the ones it uses when present.
-ROBOMME_REQUIRED = ("front_rgb_list", "front_depth_list", "eef_state_list", "gripper_state_list",
-                    "front_camera_extrinsic_list")
+ROBOMME_REQUIRED = (
+    "front_rgb_list",
+    "front_depth_list",
+    "eef_state_list",
+    "gripper_state_list",
+    "front_camera_extrinsic_list",
+)
 ROBOMME_OPTIONAL = ("wrist_rgb_list", "wrist_depth_list", "joint_state_list", "wrist_camera_extrinsic_list")
 INTRINSIC_KEYS = ("front_camera_intrinsic", "front_camera_intrinsic_list")
 WRIST_INTRINSIC_KEYS = ("wrist_camera_intrinsic", "wrist_camera_intrinsic_list")
@@ -45,8 +51,14 @@ def rpy_to_quat_wxyz(rpy) -> np.ndarray:
     """Roll-pitch-yaw (extrinsic x, y, z; the usual robot convention) to a unit quaternion (w, x, y, z)."""
     r, p, y = (float(v) / 2.0 for v in np.asarray(rpy, dtype=np.float64)[:3])
     cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
-    return np.array([cr * cp * cy + sr * sp * sy, sr * cp * cy - cr * sp * sy,
-                     cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy])
+    return np.array(
+        [
+            cr * cp * cy + sr * sp * sy,
+            sr * cp * cy - cr * sp * sy,
+            cr * sp * cy + sr * cp * sy,
+            cr * cp * sy - sr * sp * cy,
+        ]
+    )
 
 
 def _array(value, key: str, index: int | None = None) -> np.ndarray:
@@ -96,8 +108,9 @@ def _matrix(source: Mapping, keys: tuple[str, ...], shape: tuple[int, int], what
             if arr.ndim == 3:  # one matrix per frame: the current one
                 arr = arr[-1]
             if arr.size != shape[0] * shape[1] or not np.all(np.isfinite(arr)):
-                raise ValueError(f"RoboMME {key} ({what}) must be {shape[0]}x{shape[1]} finite numbers; "
-                                 f"got shape {arr.shape}")
+                raise ValueError(
+                    f"RoboMME {key} ({what}) must be {shape[0]}x{shape[1]} finite numbers; got shape {arr.shape}"
+                )
             return arr.reshape(shape).astype(np.float32)
     return None
 
@@ -108,15 +121,24 @@ def normalize_choices(choices) -> tuple[dict, ...]:
     if choices is None:
         return ()
     if not isinstance(choices, (list, tuple)):
-        raise ValueError("RoboMME info['available_multi_choices'] must be a list of "
-                         f"{{'label', 'action', 'need_parameter'}} dicts; got {type(choices).__name__}")
+        raise ValueError(
+            "RoboMME info['available_multi_choices'] must be a list of "
+            f"{{'label', 'action', 'need_parameter'}} dicts; got {type(choices).__name__}"
+        )
     out = []
     for i, c in enumerate(choices):
         if not isinstance(c, Mapping) or "label" not in c or "action" not in c:
-            raise ValueError(f"RoboMME info['available_multi_choices'][{i}] must be a dict with 'label' and "
-                             f"'action' (and 'need_parameter'); got {c!r}")
-        out.append({"label": str(c["label"]).strip().lower(), "action": str(c["action"]),
-                    "need_parameter": bool(c.get("need_parameter", False))})
+            raise ValueError(
+                f"RoboMME info['available_multi_choices'][{i}] must be a dict with 'label' and "
+                f"'action' (and 'need_parameter'); got {c!r}"
+            )
+        out.append(
+            {
+                "label": str(c["label"]).strip().lower(),
+                "action": str(c["action"]),
+                "need_parameter": bool(c.get("need_parameter", False)),
+            }
+        )
     return tuple(out)
 
 
@@ -127,7 +149,6 @@ _STOP = frozenset("the a an to of at on onto into in it its and with by for from
 
 def _content_words(text: str) -> set[str]:
     return {w for w in _WORD.findall(_POINT_FREE.sub(" ", text.lower())) if w not in _STOP}
-
 
 
 _AT_STEP = re.compile(r"\bat step (\d+)\b")
@@ -178,8 +199,9 @@ class RoboMMEAdapter:
     def __init__(self, goal_index: int = 0, intrinsic=None, wrist_intrinsic=None, press_lead_steps: int = 30):
         self.goal_index = goal_index
         self.intrinsic = None if intrinsic is None else np.asarray(intrinsic, dtype=np.float32).reshape(3, 3)
-        self.wrist_intrinsic = (None if wrist_intrinsic is None
-                                else np.asarray(wrist_intrinsic, dtype=np.float32).reshape(3, 3))
+        self.wrist_intrinsic = (
+            None if wrist_intrinsic is None else np.asarray(wrist_intrinsic, dtype=np.float32).reshape(3, 3)
+        )
         self.press_lead_steps = int(press_lead_steps)
         self.instruction = ""
         self.elapsed = 0
@@ -190,14 +212,18 @@ class RoboMMEAdapter:
 
     # ------------------------------------------------------------------ observations
     def _intrinsics(self, obs: dict, info: dict) -> tuple[np.ndarray, np.ndarray]:
-        front = _matrix(obs, INTRINSIC_KEYS, (3, 3), "front camera intrinsic") \
-            if any(k in obs for k in INTRINSIC_KEYS) \
+        front = (
+            _matrix(obs, INTRINSIC_KEYS, (3, 3), "front camera intrinsic")
+            if any(k in obs for k in INTRINSIC_KEYS)
             else _matrix(info, INTRINSIC_KEYS, (3, 3), "front camera intrinsic")
+        )
         if front is None:
             front = self.intrinsic
         if front is None:
-            raise KeyError(f"RoboMME observation and info carry none of {list(INTRINSIC_KEYS)}; pass "
-                           "include_front_camera_intrinsic=True to RoboMME or RoboMMEAdapter(intrinsic=K)")
+            raise KeyError(
+                f"RoboMME observation and info carry none of {list(INTRINSIC_KEYS)}; pass "
+                "include_front_camera_intrinsic=True to RoboMME or RoboMMEAdapter(intrinsic=K)"
+            )
         wrist = _matrix(info, WRIST_INTRINSIC_KEYS, (3, 3), "wrist camera intrinsic")
         if wrist is None:
             wrist = _matrix(obs, WRIST_INTRINSIC_KEYS, (3, 3), "wrist camera intrinsic")
@@ -211,9 +237,11 @@ class RoboMMEAdapter:
         info = info if isinstance(info, Mapping) else {}
         missing = [k for k in ROBOMME_REQUIRED if k not in obs]
         if missing:
-            raise KeyError(f"RoboMME observation lacks {missing}; the adapter needs {list(ROBOMME_REQUIRED)} "
-                           f"(and uses {list(ROBOMME_OPTIONAL)} when present); RoboMME adds depth and "
-                           "extrinsics with include_front_depth=True and include_front_camera_extrinsic=True")
+            raise KeyError(
+                f"RoboMME observation lacks {missing}; the adapter needs {list(ROBOMME_REQUIRED)} "
+                f"(and uses {list(ROBOMME_OPTIONAL)} when present); RoboMME adds depth and "
+                "extrinsics with include_front_depth=True and include_front_camera_extrinsic=True"
+            )
         if reset:
             self.instruction = _instruction(info, self.goal_index)
             self.elapsed = 0
@@ -236,8 +264,19 @@ class RoboMMEAdapter:
             frame["demonstration"] = bool(reset and i < n - 1)
             frames.append(frame)
         current = dict(frames[-1])
-        out = {k: current[k] for k in ("front_rgb", "front_depth", "wrist_rgb", "wrist_depth", "ee_pose",
-                                       "joint_pos", "gripper", "wrist_extrinsic")}
+        out = {
+            k: current[k]
+            for k in (
+                "front_rgb",
+                "front_depth",
+                "wrist_rgb",
+                "wrist_depth",
+                "ee_pose",
+                "joint_pos",
+                "gripper",
+                "wrist_extrinsic",
+            )
+        }
         out["front_intrinsic"] = K
         out["front_extrinsic"] = current["front_extrinsic"]
         out["wrist_intrinsic"] = K_wrist
@@ -246,8 +285,12 @@ class RoboMMEAdapter:
         out["available_choices"] = self.choices
         for f in frames:
             f.pop("front_extrinsic", None)
-        new_info = {"frames": frames, "status": info.get("status", "ongoing"), "elapsed_steps": self.elapsed,
-                    "clock": self.clock}
+        new_info = {
+            "frames": frames,
+            "status": info.get("status", "ongoing"),
+            "elapsed_steps": self.elapsed,
+            "clock": self.clock,
+        }
         return out, new_info
 
     def _stamps(self, n: int, info: Mapping, reset: bool) -> list[int]:
@@ -277,23 +320,27 @@ class RoboMMEAdapter:
             raise ValueError(f"RoboMME observation front_rgb_list[{i}] must be (H, W, 3); got shape {rgb.shape}")
         if rgb.dtype != np.uint8:
             if not np.issubdtype(rgb.dtype, np.number) or rgb.size and (np.nanmin(rgb) < 0 or np.nanmax(rgb) > 255):
-                raise ValueError(f"RoboMME observation front_rgb_list[{i}] must be uint8 in [0, 255]; "
-                                 f"got {rgb.dtype}")
+                raise ValueError(f"RoboMME observation front_rgb_list[{i}] must be uint8 in [0, 255]; got {rgb.dtype}")
             rgb = rgb.astype(np.uint8)
         h, w = rgb.shape[:2]
         depth = _depth_metres(get("front_depth_list"), "front_depth_list", i, (h, w))
         eef = get("eef_state_list").astype(np.float64).reshape(-1)
         if eef.size < 6 or not np.all(np.isfinite(eef[:6])):
-            raise ValueError(f"RoboMME observation eef_state_list[{i}] must be 6 finite numbers "
-                             f"[x, y, z, roll, pitch, yaw]; got {eef.size} values")
+            raise ValueError(
+                f"RoboMME observation eef_state_list[{i}] must be 6 finite numbers "
+                f"[x, y, z, roll, pitch, yaw]; got {eef.size} values"
+            )
         fingers = get("gripper_state_list").astype(np.float32).reshape(-1)
         if fingers.size < 1 or not np.all(np.isfinite(fingers)):
-            raise ValueError(f"RoboMME observation gripper_state_list[{i}] must be finite finger openings; "
-                             f"got {fingers!r}")
+            raise ValueError(
+                f"RoboMME observation gripper_state_list[{i}] must be finite finger openings; got {fingers!r}"
+            )
         extrinsic = get("front_camera_extrinsic_list").astype(np.float64)
         if extrinsic.size not in (12, 16) or not np.all(np.isfinite(extrinsic)):
-            raise ValueError(f"RoboMME observation front_camera_extrinsic_list[{i}] must be a finite 3x4 "
-                             f"(or 4x4) world->camera matrix; got shape {extrinsic.shape}")
+            raise ValueError(
+                f"RoboMME observation front_camera_extrinsic_list[{i}] must be a finite 3x4 "
+                f"(or 4x4) world->camera matrix; got shape {extrinsic.shape}"
+            )
         extrinsic = extrinsic.reshape(-1, 4)[:3].astype(np.float32)
         wrist_rgb = get("wrist_rgb_list")
         wrist_depth = get("wrist_depth_list")
@@ -304,13 +351,18 @@ class RoboMMEAdapter:
             "front_depth": depth,
             "front_extrinsic": extrinsic,
             "wrist_rgb": wrist_rgb.astype(np.uint8) if wrist_rgb is not None else np.zeros_like(rgb),
-            "wrist_depth": (_depth_metres(wrist_depth, "wrist_depth_list", i, None) if wrist_depth is not None
-                            else np.zeros(rgb.shape[:2] + (1,), np.float32)),
-            "wrist_extrinsic": (wrist_ext.astype(np.float32).reshape(-1, 4)[:3] if wrist_ext is not None
-                                else np.zeros((3, 4), np.float32)),
+            "wrist_depth": (
+                _depth_metres(wrist_depth, "wrist_depth_list", i, None)
+                if wrist_depth is not None
+                else np.zeros(rgb.shape[:2] + (1,), np.float32)
+            ),
+            "wrist_extrinsic": (
+                wrist_ext.astype(np.float32).reshape(-1, 4)[:3]
+                if wrist_ext is not None
+                else np.zeros((3, 4), np.float32)
+            ),
             "ee_pose": np.concatenate([eef[:3], rpy_to_quat_wxyz(eef[3:6])]).astype(np.float32),
-            "joint_pos": (joints.astype(np.float32).reshape(-1)[:7] if joints is not None
-                          else np.zeros(7, np.float32)),
+            "joint_pos": (joints.astype(np.float32).reshape(-1)[:7] if joints is not None else np.zeros(7, np.float32)),
             # RoboMME gives each finger's opening in [0, 0.04]; ours is the total width
             "gripper": np.array([float(fingers.sum()) if fingers.size > 1 else float(fingers[0])], np.float32),
         }
@@ -327,8 +379,9 @@ class RoboMMEAdapter:
         choice = next((c for c in self.choices if c["label"] == label), None)
         if choice is None:
             offered = ", ".join(f"{c['label'].upper()}={c['action']!r}" for c in self.choices) or "none"
-            raise ValueError(f"RoboMME command choice {command['choice']!r} is not among the offered choices "
-                             f"({offered})")
+            raise ValueError(
+                f"RoboMME command choice {command['choice']!r} is not among the offered choices ({offered})"
+            )
         verb = choice_verb(choice["action"]) or "none"
         point = command.get("point")
         if point is not None and np.size(point) == 0:  # RoboMME's "no point"
@@ -358,8 +411,10 @@ class RoboMMEAdapter:
         from its time than a press started now."""
         sg = subgoal if isinstance(subgoal, Subgoal) else parse_subgoal(str(subgoal))
         if not self.choices:
-            raise ValueError("no RoboMME choices are known: the environment must be built with "
-                             "action_space='multi_choice' (info['available_multi_choices'])")
+            raise ValueError(
+                "no RoboMME choices are known: the environment must be built with "
+                "action_space='multi_choice' (info['available_multi_choices'])"
+            )
         verb = sg.verb
         timed = _AT_STEP.search(sg.text())
         if verb == "press" and timed:
@@ -369,16 +424,20 @@ class RoboMMEAdapter:
         candidates = [c for c in self.choices if choice_verb(c["action"]) == verb]
         if not candidates:
             offered = "; ".join(f"{c['label'].upper()}: {c['action']}" for c in self.choices)
-            raise ValueError(f"subgoal {sg.text()!r} (verb {verb!r}) matches none of the offered RoboMME "
-                             f"choices ({offered})")
+            raise ValueError(
+                f"subgoal {sg.text()!r} (verb {verb!r}) matches none of the offered RoboMME choices ({offered})"
+            )
         words = _content_words(sg.phrase)
-        best = max(candidates, key=lambda c: (len(words & _content_words(c["action"])),
-                                              -len(_content_words(c["action"]) - words)))
+        best = max(
+            candidates,
+            key=lambda c: (len(words & _content_words(c["action"])), -len(_content_words(c["action"]) - words)),
+        )
         command: dict[str, Any] = {"choice": best["label"].upper()}
         if best["need_parameter"]:
             if sg.point is None:
-                raise ValueError(f"RoboMME choice {best['action']!r} needs a point [y, x]; subgoal "
-                                 f"{sg.text()!r} has none")
+                raise ValueError(
+                    f"RoboMME choice {best['action']!r} needs a point [y, x]; subgoal {sg.text()!r} has none"
+                )
             command["point"] = [int(sg.point[0]), int(sg.point[1])]
         return command
 
@@ -395,11 +454,14 @@ def _depth_metres(depth: np.ndarray, key: str, i: int, hw) -> np.ndarray:
     elif d.dtype.kind == "f":
         d = d.astype(np.float32)
         if not np.all(np.isfinite(d)):
-            raise ValueError(f"RoboMME observation {key}[{i}] has non-finite depth values "
-                             f"({int(np.sum(~np.isfinite(d)))} pixels); expected millimetres or metres")
+            raise ValueError(
+                f"RoboMME observation {key}[{i}] has non-finite depth values "
+                f"({int(np.sum(~np.isfinite(d)))} pixels); expected millimetres or metres"
+            )
     else:
-        raise ValueError(f"RoboMME observation {key}[{i}] must be integer millimetres or float metres; "
-                         f"got dtype {d.dtype}")
+        raise ValueError(
+            f"RoboMME observation {key}[{i}] must be integer millimetres or float metres; got dtype {d.dtype}"
+        )
     return d[..., None]
 
 
@@ -440,5 +502,7 @@ def make_adapter(adapter):
         return adapter
     if isinstance(adapter, str) and adapter in ADAPTERS:
         return ADAPTERS[adapter]()
-    raise ValueError(f"adapter={adapter!r} not known; accepted: None, {', '.join(map(repr, ADAPTERS))}, "
-                     "or an object with a convert(obs, info, reset=...) method")
+    raise ValueError(
+        f"adapter={adapter!r} not known; accepted: None, {', '.join(map(repr, ADAPTERS))}, "
+        "or an object with a convert(obs, info, reset=...) method"
+    )

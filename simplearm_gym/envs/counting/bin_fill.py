@@ -34,6 +34,7 @@ a progress counter per colour: how many cubes of each colour are already in the 
 - the oracle's "pick up the i-th {colour} cube" points at the i-th spawned cube of the colour, or,
   while the arm hides that one, at another of the colour in view (any of them will do).
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -48,9 +49,11 @@ from ...memory.language import read_instruction
 
 COLORS = ("red", "blue", "green")  # the instruction's fixed order
 POOL = 10  # cubes built per colour
-COUNTS = {"easy": dict(present=1, cubes=(4, 6), asked=(1, 1), total=(1, 3)),
-          "medium": dict(present=2, cubes=(8, 10), asked=(1, 2), total=(2, 4)),
-          "hard": dict(present=3, cubes=(10, 12), asked=(2, 3), total=(3, 5))}
+COUNTS = {
+    "easy": dict(present=1, cubes=(4, 6), asked=(1, 1), total=(1, 3)),
+    "medium": dict(present=2, cubes=(8, 10), asked=(1, 2), total=(2, 4)),
+    "hard": dict(present=3, cubes=(10, 12), asked=(2, 3), total=(3, 5)),
+}
 APPEAR_EVERY = 50
 BOARD_HALF = 0.05
 DEPOSIT_RADIUS = 0.05
@@ -72,7 +75,7 @@ class BinFillEnv(SimpleARMTask):
 
     def initialize_task(self, rng, difficulty):
         spec = COUNTS[difficulty]
-        present = list(rng.permutation(COLORS))[:spec["present"]]
+        present = list(rng.permutation(COLORS))[: spec["present"]]
         n_asked = int(rng.integers(spec["asked"][0], spec["asked"][1] + 1))
         asked = present[:n_asked]
         total = int(rng.integers(spec["total"][0], spec["total"][1] + 1))
@@ -87,8 +90,11 @@ class BinFillEnv(SimpleARMTask):
         button = self.place_button(rng)
         board_xy = np.array([0.15 + rng.uniform(-0.2, 0.0), rng.uniform(-0.2, 0.2)])
         board_yaw = float(np.deg2rad(rng.uniform(-20, 20)))
-        set_actor_pose(self.objects["board"].entity, [board_xy[0], board_xy[1], 0.0],
-                       [np.cos(board_yaw / 2), 0, 0, np.sin(board_yaw / 2)])
+        set_actor_pose(
+            self.objects["board"].entity,
+            [board_xy[0], board_xy[1], 0.0],
+            [np.cos(board_yaw / 2), 0, 0, np.sin(board_yaw / 2)],
+        )
         placed = [button, Footprint(board_xy, half=(BOARD_HALF, BOARD_HALF), yaw=board_yaw)]
         order = [(c, i) for c in present for i in range(per_color[c])]
         order = [order[j] for j in rng.permutation(len(order))]  # spawned in shuffled order
@@ -101,11 +107,16 @@ class BinFillEnv(SimpleARMTask):
         self.tally = {c: 0 for c in COLORS}
         self.deposited: list[str] = []
         self.color_order = [c for c in rng.permutation(("blue", "red", "green")) if self.quota.get(c, 0) > 0]
-        parts = [f"{number_word(self.quota[c])} {c} cube{'s' if self.quota[c] > 1 else ''}"
-                 for c in COLORS if self.quota.get(c, 0) > 0]
+        parts = [
+            f"{number_word(self.quota[c])} {c} cube{'s' if self.quota[c] > 1 else ''}"
+            for c in COLORS
+            if self.quota.get(c, 0) > 0
+        ]
         listed = parts[0] if len(parts) == 1 else ", ".join(parts[:-1]) + " and " + parts[-1]
-        templates = [f"put {listed} into the bin, then press the button to stop",
-                     f"put {listed} into the bin and press the button to stop"]
+        templates = [
+            f"put {listed} into the bin, then press the button to stop",
+            f"put {listed} into the bin and press the button to stop",
+        ]
         self.instruction = templates[int(rng.integers(len(templates)))]
         self.params = dict(quota={c: n for c, n in self.quota.items() if n}, cubes=per_color, dynamic=self.dynamic)
 
@@ -118,9 +129,14 @@ class BinFillEnv(SimpleARMTask):
         if not self.dynamic:
             return []
         longest = max(len(v) for v in self.spawned.values())
-        return [HideObjects(0, APPEAR_EVERY * k, objects=[self.objects[names[k]].entity for names in
-                                                          self.spawned.values() if len(names) > k])
-                for k in range(1, longest)]
+        return [
+            HideObjects(
+                0,
+                APPEAR_EVERY * k,
+                objects=[self.objects[names[k]].entity for names in self.spawned.values() if len(names) > k],
+            )
+            for k in range(1, longest)
+        ]
 
     # ---------------------------------------------------------------- per step
     def on_tick(self, t):
@@ -136,8 +152,11 @@ class BinFillEnv(SimpleARMTask):
             if name in self.deposited or self.is_parked(obj.entity):
                 continue
             p = self.position(name)
-            if np.linalg.norm(p[:2] - board) <= DEPOSIT_RADIUS and self.dropped(name) \
-                    and np.linalg.norm(tcp - p) >= 0.02:
+            if (
+                np.linalg.norm(p[:2] - board) <= DEPOSIT_RADIUS
+                and self.dropped(name)
+                and np.linalg.norm(tcp - p) >= 0.02
+            ):
                 self.tally[obj.color] += 1
                 self.deposited.append(name)
                 self.park(obj.entity)  # through the hole and off the table
@@ -148,10 +167,12 @@ class BinFillEnv(SimpleARMTask):
     def _next_cube(self, color: str):
         """The first spawned cube of the colour still on the table, preferring one in view (the arm
         can hide one, and any cube of the colour will do)."""
+
         def ground(frame):
             left = [n for n in self.spawned[color] if self._on_table(n)]
             seen = [n for n in left if frame is not None and self.centroid(n, frame["_segmentation"]) is not None]
             return tuple((seen or left)[:1])
+
         return ground
 
     def build_plan(self):
@@ -159,24 +180,49 @@ class BinFillEnv(SimpleARMTask):
         plan, done = [], 0
         for color in self.color_order:
             for i in range(self.quota[color]):
-                plan.append(PlanStep(f"pick up the {ordinal(i + 1)} {color} cube",
-                                     f"pick up the {ordinal(i + 1)} {color} cube at <>", "pick",
-                                     success=lambda: any(self.picked(n) for n in self.cubes), failure=pressed,
-                                     ground=self._next_cube(color), ground_sees_frame=True))
+                plan.append(
+                    PlanStep(
+                        f"pick up the {ordinal(i + 1)} {color} cube",
+                        f"pick up the {ordinal(i + 1)} {color} cube at <>",
+                        "pick",
+                        success=lambda: any(self.picked(n) for n in self.cubes),
+                        failure=pressed,
+                        ground=self._next_cube(color),
+                        ground_sees_frame=True,
+                    )
+                )
                 done += 1
-                plan.append(PlanStep("put it into the bin", "put it into the bin at <>", "place",
-                                     success=lambda done=done: len(self.deposited) >= done, failure=pressed,
-                                     ground=("board",)))
+                plan.append(
+                    PlanStep(
+                        "put it into the bin",
+                        "put it into the bin at <>",
+                        "place",
+                        success=lambda done=done: len(self.deposited) >= done,
+                        failure=pressed,
+                        ground=("board",),
+                    )
+                )
         total = done
-        plan.append(PlanStep("press the button", "press the button at <>", "press", success=pressed,
-                             failure=lambda: len(self.deposited) > total or any(
-                                 self.tally[c] != self.quota.get(c, 0) for c in COLORS),
-                             ground=("button",)))
+        plan.append(
+            PlanStep(
+                "press the button",
+                "press the button at <>",
+                "press",
+                success=pressed,
+                failure=lambda: (
+                    len(self.deposited) > total or any(self.tally[c] != self.quota.get(c, 0) for c in COLORS)
+                ),
+                ground=("button",),
+            )
+        )
         return plan
 
     def oracle_state(self):
-        return {"tally": dict(self.tally), "quota": dict(self.quota),
-                "on_table": {c: sum(self._on_table(n) for n in names) for c, names in self.spawned.items()}}
+        return {
+            "tally": dict(self.tally),
+            "quota": dict(self.quota),
+            "on_table": {c: sum(self._on_table(n) for n in names) for c, names in self.spawned.items()},
+        }
 
     # ---------------------------------------------------------------- memoryless composer
     @staticmethod
@@ -192,8 +238,11 @@ class BinFillEnv(SimpleARMTask):
             cubes = view.of_kind("cube", color)
             if cubes:  # which one of its colour this is, and whether any is still owed: history
                 k = ordinal(int(rng.integers(1, n + 1)))
-                options.append(Subgoal("pick", f"pick up the {k} {color} cube at <>",
-                                       (cubes[int(rng.integers(len(cubes)))].pixel,)))
+                options.append(
+                    Subgoal(
+                        "pick", f"pick up the {k} {color} cube at <>", (cubes[int(rng.integers(len(cubes)))].pixel,)
+                    )
+                )
         if buttons:
             options.append(Subgoal("press", "press the button at <>", (buttons[0].pixel,)))
         if not options:

@@ -30,6 +30,7 @@ no RoboMME counterpart: this task is ours, written by following ``docs/extending
 task whose count is shown rather than told).  It is not one of the sixteen benchmark tasks: ``all``
 and the suite names do not include it; name it, or ``extra``.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -43,8 +44,10 @@ TALLY = {"easy": (1, 2), "medium": (1, 3), "hard": (3, 5)}
 MAX_TALLY = 5
 DISC_RADIUS = 0.02
 SHOWN_UNTIL = 30  # steps: gone before the first placement can be done
-INSTRUCTION = ("pick up the {color} cube and place it on the target as many times as there were red discs on "
-               "the table at the start, then press the button to stop")
+INSTRUCTION = (
+    "pick up the {color} cube and place it on the target as many times as there were red discs on "
+    "the table at the start, then press the button to stop"
+)
 
 
 class PickTallyEnv(PickXtimesEnv):
@@ -77,4 +80,4 @@ class PickTallyEnv(PickXtimesEnv):
         return Footprint(np.array([-0.1, 0.0]) + rng.uniform([-0.18, -0.18], [0.18, 0.18]), radius=DISC_RADIUS)
 
     def build_events(self):
-        return [HideObjects(SHOWN_UNTIL, 10 ** 9, objects=[self.objects[n].entity for n in self.discs])]
+        return [HideObjects(SHOWN_UNTIL, 10**9, objects=[self.objects[n].entity for n in self.discs])]

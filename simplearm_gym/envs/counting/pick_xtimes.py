@@ -23,6 +23,7 @@ a progress counter: how many pick-and-place cycles are done.
 **RoboMME differences:**
 none for this task (only that easy has a single cube, as here).
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -51,8 +52,9 @@ class PickXtimesEnv(SimpleARMTask):
     def build_scene(self):
         self.add_button()
         for c in COLORS:
-            self.add_object(f"cube_{c}", "cube", build_cube(self.scene, f"cube_{c}", c), color=c,
-                            half_size=CUBE_HALF_SIZE)
+            self.add_object(
+                f"cube_{c}", "cube", build_cube(self.scene, f"cube_{c}", c), color=c, half_size=CUBE_HALF_SIZE
+            )
         self.add_object("target", "target", build_target(self.scene, "target", TARGET_RADIUS, 0.005, "purple"))
 
     def initialize_task(self, rng, difficulty):
@@ -74,7 +76,8 @@ class PickXtimesEnv(SimpleARMTask):
                 f"pick up the {c} cube and place it on the target, repeating this action {number_word(n)} "
                 f"times, then press the button to stop",
                 f"pick up the {c} cube and place it on the target, repeating this pick-and-place action "
-                f"{number_word(n)} times, then press the button to stop"]
+                f"{number_word(n)} times, then press the button to stop",
+            ]
         else:
             templates = [f"pick up the {c} cube and place it on the target, then press the button to stop"]
         self.instruction = templates[int(rng.integers(len(templates)))]
@@ -96,19 +99,40 @@ class PickXtimesEnv(SimpleARMTask):
         too_few = lambda: wrong_pick() or self.button_pressed("button")  # noqa: E731
         plan = []
         for i in range(1, self.n_repeats + 1):
-            plan.append(PlanStep(f"pick up the {c} cube for the {ordinal(i)} time",
-                                 f"pick up the {c} cube at <> for the {ordinal(i)} time", "pick",
-                                 success=lambda: self.picked(cube), failure=too_few, ground=(cube,)))
-            plan.append(PlanStep(f"place the {c} cube onto the target", f"place the {c} cube onto the target at <>",
-                                 "place", success=lambda: self.dropped_onto(cube, "target"), failure=too_few,
-                                 ground=("target",)))
-        plan.append(PlanStep("press the button to stop", "press the button at <> to stop", "press",
-                             success=lambda: self.button_pressed("button"),
-                             failure=lambda: any(self.picked(o) for o in self.cubes), ground=("button",)))
+            plan.append(
+                PlanStep(
+                    f"pick up the {c} cube for the {ordinal(i)} time",
+                    f"pick up the {c} cube at <> for the {ordinal(i)} time",
+                    "pick",
+                    success=lambda: self.picked(cube),
+                    failure=too_few,
+                    ground=(cube,),
+                )
+            )
+            plan.append(
+                PlanStep(
+                    f"place the {c} cube onto the target",
+                    f"place the {c} cube onto the target at <>",
+                    "place",
+                    success=lambda: self.dropped_onto(cube, "target"),
+                    failure=too_few,
+                    ground=("target",),
+                )
+            )
+        plan.append(
+            PlanStep(
+                "press the button to stop",
+                "press the button at <> to stop",
+                "press",
+                success=lambda: self.button_pressed("button"),
+                failure=lambda: any(self.picked(o) for o in self.cubes),
+                ground=("button",),
+            )
+        )
         return plan
 
     def oracle_state(self):
-        done = sum(step.verb == "place" for step in self.plan[:self.stage])
+        done = sum(step.verb == "place" for step in self.plan[: self.stage])
         return {"placements_done": done, "n_repeats": self.n_repeats}
 
     # ---------------------------------------------------------------- memoryless composer

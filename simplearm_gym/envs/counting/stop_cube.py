@@ -31,6 +31,7 @@ a progress counter of the cube's visits to the target, and the timing of the nex
   the privileged oracle instead times its press by the clock ("press ... at step T").
 - Difficulty is unused, as in RoboMME (section 17.2): StopCube has one distribution.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -83,11 +84,17 @@ class StopCubeEnv(SimpleARMTask):
         self.frozen = False
         self._place_cube(0)
         k = self.stop_visit
-        templates = [f"press the button to stop the cube just as it reaches the target for the {ordinal(k)} time",
-                     f"press the button to stop the cube exactly at the target on its {ordinal(k)} visit"]
+        templates = [
+            f"press the button to stop the cube just as it reaches the target for the {ordinal(k)} time",
+            f"press the button to stop the cube exactly at the target on its {ordinal(k)} visit",
+        ]
         self.instruction = templates[int(rng.integers(len(templates)))]
-        self.params = dict(move_interval=self.interval, stop_visit=k, cube_color=np.round(color, 3).tolist(),
-                           visit_step=self.visit_step(k))
+        self.params = dict(
+            move_interval=self.interval,
+            stop_visit=k,
+            cube_color=np.round(color, 3).tolist(),
+            visit_step=self.visit_step(k),
+        )
 
     def _paint_cube(self, rgb) -> None:
         for obj in self.objects["cube"].entity._objs:
@@ -142,12 +149,20 @@ class StopCubeEnv(SimpleARMTask):
     def build_plan(self):
         T = self.visit_step(self.stop_visit)
         return [
-            PlanStep("move to the top of the button to prepare", "move to the top of the button at <> to prepare",
-                     "move_to", success=self._ready, ground=("button",)),
-            PlanStep("press the button to stop the cube on the target",
-                     f"press the button at <> to stop the cube on the target at step {T}", "press",
-                     success=lambda: self.stopped_at is not None and self._right_pass(self.stopped_at),
-                     ground=("button",)),
+            PlanStep(
+                "move to the top of the button to prepare",
+                "move to the top of the button at <> to prepare",
+                "move_to",
+                success=self._ready,
+                ground=("button",),
+            ),
+            PlanStep(
+                "press the button to stop the cube on the target",
+                f"press the button at <> to stop the cube on the target at step {T}",
+                "press",
+                success=lambda: self.stopped_at is not None and self._right_pass(self.stopped_at),
+                ground=("button",),
+            ),
         ]
 
     def _ready(self) -> bool:
@@ -161,8 +176,13 @@ class StopCubeEnv(SimpleARMTask):
 
     def oracle_state(self):
         T, w = self.visit_step(self.stop_visit), self.interval / 15
-        return {"visits_done": self.visits_done(), "stop_visit": self.stop_visit, "move_interval": self.interval,
-                "press_window": [T - w, T + w], "pressed_at": self.pressed_at}
+        return {
+            "visits_done": self.visits_done(),
+            "stop_visit": self.stop_visit,
+            "move_interval": self.interval,
+            "press_window": [T - w, T + w],
+            "pressed_at": self.pressed_at,
+        }
 
     # ---------------------------------------------------------------- memoryless composer
     @staticmethod
@@ -173,12 +193,16 @@ class StopCubeEnv(SimpleARMTask):
         if not buttons:
             return Subgoal("wait", "remain static")
         button = buttons[0]
-        over = view.tcp_floor_pixel is not None and view.tcp_height < 0.2 and \
-            np.hypot(*np.subtract(view.tcp_floor_pixel, button.pixel)) < 10
+        over = (
+            view.tcp_floor_pixel is not None
+            and view.tcp_height < 0.2
+            and np.hypot(*np.subtract(view.tcp_floor_pixel, button.pixel)) < 10
+        )
         if not over:
             return Subgoal("move_to", "move to the top of the button at <> to prepare", (button.pixel,))
-        on_target = bool(targets and cubes
-                         and np.hypot(*np.subtract(cubes[0].pixel, targets[0].pixel)) < NEAR_TARGET_PX)
+        on_target = bool(
+            targets and cubes and np.hypot(*np.subtract(cubes[0].pixel, targets[0].pixel)) < NEAR_TARGET_PX
+        )
         press = Subgoal("press", "press the button at <> to stop the cube on the target", (button.pixel,))
         if on_target and read_instruction(instruction).ordinal is not None:  # which visit: history
             return [press, Subgoal("wait", "remain static")][int(rng.integers(2))]

@@ -21,6 +21,7 @@ marks a swing: a target flashes red only while the cube is over it and for 20 st
 **Memory:**
 a progress counter: how many right->left swings the held cube has made.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -48,13 +49,16 @@ class SwingXtimesEnv(SimpleARMTask):
     def build_scene(self):
         self.add_button()
         for c in COLORS:
-            self.add_object(f"cube_{c}", "cube", build_cube(self.scene, f"cube_{c}", c), color=c,
-                            half_size=CUBE_HALF_SIZE)
+            self.add_object(
+                f"cube_{c}", "cube", build_cube(self.scene, f"cube_{c}", c), color=c, half_size=CUBE_HALF_SIZE
+            )
         for side in ("right", "left"):
-            self.add_object(f"target_{side}", "target",
-                            build_target(self.scene, f"target_{side}", TARGET_RADIUS, 0.005, "grey"))
-            self.add_object(f"flash_{side}", "marker",
-                            build_target(self.scene, f"flash_{side}", TARGET_RADIUS, 0.005, "flash_red"))
+            self.add_object(
+                f"target_{side}", "target", build_target(self.scene, f"target_{side}", TARGET_RADIUS, 0.005, "grey")
+            )
+            self.add_object(
+                f"flash_{side}", "marker", build_target(self.scene, f"flash_{side}", TARGET_RADIUS, 0.005, "flash_red")
+            )
 
     def initialize_task(self, rng, difficulty):
         n_cubes = 1 if difficulty == "easy" else 3
@@ -71,8 +75,10 @@ class SwingXtimesEnv(SimpleARMTask):
         feet = sample_placements(rng, [self._cube_proposal] * n_cubes, placed=placed, min_gap=0.02)
         for name, fp in zip(self.cubes, feet):
             self.place_on_table(name, fp.xy, fp.yaw)
-        self.flashes = {s: Flash(self.objects[f"flash_{s}"].entity, self.objects[f"target_{s}"].entity,
-                                 FLASH_HOLD, z_offset=0.0006) for s in ("right", "left")}
+        self.flashes = {
+            s: Flash(self.objects[f"flash_{s}"].entity, self.objects[f"target_{s}"].entity, FLASH_HOLD, z_offset=0.0006)
+            for s in ("right", "left")
+        }
         self.entries = 0
         self._inside = {s: False for s in ("right", "left")}
         c, n = self.target_color, self.n_swings
@@ -83,13 +89,15 @@ class SwingXtimesEnv(SimpleARMTask):
                 f"press the button to stop",
                 f"pick up the {c} cube, move it to the right-side target and then to the left-side target, "
                 f"repeating this right-to-left swing motion {number_word(n)} times, then put down the cube and "
-                f"press the button to stop"]
+                f"press the button to stop",
+            ]
         else:
             templates = [
                 f"pick up the {c} cube, move it to the top of the right-side target, then put it down on the "
                 f"left-side target, finally press the button to stop",
                 f"pick up the {c} cube, move it to the right-side target and then put it down on the left-side "
-                f"target, then press the button to stop"]
+                f"target, then press the button to stop",
+            ]
         self.instruction = templates[int(rng.integers(len(templates)))]
         self.params = dict(n_swings=n, target_color=c, n_cubes=n_cubes)
 
@@ -127,18 +135,47 @@ class SwingXtimesEnv(SimpleARMTask):
         c, cube = self.target_color, f"cube_{self.target_color}"
         wrong_pick = lambda: any(self.picked(o) for o in self.cubes if o != cube)  # noqa: E731
         early_press = lambda: wrong_pick() or self.button_pressed("button")  # noqa: E731
-        plan = [PlanStep(f"pick up the {c} cube", f"pick up the {c} cube at <>", "pick",
-                         success=lambda: self.picked(cube), failure=early_press, ground=(cube,))]
+        plan = [
+            PlanStep(
+                f"pick up the {c} cube",
+                f"pick up the {c} cube at <>",
+                "pick",
+                success=lambda: self.picked(cube),
+                failure=early_press,
+                ground=(cube,),
+            )
+        ]
         for i in range(1, self.n_swings + 1):
             for side in ("right", "left"):
-                plan.append(PlanStep(
-                    f"move to the top of the {side}-side target for the {ordinal(i)} time",
-                    f"move to the top of the {side}-side target at <> for the {ordinal(i)} time", "move_to",
-                    success=lambda side=side: self._over(side), failure=early_press, ground=(f"target_{side}",)))
-        plan.append(PlanStep(f"put the {c} cube on the table", f"put the {c} cube on the table", "put_down",
-                             success=lambda: self.dropped(cube), failure=early_press))
-        plan.append(PlanStep("press the button", "press the button at <>", "press",
-                             success=lambda: self.button_pressed("button"), failure=wrong_pick, ground=("button",)))
+                plan.append(
+                    PlanStep(
+                        f"move to the top of the {side}-side target for the {ordinal(i)} time",
+                        f"move to the top of the {side}-side target at <> for the {ordinal(i)} time",
+                        "move_to",
+                        success=lambda side=side: self._over(side),
+                        failure=early_press,
+                        ground=(f"target_{side}",),
+                    )
+                )
+        plan.append(
+            PlanStep(
+                f"put the {c} cube on the table",
+                f"put the {c} cube on the table",
+                "put_down",
+                success=lambda: self.dropped(cube),
+                failure=early_press,
+            )
+        )
+        plan.append(
+            PlanStep(
+                "press the button",
+                "press the button at <>",
+                "press",
+                success=lambda: self.button_pressed("button"),
+                failure=wrong_pick,
+                ground=("button",),
+            )
+        )
         return plan
 
     def oracle_state(self):
@@ -161,10 +198,12 @@ class SwingXtimesEnv(SimpleARMTask):
                 fy, fx = view.tcp_floor_pixel
                 dist = [np.hypot(fy - t.pixel[0], fx - t.pixel[1]) for t in targets]
                 near = ("right", "left")[int(np.argmin(dist))] if min(dist) < 12 else None
-            move_right = Subgoal("move_to", f"move to the top of the right-side target at <> for the {guess_ord} time",
-                                 (right.pixel,))
-            move_left = Subgoal("move_to", f"move to the top of the left-side target at <> for the {guess_ord} time",
-                                (left.pixel,))
+            move_right = Subgoal(
+                "move_to", f"move to the top of the right-side target at <> for the {guess_ord} time", (right.pixel,)
+            )
+            move_left = Subgoal(
+                "move_to", f"move to the top of the left-side target at <> for the {guess_ord} time", (left.pixel,)
+            )
             if near == "right":
                 return move_left
             if near == "left":  # swing again or stop: the count is history
@@ -173,8 +212,9 @@ class SwingXtimesEnv(SimpleARMTask):
             return move_right
         if view.holding is None and cubes:
             pick = Subgoal("pick", f"pick up the {color} cube at <>", (cubes[0].pixel,))
-            on_target = any(np.hypot(cubes[0].pixel[0] - t.pixel[0], cubes[0].pixel[1] - t.pixel[1]) < 15
-                            for t in targets)
+            on_target = any(
+                np.hypot(cubes[0].pixel[0] - t.pixel[0], cubes[0].pixel[1] - t.pixel[1]) < 15 for t in targets
+            )
             if on_target and buttons:  # put down already, or never picked: cannot tell
                 press = Subgoal("press", "press the button at <>", (buttons[0].pixel,))
                 return [pick, press][int(rng.integers(2))]

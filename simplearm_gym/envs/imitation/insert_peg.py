@@ -47,6 +47,7 @@ it was inserted.
 - the box-coloured marker that turns red after an insertion is not built (it stands inside the
   tube, where the front camera barely sees it).
 """
+
 from __future__ import annotations
 
 import colorsys
@@ -136,10 +137,11 @@ class InsertPegEnv(SimpleARMTask):
         while True:  # 4 cm between pegs leaves room for the open fingers; centres more than 7.5 cm apart
             feet = sample_placements(rng, [self._peg_proposal] * N_PEGS, placed=[grown], min_gap=0.04)
             centres = [f.xy for f in feet]
-            if all(np.linalg.norm(a - b) > 0.075 for i, a in enumerate(centres) for b in centres[i + 1:]):
+            if all(np.linalg.norm(a - b) > 0.075 for i, a in enumerate(centres) for b in centres[i + 1 :]):
                 break
-        set_actor_pose(self.objects["box"].entity, [box_xy[0], box_xy[1], BOX_Z],
-                       [np.cos(box_yaw / 2), 0, 0, np.sin(box_yaw / 2)])
+        set_actor_pose(
+            self.objects["box"].entity, [box_xy[0], box_xy[1], BOX_Z], [np.cos(box_yaw / 2), 0, 0, np.sin(box_yaw / 2)]
+        )
         head = head_color(rng)
         tail = tuple(1.0 - c for c in head)
         for name, fp in zip(self.pegs, feet):
@@ -155,13 +157,21 @@ class InsertPegEnv(SimpleARMTask):
         other = self.end_centre(self.target, self.insert_end)
         self.end_word = "near" if self.end_centre(self.target, self.grasp_end)[0] < other[0] else "far"
         self.inserted_at: int | None = None
-        templates = ["watch the video carefully, then grasp the same end of the same peg you've picked before and "
-                     "insert it into the same side of the box",
-                     "watch the video carefully, then grasp the same peg at the same end and insert it into the "
-                     "same side of the box as in the video"]
+        templates = [
+            "watch the video carefully, then grasp the same end of the same peg you've picked before and "
+            "insert it into the same side of the box",
+            "watch the video carefully, then grasp the same peg at the same end and insert it into the "
+            "same side of the box as in the video",
+        ]
         self.instruction = templates[int(rng.integers(2))]
-        self.params = dict(target=self.target, grasp_end=self.grasp_end, end_word=self.end_word, side=self.side,
-                           head_rgb=np.round(head, 3).tolist(), box_yaw_deg=round(float(np.rad2deg(box_yaw)), 2))
+        self.params = dict(
+            target=self.target,
+            grasp_end=self.grasp_end,
+            end_word=self.end_word,
+            side=self.side,
+            head_rgb=np.round(head, 3).tolist(),
+            box_yaw_deg=round(float(np.rad2deg(box_yaw)), 2),
+        )
 
     def _set_peg_pose(self, name: str, p, q) -> None:
         """Teleport a peg and stop it: an articulation keeps its root velocity through a new pose."""
@@ -211,11 +221,23 @@ class InsertPegEnv(SimpleARMTask):
 
     # ---------------------------------------------------------------- demonstration
     def demonstration(self):
-        return [(self.demo_step("pick", f"Pick up the peg by grasping the {self.end_word} end at <>",
-                                f"{self.target}_{self.grasp_end}"), True),
-                (self.demo_step(f"insert_{self.side}", f"Insert the peg from the {self.side} side of the box at <>",
-                                "box"), True),
-                (self._let_go, False)]
+        return [
+            (
+                self.demo_step(
+                    "pick",
+                    f"Pick up the peg by grasping the {self.end_word} end at <>",
+                    f"{self.target}_{self.grasp_end}",
+                ),
+                True,
+            ),
+            (
+                self.demo_step(
+                    f"insert_{self.side}", f"Insert the peg from the {self.side} side of the box at <>", "box"
+                ),
+                True,
+            ),
+            (self._let_go, False),
+        ]
 
     def _let_go(self, executor):
         from ...control.skills import Grip
@@ -231,7 +253,6 @@ class InsertPegEnv(SimpleARMTask):
         for _ in range(HOME_HOLD):
             self.tick(physics=False)
         self.inserted_at = None
-
 
     # ---------------------------------------------------------------- judging
     def grasped_end(self, peg: str) -> str | None:
@@ -258,8 +279,13 @@ class InsertPegEnv(SimpleARMTask):
         return "left" if self.tcp_pose()[1] > self.position("box")[1] else "right"
 
     def on_tick(self, t):
-        if getattr(self, "judging", False) and self.inserted_at is None and self.stage == 1 \
-                and self._in_box(self.insert_end) and self._tcp_side() == self.side:
+        if (
+            getattr(self, "judging", False)
+            and self.inserted_at is None
+            and self.stage == 1
+            and self._in_box(self.insert_end)
+            and self._tcp_side() == self.side
+        ):
             self.inserted_at = t
 
     def build_plan(self):
@@ -276,13 +302,24 @@ class InsertPegEnv(SimpleARMTask):
         def settled_in():
             return self.inserted_at is not None and self.clock >= self.inserted_at + SUCCESS_DELAY
 
-        return [PlanStep(pick_word, pick_word + " at <>", "pick",
-                         success=lambda: self._lifted(self.target, self.grasp_end),
-                         failure=lambda: self._lifted(self.target, self.insert_end) or self._other_peg_picked(),
-                         ground=(f"{self.target}_{self.grasp_end}",)),
-                PlanStep(insert_name, insert_name + " at <>", f"insert_{self.side}",
-                         success=settled_in,
-                         failure=insert_failure, ground=("box",))]
+        return [
+            PlanStep(
+                pick_word,
+                pick_word + " at <>",
+                "pick",
+                success=lambda: self._lifted(self.target, self.grasp_end),
+                failure=lambda: self._lifted(self.target, self.insert_end) or self._other_peg_picked(),
+                ground=(f"{self.target}_{self.grasp_end}",),
+            ),
+            PlanStep(
+                insert_name,
+                insert_name + " at <>",
+                f"insert_{self.side}",
+                success=settled_in,
+                failure=insert_failure,
+                ground=("box",),
+            ),
+        ]
 
     def oracle_state(self):
         ends = {}
@@ -290,8 +327,14 @@ class InsertPegEnv(SimpleARMTask):
             for end in ENDS:
                 xy = (p + (1 if end == "head" else -1) * PEG_LINK_LENGTH / 2 * self._axis(q))[:2]
                 ends[f"{name}_{end}"] = xy.round(4).tolist()
-        return {"target_peg": self.target, "grasp_end": self.grasp_end, "grasp_link": f"{self.target}_{self.grasp_end}",
-                "side": self.side, "end_positions": ends, "inserted_at": self.inserted_at}
+        return {
+            "target_peg": self.target,
+            "grasp_end": self.grasp_end,
+            "grasp_link": f"{self.target}_{self.grasp_end}",
+            "side": self.side,
+            "end_positions": ends,
+            "inserted_at": self.inserted_at,
+        }
 
     # ---------------------------------------------------------------- memoryless composer
     @staticmethod

@@ -30,6 +30,7 @@ closed on, and how the cube moved) and used to constrain the proposal's verb.
 **RoboMME differences:**
 difficulty is unused there and here; the manner is uniform at every level.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -56,8 +57,13 @@ class MoveCubeEnv(SimpleARMTask):
     max_decisions = 10
 
     def build_scene(self):
-        self.add_object("peg", "peg", build_peg(self.scene, "peg", PEG_LINK, 0.02, PEG_COLOR, PEG_COLOR),
-                        half_size=0.01, link_length=PEG_LINK)
+        self.add_object(
+            "peg",
+            "peg",
+            build_peg(self.scene, "peg", PEG_LINK, 0.02, PEG_COLOR, PEG_COLOR),
+            half_size=0.01,
+            link_length=PEG_LINK,
+        )
         self.add_object("cube", "cube", build_cube(self.scene, "cube", "red"), color="red", half_size=CUBE_HALF_SIZE)
         self.add_object("goal", "target", build_target(self.scene, "goal", TARGET_RADIUS, 0.005))
 
@@ -65,9 +71,10 @@ class MoveCubeEnv(SimpleARMTask):
         self.manner = MANNERS[int(rng.integers(3))]
         self.layouts = [self._draw_layout(rng), self._draw_layout(rng)]
         self._lay_out(self.layouts[0])
-        templates = ["watch the video carefully, then move the cube to the target in the same manner as before",
-                     "watch the video carefully, then move the cube to the target in the same manner "
-                     "shown in the video"]
+        templates = [
+            "watch the video carefully, then move the cube to the target in the same manner as before",
+            "watch the video carefully, then move the cube to the target in the same manner shown in the video",
+        ]
         self.instruction = templates[int(rng.integers(2))]
         self.params = dict(manner=self.manner)
 
@@ -85,9 +92,16 @@ class MoveCubeEnv(SimpleARMTask):
             cube_xy = centre + rng.uniform(-0.03, 0.03, 2)
             peg = Footprint(peg_xy, half=(PEG_LINK, 0.01), yaw=peg_yaw)
             try:
-                sample_placements(rng, [lambda r: Footprint(goal_xy, radius=TARGET_RADIUS),
-                                        lambda r: Footprint(cube_xy, half=(CUBE_HALF_SIZE,) * 2)],
-                                  placed=[peg], min_gap=0.02, tries=1)
+                sample_placements(
+                    rng,
+                    [
+                        lambda r: Footprint(goal_xy, radius=TARGET_RADIUS),
+                        lambda r: Footprint(cube_xy, half=(CUBE_HALF_SIZE,) * 2),
+                    ],
+                    placed=[peg],
+                    min_gap=0.02,
+                    tries=1,
+                )
             except RuntimeError:
                 continue
             return dict(peg=(peg_xy, peg_yaw), goal=goal_xy, cube=(cube_xy, float(rng.uniform(0, np.pi / 2))))
@@ -101,12 +115,17 @@ class MoveCubeEnv(SimpleARMTask):
     # ---------------------------------------------------------------- demonstration
     def demonstration(self):
         steps = {
-            "peg_push": [("pick", "Pick up the peg at <>", ("peg_tail",)),
-                         ("hook", "Hook the cube at <> to the target at <> with the peg", ("cube", "goal"))],
-            "gripper_push": [("push", "Close the gripper and push the cube at <> to the target at <>",
-                              ("cube", "goal"))],
-            "grasp_putdown": [("pick", "Pick up the cube at <>", ("cube",)),
-                              ("place", "place the cube onto the target at <>", ("goal",))],
+            "peg_push": [
+                ("pick", "Pick up the peg at <>", ("peg_tail",)),
+                ("hook", "Hook the cube at <> to the target at <> with the peg", ("cube", "goal")),
+            ],
+            "gripper_push": [
+                ("push", "Close the gripper and push the cube at <> to the target at <>", ("cube", "goal"))
+            ],
+            "grasp_putdown": [
+                ("pick", "Pick up the cube at <>", ("cube",)),
+                ("place", "place the cube onto the target at <>", ("goal",)),
+            ],
         }[self.manner]
         script = [(self.demo_step(verb, phrase, *names), True) for verb, phrase, names in steps]
         return script + [(lambda ex: ex.idle(HOLD[self.manner]), True)]
@@ -127,7 +146,6 @@ class MoveCubeEnv(SimpleARMTask):
         for _ in range(HOME_STEPS):
             self.tick(physics=False)
 
-
     # ---------------------------------------------------------------- judging
     def cube_at_goal(self) -> bool:
         return float(np.linalg.norm(self.position("cube")[:2] - self.position("goal")[:2])) <= AT_GOAL
@@ -142,21 +160,52 @@ class MoveCubeEnv(SimpleARMTask):
     def build_plan(self):
         cube_picked = lambda: self.picked("cube")  # noqa: E731
         if self.manner == "peg_push":
-            return [PlanStep("Pick up the peg", "Pick up the peg at <>", "pick", success=self.peg_picked,
-                             failure=lambda: cube_picked() or self.cube_at_goal(), ground=("peg_tail",)),
-                    PlanStep("Hook the cube to the target with the peg",
-                             "Hook the cube at <> to the target at <> with the peg", "hook",
-                             success=lambda: self.cube_at_goal() and self.gripper_open(), ground=("cube", "goal"))]
+            return [
+                PlanStep(
+                    "Pick up the peg",
+                    "Pick up the peg at <>",
+                    "pick",
+                    success=self.peg_picked,
+                    failure=lambda: cube_picked() or self.cube_at_goal(),
+                    ground=("peg_tail",),
+                ),
+                PlanStep(
+                    "Hook the cube to the target with the peg",
+                    "Hook the cube at <> to the target at <> with the peg",
+                    "hook",
+                    success=lambda: self.cube_at_goal() and self.gripper_open(),
+                    ground=("cube", "goal"),
+                ),
+            ]
         if self.manner == "gripper_push":
-            return [PlanStep("Close the gripper and push the cube to the target",
-                             "Close the gripper and push the cube at <> to the target at <>", "push",
-                             success=lambda: self.cube_at_goal() and self.gripper_open(),
-                             failure=lambda: cube_picked() or self.peg_picked(), ground=("cube", "goal"))]
-        return [PlanStep("Pick up the cube", "Pick up the cube at <>", "pick", success=cube_picked,
-                         failure=lambda: self.peg_picked() or self.cube_at_goal(), ground=("cube",)),
-                PlanStep("place the cube onto the target", "place the cube onto the target at <>", "place",
-                         success=lambda: self.dropped_onto("cube", "goal"), failure=self.peg_picked,
-                         ground=("goal",))]
+            return [
+                PlanStep(
+                    "Close the gripper and push the cube to the target",
+                    "Close the gripper and push the cube at <> to the target at <>",
+                    "push",
+                    success=lambda: self.cube_at_goal() and self.gripper_open(),
+                    failure=lambda: cube_picked() or self.peg_picked(),
+                    ground=("cube", "goal"),
+                )
+            ]
+        return [
+            PlanStep(
+                "Pick up the cube",
+                "Pick up the cube at <>",
+                "pick",
+                success=cube_picked,
+                failure=lambda: self.peg_picked() or self.cube_at_goal(),
+                ground=("cube",),
+            ),
+            PlanStep(
+                "place the cube onto the target",
+                "place the cube onto the target at <>",
+                "place",
+                success=lambda: self.dropped_onto("cube", "goal"),
+                failure=self.peg_picked,
+                ground=("goal",),
+            ),
+        ]
 
     def oracle_state(self):
         return {"manner": self.manner}
@@ -168,14 +217,20 @@ class MoveCubeEnv(SimpleARMTask):
         if view.holding == "cube" and goals:
             return Subgoal("place", "place the cube onto the target at <>", (goals[0].pixel,))
         if view.holding == "peg" and cubes and goals:
-            return Subgoal("hook", "Hook the cube at <> to the target at <> with the peg",
-                           (cubes[0].pixel, goals[0].pixel))
+            return Subgoal(
+                "hook", "Hook the cube at <> to the target at <> with the peg", (cubes[0].pixel, goals[0].pixel)
+            )
         options = []  # the manner is history: each is a fair guess from the view
         if pegs:
             options.append(Subgoal("pick", "Pick up the peg at <>", (pegs[0].pixel,)))
         if cubes and goals:
-            options.append(Subgoal("push", "Close the gripper and push the cube at <> to the target at <>",
-                                   (cubes[0].pixel, goals[0].pixel)))
+            options.append(
+                Subgoal(
+                    "push",
+                    "Close the gripper and push the cube at <> to the target at <>",
+                    (cubes[0].pixel, goals[0].pixel),
+                )
+            )
         if cubes:
             options.append(Subgoal("pick", "Pick up the cube at <>", (cubes[0].pixel,)))
         if not options:

@@ -19,6 +19,7 @@ node and must retrace the same moves in order.
 **Memory:**
 an ordered procedure: the route of moves traced in the demonstration and the progress through it.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -37,8 +38,16 @@ TARGET_RADIUS = 0.02
 FLASH_HOLD = 40
 MAX_GRID = 5
 N_TRAIL = 24
-MOVE_NAMES = {(1, 0): "forward", (-1, 0): "backward", (0, 1): "left", (0, -1): "right",
-              (1, 1): "forward-left", (1, -1): "forward-right", (-1, 1): "backward-left", (-1, -1): "backward-right"}
+MOVE_NAMES = {
+    (1, 0): "forward",
+    (-1, 0): "backward",
+    (0, 1): "left",
+    (0, -1): "right",
+    (1, 1): "forward-left",
+    (1, -1): "forward-right",
+    (-1, 1): "backward-left",
+    (-1, -1): "backward-right",
+}
 
 
 def sample_pattern(rng: np.random.Generator, size: int, lo: int, hi: int) -> list[tuple[int, int]]:
@@ -77,8 +86,9 @@ class PatternLockEnv(StickTask):
     def build_scene(self):
         for i in range(MAX_GRID * MAX_GRID):
             self.add_object(f"node_{i}", "target", build_target(self.scene, f"node_{i}", TARGET_RADIUS, 0.005, "grey"))
-            self.add_object(f"flash_{i}", "marker",
-                            build_target(self.scene, f"flash_{i}", TARGET_RADIUS, 0.005, "flash_red"))
+            self.add_object(
+                f"flash_{i}", "marker", build_target(self.scene, f"flash_{i}", TARGET_RADIUS, 0.005, "flash_red")
+            )
         for i in range(N_TRAIL):
             self.add_object(f"trail_{i}", "marker", build_sphere_marker(self.scene, f"trail_{i}"))
 
@@ -95,16 +105,22 @@ class PatternLockEnv(StickTask):
                 set_actor_pose(self.objects[name].entity, [xy[0], xy[1], 0.0])
                 self.nodes.append(name)
         self.node_of = {cell: f"node_{cell[0] * self.size + cell[1]}" for cell in self.pattern}
-        self.flashes = {n: Flash(self.objects[f"flash_{n.split('_')[1]}"].entity, self.objects[n].entity,
-                                 FLASH_HOLD, z_offset=0.0006) for n in self.nodes}
+        self.flashes = {
+            n: Flash(
+                self.objects[f"flash_{n.split('_')[1]}"].entity, self.objects[n].entity, FLASH_HOLD, z_offset=0.0006
+            )
+            for n in self.nodes
+        }
         self.trail = Trail([self.objects[f"trail_{i}"].entity for i in range(N_TRAIL)], lifetime=40, every=2)
         self.moves = [MOVE_NAMES[(b[0] - a[0], b[1] - a[1])] for a, b in zip(self.pattern, self.pattern[1:])]
         self.touches: list[str] = []
         self._touching: set[str] = set()
         self.swing_qpos = None
-        templates = ["watch the video carefully, then use the stick attached to the robot to retrace the same pattern",
-                     "watch the video carefully, then use the stick attached to the robot to retrace the same "
-                     "pattern shown in the video"]
+        templates = [
+            "watch the video carefully, then use the stick attached to the robot to retrace the same pattern",
+            "watch the video carefully, then use the stick attached to the robot to retrace the same "
+            "pattern shown in the video",
+        ]
         self.instruction = templates[int(rng.integers(2))]
         self.params = dict(grid=self.size, pattern=[list(p) for p in self.pattern], moves=list(self.moves))
 
@@ -112,11 +128,11 @@ class PatternLockEnv(StickTask):
     def demonstration(self):
         start = self.position(self.node_of[self.pattern[0]])
         return [(lambda ex: self._tip_to(ex, start), False)] + [
-            (Subgoal(f"move_{m.replace('-', '_')}", f"move {m}"), True) for m in self.moves]
+            (Subgoal(f"move_{m.replace('-', '_')}", f"move {m}"), True) for m in self.moves
+        ]
 
     def touchable(self):
         return self.nodes
-
 
     def _move_step(self, i: int) -> PlanStep:
         expected = self.node_of[self.pattern[i + 1]]
@@ -132,7 +148,7 @@ class PatternLockEnv(StickTask):
             if any(n not in (expected, previous) for n in self._touching):
                 return True
             # the last move: the touched targets must end with the whole pattern, in order
-            return last and reached() and self.touches[-len(pattern):] != pattern
+            return last and reached() and self.touches[-len(pattern) :] != pattern
 
         return PlanStep(name, name, f"move_{self.moves[i].replace('-', '_')}", success=reached, failure=failure)
 
@@ -140,8 +156,12 @@ class PatternLockEnv(StickTask):
         return [self._move_step(i) for i in range(len(self.moves))]
 
     def oracle_state(self):
-        return {"pattern": [list(p) for p in self.pattern], "moves": list(self.moves),
-                "touches": list(self.touches), "route_index": self.stage}
+        return {
+            "pattern": [list(p) for p in self.pattern],
+            "moves": list(self.moves),
+            "touches": list(self.touches),
+            "route_index": self.stage,
+        }
 
     # ---------------------------------------------------------------- memoryless composer
     @staticmethod

@@ -45,6 +45,7 @@ hard a revisited target can be left differently on different visits.
   pose: the flashes and the trail fade within 40 steps, and the clock budget is kept for the
   motion-planning executor.
 """
+
 from __future__ import annotations
 
 import colorsys
@@ -119,10 +120,12 @@ class RouteStickEnv(StickTask):
 
     def build_scene(self):
         for k in range(N_TARGETS):
-            self.add_object(f"target_{k}", "target",
-                            build_target(self.scene, f"target_{k}", TARGET_RADIUS, 0.005, "grey"))
-            self.add_object(f"flash_{k}", "marker",
-                            build_target(self.scene, f"flash_{k}", TARGET_RADIUS, 0.005, "flash_red"))
+            self.add_object(
+                f"target_{k}", "target", build_target(self.scene, f"target_{k}", TARGET_RADIUS, 0.005, "grey")
+            )
+            self.add_object(
+                f"flash_{k}", "marker", build_target(self.scene, f"flash_{k}", TARGET_RADIUS, 0.005, "flash_red")
+            )
         for k in range(N_TARGETS - 1):
             self.add_object(f"slab_{k}", "obstacle", build_stick_obstacle(self.scene, f"slab_{k}", "grey"))
         for i in range(N_TRAIL):
@@ -149,8 +152,12 @@ class RouteStickEnv(StickTask):
         for (a, b), rotation in zip(zip(self.route, self.route[1:]), self.rotations):
             side = "left" if slots[2 * b][1] > slots[2 * a][1] else "right"  # left = larger world y
             self.legs.append(f"route_{side}_{rotation}")
-        self.flashes = {n: Flash(self.objects[f"flash_{n.split('_')[1]}"].entity, self.objects[n].entity,
-                                 FLASH_HOLD, z_offset=0.0006) for n in self.targets}
+        self.flashes = {
+            n: Flash(
+                self.objects[f"flash_{n.split('_')[1]}"].entity, self.objects[n].entity, FLASH_HOLD, z_offset=0.0006
+            )
+            for n in self.targets
+        }
         self.trail = Trail([self.objects[f"trail_{i}"].entity for i in range(N_TRAIL)], lifetime=40, every=2)
         self.touches: list[str] = []
         self._touching: set[str] = set()
@@ -158,13 +165,19 @@ class RouteStickEnv(StickTask):
         self._trace_stage = 0
         self.turns: list[float] = []
         self.swing_qpos = None
-        templates = ["watch the video carefully, then use the stick attached to the robot to navigate around the "
-                     "sticks on the table, following the same path",
-                     "watch the video carefully, then use the stick attached to the robot to navigate around the "
-                     "sticks on the table, following the same path shown in the video"]
+        templates = [
+            "watch the video carefully, then use the stick attached to the robot to navigate around the "
+            "sticks on the table, following the same path",
+            "watch the video carefully, then use the stick attached to the robot to navigate around the "
+            "sticks on the table, following the same path shown in the video",
+        ]
         self.instruction = templates[int(rng.integers(2))]
-        self.params = dict(theta_deg=round(float(np.rad2deg(theta)), 2), route=list(self.route),
-                           legs=list(self.legs), slab_colors=np.round(colors, 3).tolist())
+        self.params = dict(
+            theta_deg=round(float(np.rad2deg(theta)), 2),
+            route=list(self.route),
+            legs=list(self.legs),
+            slab_colors=np.round(colors, 3).tolist(),
+        )
 
     @staticmethod
     def _paint(actor, rgb) -> None:
@@ -177,7 +190,8 @@ class RouteStickEnv(StickTask):
     def demonstration(self):
         start = self.position(self.targets[self.route[0]])
         return [(lambda ex: self._tip_to(ex, start), False)] + [
-            (Subgoal(leg, DEFAULT_PHRASES[leg]), True) for leg in self.legs]
+            (Subgoal(leg, DEFAULT_PHRASES[leg]), True) for leg in self.legs
+        ]
 
     def touchable(self):
         return self.targets
@@ -196,7 +210,6 @@ class RouteStickEnv(StickTask):
             if self.stage != self._trace_stage:  # a leg was done on the last step: the next one starts here
                 self.trace, self._trace_stage = [], self.stage
             self.trace.append(tip[:2].copy())
-
 
     def _leg_step(self, i: int) -> PlanStep:
         start, end = self.targets[self.route[i]], self.targets[self.route[i + 1]]
@@ -231,8 +244,13 @@ class RouteStickEnv(StickTask):
         return [self._leg_step(i) for i in range(len(self.legs))]
 
     def oracle_state(self):
-        return {"route": list(self.route), "legs": list(self.legs), "touches": list(self.touches),
-                "route_index": self.stage, "turns": [round(t, 5) for t in self.turns]}
+        return {
+            "route": list(self.route),
+            "legs": list(self.legs),
+            "touches": list(self.touches),
+            "route_index": self.stage,
+            "turns": [round(t, 5) for t in self.turns],
+        }
 
     # ---------------------------------------------------------------- memoryless composer
     @staticmethod

@@ -5,6 +5,7 @@ return to the start pose after the demonstration.
 tip leaves), flashes a touched target and draws the tip's fading trail; ``PatternLock`` and
 ``RouteStick`` subclass it once and say which targets can be touched and what a step asks.
 """
+
 from __future__ import annotations
 
 import numpy as np

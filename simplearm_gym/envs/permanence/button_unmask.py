@@ -26,6 +26,7 @@ entity-container binding formed live during the robot's first steps, plus progre
 - hard asks for 15 containers and keeps whatever fits before the first failed placement (10); here
   hard always has 8.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -64,8 +65,15 @@ class ButtonUnmaskEnv(ContainerTask):
         return "first press the button"
 
     def press_plan(self):
-        return [PlanStep("press the button", "press the button at <>", "press",
-                         success=lambda: len(self.pressed) >= 1, ground=("button",))]
+        return [
+            PlanStep(
+                "press the button",
+                "press the button at <>",
+                "press",
+                success=lambda: len(self.pressed) >= 1,
+                ground=("button",),
+            )
+        ]
 
     # ---------------------------------------------------------------- memoryless composer
     @staticmethod

@@ -26,6 +26,7 @@ each) while the robot is busy with the buttons.
 entity-container binding formed live in the first 32 steps and carried through 1-3 swaps, plus
 progress (how many buttons are pressed already).
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -35,9 +36,11 @@ from ..events import set_actor_pose
 from ...subgoal import Subgoal
 from .containers import ContainerTask, propose_pick_or_press
 
-COUNTS = {"easy": dict(containers=3, swaps=(1, 2), picks=(1, 2)),
-          "medium": dict(containers=4, swaps=(1, 2), picks=(1, 1)),
-          "hard": dict(containers=4, swaps=(2, 3), picks=(2, 2))}
+COUNTS = {
+    "easy": dict(containers=3, swaps=(1, 2), picks=(1, 2)),
+    "medium": dict(containers=4, swaps=(1, 2), picks=(1, 1)),
+    "hard": dict(containers=4, swaps=(2, 3), picks=(2, 2)),
+}
 
 
 class ButtonUnmaskSwapEnv(ContainerTask):
@@ -76,10 +79,22 @@ class ButtonUnmaskSwapEnv(ContainerTask):
         return (remaining[0],) if remaining else ("button_left",)
 
     def press_plan(self):
-        return [PlanStep("press the first button", "press the first button at <>", "press",
-                         success=lambda: len(self.pressed) >= 1, ground=self._next_button),
-                PlanStep("press the second button", "press the second button at <>", "press",
-                         success=lambda: len(self.pressed) >= 2, ground=self._next_button)]
+        return [
+            PlanStep(
+                "press the first button",
+                "press the first button at <>",
+                "press",
+                success=lambda: len(self.pressed) >= 1,
+                ground=self._next_button,
+            ),
+            PlanStep(
+                "press the second button",
+                "press the second button at <>",
+                "press",
+                success=lambda: len(self.pressed) >= 2,
+                ground=self._next_button,
+            ),
+        ]
 
     # ---------------------------------------------------------------- memoryless composer
     @staticmethod
@@ -88,6 +103,8 @@ class ButtonUnmaskSwapEnv(ContainerTask):
         presses = []
         if len(buttons) == 2:
             # the oracle's "first" button is at +y, i.e. image right
-            presses = [Subgoal("press", "press the first button at <>", (buttons[1].pixel,)),
-                       Subgoal("press", "press the second button at <>", (buttons[0].pixel,))]
+            presses = [
+                Subgoal("press", "press the first button at <>", (buttons[1].pixel,)),
+                Subgoal("press", "press the second button at <>", (buttons[0].pixel,)),
+            ]
         return propose_pick_or_press(instruction, view, rng, presses)

@@ -8,6 +8,7 @@ in turn, a wrong one lifted failing the episode.  Each task (``button_unmask.py`
 says only how its containers and buttons are laid out, what the instruction says and which presses
 come before the picks.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -15,8 +16,14 @@ import numpy as np
 from ..base import CurrentView, PlanStep, SimpleARMTask
 from ..events import HideObjects, SwapObjects
 from ..sampling import Footprint, sample_placements
-from ..scene import CONTAINER_INNER_HALF, CONTAINER_REST_Z, CONTAINER_WALL, HIDDEN_CUBE_HALF_SIZE, build_container, \
-    build_cube
+from ..scene import (
+    CONTAINER_INNER_HALF,
+    CONTAINER_REST_Z,
+    CONTAINER_WALL,
+    HIDDEN_CUBE_HALF_SIZE,
+    build_container,
+    build_cube,
+)
 from ...memory.language import read_instruction
 from ...subgoal import Subgoal
 
@@ -45,11 +52,21 @@ class ContainerTask(SimpleARMTask):
         for name in self.button_names_to_build():
             self.add_button(name)
         for i in range(self.built_containers):
-            self.add_object(f"container_{i}", "container", build_container(self.scene, f"container_{i}"),
-                            half_size=CONTAINER_REST_Z, rest_z=CONTAINER_REST_Z)
+            self.add_object(
+                f"container_{i}",
+                "container",
+                build_container(self.scene, f"container_{i}"),
+                half_size=CONTAINER_REST_Z,
+                rest_z=CONTAINER_REST_Z,
+            )
         for c in CUBE_COLORS:
-            self.add_object(f"cube_{c}", "cube", build_cube(self.scene, f"cube_{c}", c, HIDDEN_CUBE_HALF_SIZE),
-                            color=c, half_size=HIDDEN_CUBE_HALF_SIZE)
+            self.add_object(
+                f"cube_{c}",
+                "cube",
+                build_cube(self.scene, f"cube_{c}", c, HIDDEN_CUBE_HALF_SIZE),
+                color=c,
+                half_size=HIDDEN_CUBE_HALF_SIZE,
+            )
 
     def button_names_to_build(self) -> tuple[str, ...]:
         return ()
@@ -63,12 +80,15 @@ class ContainerTask(SimpleARMTask):
         self.place_buttons(rng)
         self.place_containers(rng, n)
         self._assign_cubes(rng)
-        second = (f", finally pick up another container hiding the {self.pick_colors[1]} cube"
-                  if self.n_picks == 2 else "")
-        self.instruction = f"{self.instruction_opening()}, then pick up the container hiding the " \
-                           f"{self.pick_colors[0]} cube{second}"
-        self.params = dict(n_containers=n, n_swaps=self.n_swaps, n_picks=self.n_picks,
-                           pick_colors=list(self.pick_colors))
+        second = (
+            f", finally pick up another container hiding the {self.pick_colors[1]} cube" if self.n_picks == 2 else ""
+        )
+        self.instruction = (
+            f"{self.instruction_opening()}, then pick up the container hiding the {self.pick_colors[0]} cube{second}"
+        )
+        self.params = dict(
+            n_containers=n, n_swaps=self.n_swaps, n_picks=self.n_picks, pick_colors=list(self.pick_colors)
+        )
 
     def place_buttons(self, rng) -> None:
         """Put the buttons in place (drawn after the counts, before the containers)."""
@@ -121,14 +141,18 @@ class ContainerTask(SimpleARMTask):
         for j in range(self.n_swaps):
             start = SWAP_START + SWAP_LENGTH * j
             extra = {"blocking": True} if self.swaps_block else {}
-            events.append(SwapObjects(start, start + SWAP_LENGTH, choose_pair=self._swap_chooser(j),
-                                      lane_offset=SWAP_LANE, **extra))
+            events.append(
+                SwapObjects(
+                    start, start + SWAP_LENGTH, choose_pair=self._swap_chooser(j), lane_offset=SWAP_LANE, **extra
+                )
+            )
         self._swap_starts = []
         return events
 
     def _swap_chooser(self, j):
         """The first two swaps start from different cube-hiding containers, a third from any other;
         each swaps with the container nearest to it when it starts."""
+
         def choose(task):
             hiding = [self.binding[c] for c in sorted(self.binding)]
             used = list(self._swap_starts)
@@ -142,6 +166,7 @@ class ContainerTask(SimpleARMTask):
             others = [c for c in self.containers if c != first]
             partner = min(others, key=lambda c: np.linalg.norm(self.position(c)[:2] - p))
             return self.objects[first].entity, self.objects[partner].entity
+
         return choose
 
     def on_tick(self, t):
@@ -185,18 +210,33 @@ class ContainerTask(SimpleARMTask):
             cont = self.binding[color]
             if k > 0:
                 prev = self.binding[self.pick_colors[k - 1]]
-                plan.append(PlanStep("put down the container", "put down the container", "put_down",
-                                     success=lambda prev=prev: self.container_put_down(prev),
-                                     failure=self._wrong_lift(prev)))
-            plan.append(PlanStep(f"pick up the container that hides the {color} cube",
-                                 f"pick up the container at <> that hides the {color} cube", "pick",
-                                 success=lambda cont=cont: self.container_lifted(cont),
-                                 failure=self._wrong_lift(cont), ground=(cont,)))
+                plan.append(
+                    PlanStep(
+                        "put down the container",
+                        "put down the container",
+                        "put_down",
+                        success=lambda prev=prev: self.container_put_down(prev),
+                        failure=self._wrong_lift(prev),
+                    )
+                )
+            plan.append(
+                PlanStep(
+                    f"pick up the container that hides the {color} cube",
+                    f"pick up the container at <> that hides the {color} cube",
+                    "pick",
+                    success=lambda cont=cont: self.container_lifted(cont),
+                    failure=self._wrong_lift(cont),
+                    ground=(cont,),
+                )
+            )
         return plan
 
     def oracle_state(self):
-        return {"bindings": dict(self.binding), "buttons_pressed": list(self.pressed),
-                "container_positions": {c: self.position(c)[:2].round(4).tolist() for c in self.containers}}
+        return {
+            "bindings": dict(self.binding),
+            "buttons_pressed": list(self.pressed),
+            "container_positions": {c: self.position(c)[:2].round(4).tolist() for c in self.containers},
+        }
 
     # ---------------------------------------------------------------- memoryless composer
     @staticmethod
@@ -208,11 +248,13 @@ def _jittered(point):
     def propose(rng):
         xy = np.asarray(point) + rng.uniform(-0.0425, 0.0425, 2)
         return Footprint(xy, half=(OUTER_HALF, OUTER_HALF), yaw=float(rng.uniform(0, np.pi / 2)))
+
     return propose
 
 
-def propose_pick_or_press(instruction: str, view: CurrentView, rng: np.random.Generator,
-                          presses: list[Subgoal]) -> Subgoal:
+def propose_pick_or_press(
+    instruction: str, view: CurrentView, rng: np.random.Generator, presses: list[Subgoal]
+) -> Subgoal:
     """The memoryless composer of the container tasks: put a held container down; otherwise one of the
     given presses or a guessed pick, drawn at random (whether a press is still due, which colour is due
     and which container hides it are all history)."""

@@ -24,6 +24,7 @@ entity-container binding formed from the demonstration video (the cubes seen, th
   count varies by seed; here hard always has 8, placed by rejection sampling (the layout is redrawn
   until all 8 fit).
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -31,9 +32,11 @@ import numpy as np
 from ..sampling import Footprint, sample_placements
 from .containers import OUTER_HALF, ContainerTask
 
-COUNTS = {"easy": dict(containers=3, swaps=(0, 0), picks=(1, 1)),
-          "medium": dict(containers=5, swaps=(0, 0), picks=(1, 1)),
-          "hard": dict(containers=8, swaps=(0, 0), picks=(2, 2))}
+COUNTS = {
+    "easy": dict(containers=3, swaps=(0, 0), picks=(1, 1)),
+    "medium": dict(containers=5, swaps=(0, 0), picks=(1, 1)),
+    "hard": dict(containers=8, swaps=(0, 0), picks=(2, 2)),
+}
 REGION = 0.17
 MIN_GAP = 0.04
 MAX_CONTAINERS = 8
@@ -41,9 +44,11 @@ MAX_CONTAINERS = 8
 
 def place_in_region(rng, n: int, avoid=(), region: float = REGION, min_gap: float = MIN_GAP) -> list[Footprint]:
     """``n`` container footprints uniform in the square, apart from each other and from ``avoid``."""
+
     def propose(rng):
-        return Footprint(rng.uniform(-region, region, 2), half=(OUTER_HALF, OUTER_HALF),
-                         yaw=float(rng.uniform(0, np.pi / 2)))
+        return Footprint(
+            rng.uniform(-region, region, 2), half=(OUTER_HALF, OUTER_HALF), yaw=float(rng.uniform(0, np.pi / 2))
+        )
 
     while True:
         try:

@@ -30,15 +30,18 @@ entity-container binding formed from the demonstration video and carried through
 - the layout rotation passes degrees (0, 180) to a function that expects radians (7); here the
   angle is drawn uniformly in radians over the full turn, which is what that code does in effect.
 """
+
 from __future__ import annotations
 
 import numpy as np
 
 from .containers import ContainerTask
 
-COUNTS = {"easy": dict(containers=3, swaps=(1, 2), picks=(1, 2)),
-          "medium": dict(containers=4, swaps=(1, 2), picks=(1, 1)),
-          "hard": dict(containers=4, swaps=(2, 3), picks=(2, 2))}
+COUNTS = {
+    "easy": dict(containers=3, swaps=(1, 2), picks=(1, 2)),
+    "medium": dict(containers=4, swaps=(1, 2), picks=(1, 1)),
+    "hard": dict(containers=4, swaps=(2, 3), picks=(2, 2)),
+}
 
 
 class VideoUnmaskSwapEnv(ContainerTask):

@@ -30,6 +30,7 @@ carried along when a cube is picked and put back; a progress counter of highligh
   is required, and the final press when the instruction asks for it;
 - the template's typo "highlighteted" is kept, since it is the benchmark's instruction text.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -49,9 +50,10 @@ MAX_CUBES = 6
 HIGHLIGHT_START, HIGHLIGHT_END = 10, 100
 HIGHLIGHT_RADIUS = 0.05
 ON_DISC_PX = 14  # a cube whose pixel lies this close to a disc's stands on it
-TEMPLATES = ("first press the button, then pick up all cubes that have been highlighteted with white areas "
-             "on the table",
-             "first press the button, then pick up all highlighted cubes, finally press the button again to stop")
+TEMPLATES = (
+    "first press the button, then pick up all cubes that have been highlighteted with white areas on the table",
+    "first press the button, then pick up all highlighted cubes, finally press the button again to stop",
+)
 
 
 class PickHighlightEnv(SimpleARMTask):
@@ -67,8 +69,9 @@ class PickHighlightEnv(SimpleARMTask):
                 name = f"cube_{c}_{i}"
                 self.add_object(name, "cube", build_cube(self.scene, name, c), color=c, half_size=CUBE_HALF_SIZE)
         for k in range(max(N_TARGETS.values())):
-            self.add_object(f"highlight_{k}", "target", build_disc(self.scene, f"highlight_{k}", HIGHLIGHT_RADIUS),
-                            color="white")
+            self.add_object(
+                f"highlight_{k}", "target", build_disc(self.scene, f"highlight_{k}", HIGHLIGHT_RADIUS), color="white"
+            )
 
     def initialize_task(self, rng, difficulty):
         n = N_CUBES[difficulty]
@@ -82,14 +85,15 @@ class PickHighlightEnv(SimpleARMTask):
         feet = sample_placements(rng, [self._cube_proposal] * n, placed=placed, min_gap=0.04)
         for name, fp in zip(self.cubes, feet):
             self.place_on_table(name, fp.xy, fp.yaw)
-        picks = rng.permutation(n)[:N_TARGETS[difficulty]]
+        picks = rng.permutation(n)[: N_TARGETS[difficulty]]
         self.targets = [self.cubes[i] for i in sorted(picks)]
         self.press_again = bool(rng.integers(2))
         self.instruction = TEMPLATES[int(self.press_again)]
         self.picked_ever: list[str] = []
         self._was_picked = {c: False for c in self.cubes}
-        self.params = dict(n_cubes=n, targets=[self.objects[t].color for t in self.targets],
-                           press_again=self.press_again)
+        self.params = dict(
+            n_cubes=n, targets=[self.objects[t].color for t in self.targets], press_again=self.press_again
+        )
 
     @staticmethod
     def _cube_proposal(rng):
@@ -97,8 +101,15 @@ class PickHighlightEnv(SimpleARMTask):
         return Footprint(xy, half=(CUBE_HALF_SIZE, CUBE_HALF_SIZE), yaw=float(rng.uniform(0, np.pi / 2)))
 
     def build_events(self):
-        return [HighlightObject(HIGHLIGHT_START, HIGHLIGHT_END, marker=self.objects[f"highlight_{k}"].entity,
-                                target=self.objects[t].entity) for k, t in enumerate(self.targets)]
+        return [
+            HighlightObject(
+                HIGHLIGHT_START,
+                HIGHLIGHT_END,
+                marker=self.objects[f"highlight_{k}"].entity,
+                target=self.objects[t].entity,
+            )
+            for k, t in enumerate(self.targets)
+        ]
 
     def on_tick(self, t):
         if not hasattr(self, "_was_picked"):
@@ -121,23 +132,51 @@ class PickHighlightEnv(SimpleARMTask):
 
     def build_plan(self):
         pressed = lambda: self.button_pressed("button")  # noqa: E731
-        plan = [PlanStep("press the button", "press the button at <>", "press", success=pressed,
-                         failure=lambda: bool(self.picked_ever), ground=("button",))]
+        plan = [
+            PlanStep(
+                "press the button",
+                "press the button at <>",
+                "press",
+                success=pressed,
+                failure=lambda: bool(self.picked_ever),
+                ground=("button",),
+            )
+        ]
         n = len(self.targets)
         for i in range(1, n + 1):
             word = "" if n == 1 else f"{ordinal(i)} "
             color = self._target_color(i - 1)
-            plan.append(PlanStep(f"pick up the {word}highlighted cube, which is {color}",
-                                 f"pick up the {word}highlighted cube at <>, which is {color}", "pick",
-                                 success=lambda i=i: self._targets_picked() >= i, failure=self._wrong_pick,
-                                 ground=self._next_target))
+            plan.append(
+                PlanStep(
+                    f"pick up the {word}highlighted cube, which is {color}",
+                    f"pick up the {word}highlighted cube at <>, which is {color}",
+                    "pick",
+                    success=lambda i=i: self._targets_picked() >= i,
+                    failure=self._wrong_pick,
+                    ground=self._next_target,
+                )
+            )
             if i < n or self.press_again:
-                plan.append(PlanStep("place the cube onto the table", "place the cube onto the table", "put_down",
-                                     success=lambda: self.held_object() is None and all(
-                                         self.dropped(c) for c in self.cubes), failure=self._wrong_pick))
+                plan.append(
+                    PlanStep(
+                        "place the cube onto the table",
+                        "place the cube onto the table",
+                        "put_down",
+                        success=lambda: self.held_object() is None and all(self.dropped(c) for c in self.cubes),
+                        failure=self._wrong_pick,
+                    )
+                )
         if self.press_again:
-            plan.append(PlanStep("press the button again to stop", "press the button at <> again to stop", "press",
-                                 success=pressed, failure=self._wrong_pick, ground=("button",)))
+            plan.append(
+                PlanStep(
+                    "press the button again to stop",
+                    "press the button at <> again to stop",
+                    "press",
+                    success=pressed,
+                    failure=self._wrong_pick,
+                    ground=("button",),
+                )
+            )
         return plan
 
     def _target_color(self, k: int) -> str:
@@ -145,9 +184,12 @@ class PickHighlightEnv(SimpleARMTask):
         return self.objects[self.targets[k]].color
 
     def oracle_state(self):
-        return {"highlighted": {t: self.position(t)[:2].round(4).tolist() for t in self.targets},
-                "highlighted_picked": [t for t in self.targets if t in self.picked_ever],
-                "picked": list(self.picked_ever), "cube_colors": {c: self.objects[c].color for c in self.cubes}}
+        return {
+            "highlighted": {t: self.position(t)[:2].round(4).tolist() for t in self.targets},
+            "highlighted_picked": [t for t in self.targets if t in self.picked_ever],
+            "picked": list(self.picked_ever),
+            "cube_colors": {c: self.objects[c].color for c in self.cubes},
+        }
 
     # ---------------------------------------------------------------- memoryless composer
     @staticmethod
@@ -164,8 +206,9 @@ class PickHighlightEnv(SimpleARMTask):
             cube = pool[int(rng.integers(len(pool)))]
             many = read_instruction(instruction).has_lemma("all", "every", "each")
             word = f"{ordinal(int(rng.integers(1, 4)))} " if many and rng.random() < 0.5 else ""
-            options.append(Subgoal("pick", f"pick up the {word}highlighted cube at <>, which is {cube.color}",
-                                   (cube.pixel,)))
+            options.append(
+                Subgoal("pick", f"pick up the {word}highlighted cube at <>, which is {cube.color}", (cube.pixel,))
+            )
         if not options:
             return Subgoal("wait", "remain static")
         return options[int(rng.integers(len(options)))]

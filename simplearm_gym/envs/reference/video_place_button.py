@@ -32,6 +32,7 @@ the button press fell in it, with the targets followed through the swap.
   level), so "before" is always the first placement and "after" the second; the same here;
 - the goal site is under the table in both, so it is not drawn here at all.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -74,8 +75,9 @@ class PlacementVideoTask(SimpleARMTask):
     def build_scene(self):
         self.add_button()
         for c in COLORS:
-            self.add_object(f"cube_{c}", "cube", build_cube(self.scene, f"cube_{c}", c), color=c,
-                            half_size=CUBE_HALF_SIZE)
+            self.add_object(
+                f"cube_{c}", "cube", build_cube(self.scene, f"cube_{c}", c), color=c, half_size=CUBE_HALF_SIZE
+            )
         for k in range(MAX_TARGETS):
             self.add_object(f"target_{k}", "target", build_target(self.scene, f"target_{k}", TARGET_RADIUS, 0.005))
 
@@ -91,8 +93,9 @@ class PlacementVideoTask(SimpleARMTask):
             placed = [Footprint(self.goal_xy, radius=self.goal_radius), button]
             try:
                 cubes = sample_placements(rng, [self._cube_proposal] * n_cubes, placed=placed, min_gap=0.01, tries=400)
-                targets = sample_placements(rng, [self._target_proposal] * n_targets, placed=placed + cubes,
-                                            min_gap=0.01, tries=400)
+                targets = sample_placements(
+                    rng, [self._target_proposal] * n_targets, placed=placed + cubes, min_gap=0.01, tries=400
+                )
                 break
             except RuntimeError:
                 continue
@@ -106,8 +109,9 @@ class PlacementVideoTask(SimpleARMTask):
 
     @staticmethod
     def _cube_proposal(rng):
-        return Footprint(within_reach(rng, 0.18), half=(CUBE_HALF_SIZE, CUBE_HALF_SIZE),
-                         yaw=float(rng.uniform(0, np.pi / 2)))
+        return Footprint(
+            within_reach(rng, 0.18), half=(CUBE_HALF_SIZE, CUBE_HALF_SIZE), yaw=float(rng.uniform(0, np.pi / 2))
+        )
 
     @staticmethod
     def _target_proposal(rng):
@@ -127,14 +131,18 @@ class PlacementVideoTask(SimpleARMTask):
         for k, target in enumerate(self.video_placements()):
             if k == self.press_after():
                 script.append((self.demo_step("press", "press the button at <>", "button"), True))
-            script += [(self.demo_step("pick", "pick up the cube at <>", self.cube), True),
-                       (self.demo_step("place", "drop the cube onto target at <>", target), True)]
+            script += [
+                (self.demo_step("pick", "pick up the cube at <>", self.cube), True),
+                (self.demo_step("place", "drop the cube onto target at <>", target), True),
+            ]
         if self.press_after() == len(self.video_placements()):
             script.append((self.demo_step("press", "press the button at <>", "button"), True))
-        script += [(self.demo_step("pick", "pick up the cube at <>", self.cube), True),
-                   (self._set_down_at_goal, True),
-                   (self.demo_hold_at([0.0, 0.0, 0.2], 20), True),
-                   (self._swap_hold, True)]
+        script += [
+            (self.demo_step("pick", "pick up the cube at <>", self.cube), True),
+            (self._set_down_at_goal, True),
+            (self.demo_hold_at([0.0, 0.0, 0.2], 20), True),
+            (self._swap_hold, True),
+        ]
         return script
 
     def _set_down_at_goal(self, executor):
@@ -147,8 +155,12 @@ class PlacementVideoTask(SimpleARMTask):
         tcp = self.tcp_pose()
         z = executor.skills._release_height(held)
         (x, y), q = self.goal_xy, tcp[3:]
-        for seg in (Move(pose([x, y, max(z + HOVER, tcp[2])], q), 14), Move(pose([x, y, z], q), 8, straight=True),
-                    Grip(False, 4), Move(pose([x, y, z + HOVER], q), 8, straight=True)):
+        for seg in (
+            Move(pose([x, y, max(z + HOVER, tcp[2])], q), 14),
+            Move(pose([x, y, z], q), 8, straight=True),
+            Grip(False, 4),
+            Move(pose([x, y, z + HOVER], q), 8, straight=True),
+        ):
             if executor.run_segment(seg) is False:
                 return
 
@@ -167,7 +179,6 @@ class PlacementVideoTask(SimpleARMTask):
         for _ in range(HOME_STEPS):
             self.tick(physics=False)
 
-
     # ---------------------------------------------------------------- judging
     def correct_target(self) -> str:
         raise NotImplementedError
@@ -175,18 +186,34 @@ class PlacementVideoTask(SimpleARMTask):
     def build_plan(self):
         goal = self.correct_target()
         wrong_pick = lambda: any(self.picked(c) for c in self.cubes if c != self.cube)  # noqa: E731
-        wrong_drop = lambda: wrong_pick() or any(  # noqa: E731
-            self.dropped_onto(self.cube, t) for t in self.targets if t != goal)
-        return [PlanStep("pick up the cube", "pick up the cube at <>", "pick", success=lambda: self.picked(self.cube),
-                         failure=wrong_pick, ground=(self.cube,)),
-                PlanStep("place the cube onto the correct target", "place the cube onto the correct target at <>",
-                         "place", success=lambda: self.dropped_onto(self.cube, goal), failure=wrong_drop,
-                         ground=(goal,))]
+        wrong_drop = lambda: (  # noqa: E731
+            wrong_pick() or any(self.dropped_onto(self.cube, t) for t in self.targets if t != goal)
+        )
+        return [
+            PlanStep(
+                "pick up the cube",
+                "pick up the cube at <>",
+                "pick",
+                success=lambda: self.picked(self.cube),
+                failure=wrong_pick,
+                ground=(self.cube,),
+            ),
+            PlanStep(
+                "place the cube onto the correct target",
+                "place the cube onto the correct target at <>",
+                "place",
+                success=lambda: self.dropped_onto(self.cube, goal),
+                failure=wrong_drop,
+                ground=(goal,),
+            ),
+        ]
 
     def oracle_state(self):
-        return {"correct_target_xy": self.position(self.correct_target())[:2].round(4).tolist(),
-                "placements": [self.position(t)[:2].round(4).tolist() for t in self.video_placements()],
-                "target_positions": {t: self.position(t)[:2].round(4).tolist() for t in self.targets}}
+        return {
+            "correct_target_xy": self.position(self.correct_target())[:2].round(4).tolist(),
+            "placements": [self.position(t)[:2].round(4).tolist() for t in self.video_placements()],
+            "target_positions": {t: self.position(t)[:2].round(4).tolist() for t in self.targets},
+        }
 
     # ---------------------------------------------------------------- memoryless composer
     @staticmethod
@@ -215,14 +242,15 @@ class VideoPlaceButtonEnv(PlacementVideoTask):
         self.when = "before" if rng.random() < 0.5 else "after"
         c, w = self.color, self.when
         last = "last placed before" if w == "before" else "first placed after"
-        templates = [f"watch the video carefully, then place the {c} cube on the target right "
-                     f"{w} the button was pressed",
-                     f"watch the video carefully, and place the {c} cube on the target where it was placed "
-                     f"immediately {w} the button was pressed",
-                     f"watch the video carefully, then place the {c} cube on the target where it was previously "
-                     f"placed {w} the button was pressed",
-                     f"watch the video carefully, then place the {c} cube on the target where it was {last} "
-                     f"the button was pressed"]
+        templates = [
+            f"watch the video carefully, then place the {c} cube on the target right {w} the button was pressed",
+            f"watch the video carefully, and place the {c} cube on the target where it was placed "
+            f"immediately {w} the button was pressed",
+            f"watch the video carefully, then place the {c} cube on the target where it was previously "
+            f"placed {w} the button was pressed",
+            f"watch the video carefully, then place the {c} cube on the target where it was {last} "
+            f"the button was pressed",
+        ]
         self.instruction = templates[int(rng.integers(len(templates)))]
         self.params = dict(color=c, when=w, n_targets=len(self.targets), n_cubes=len(self.cubes), swap=self.swap)
 

@@ -28,6 +28,7 @@ targets followed through the swap.
 - the goal site always sits at (-0.1, 0) and under the table, as there; it is not drawn here;
 - cubes and targets are kept within 0.76 m of the robot's base, as in VideoPlaceButton.
 """
+
 from __future__ import annotations
 
 from ..language import ordinal
@@ -48,12 +49,19 @@ class VideoPlaceOrderEnv(PlacementVideoTask):
         self.asked = int(rng.integers(1, n + 1))
         self.press_slot = int(rng.integers(0, n))  # the press comes after placement press_slot + 1
         c, k = self.color, ordinal(self.asked)
-        templates = [f"watch the video carefully, then place the {c} cube on the {k} target "
-                     "it was previously placed on",
-                     f"watch the video carefully and place the {c} cube on the {k} target where it was placed"]
+        templates = [
+            f"watch the video carefully, then place the {c} cube on the {k} target it was previously placed on",
+            f"watch the video carefully and place the {c} cube on the {k} target where it was placed",
+        ]
         self.instruction = templates[int(rng.integers(len(templates)))]
-        self.params = dict(color=c, sequence_length=n, asked=self.asked, press_after=self.press_slot + 1,
-                           n_cubes=len(self.cubes), swap=self.swap)
+        self.params = dict(
+            color=c,
+            sequence_length=n,
+            asked=self.asked,
+            press_after=self.press_slot + 1,
+            n_cubes=len(self.cubes),
+            swap=self.swap,
+        )
 
     def video_placements(self):
         return self.order

@@ -34,6 +34,7 @@ counter of the repetitions done.
 - the layout rotation passed degrees to a function that expects radians (7); here the angle is
   drawn in radians over the full turn, which is what that code does in effect.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -108,16 +109,19 @@ class VideoRepickEnv(SimpleARMTask):
                 f"watch the video carefully, then pick up the same cube that was previously picked up {counted}, "
                 f"and finally press the button to stop",
                 f"watch the video carefully, identify the cube that was picked up, then pick up and place down the "
-                f"same cube {counted}, finally press the button to stop"]
+                f"same cube {counted}, finally press the button to stop",
+            ]
         else:
             templates = [
                 "watch the video carefully, then pick up the same block that was previously picked up again, "
                 "finally put it down and press the button to stop",
                 "watch the video carefully, then pick up the same cube that was previously picked up again, "
-                "finally press the button to stop"]
+                "finally press the button to stop",
+            ]
         self.instruction = templates[int(rng.integers(len(templates)))]
-        self.params = dict(n_repeats=n, n_swaps=self.n_swaps, n_cubes=len(self.cubes),
-                           target_color=self.objects[self.target].color)
+        self.params = dict(
+            n_repeats=n, n_swaps=self.n_swaps, n_cubes=len(self.cubes), target_color=self.objects[self.target].color
+        )
 
     @staticmethod
     def _scatter(rng):
@@ -129,12 +133,15 @@ class VideoRepickEnv(SimpleARMTask):
         def propose(rng):
             xy = np.asarray(point) + rng.uniform(-0.05, 0.05, 2)
             return Footprint(xy, half=(CUBE_HALF_SIZE, CUBE_HALF_SIZE), yaw=float(rng.uniform(0, np.pi / 2)))
+
         return propose
 
     # ---------------------------------------------------------------- demonstration
     def demonstration(self):
-        script = [(self.demo_step("pick", "pick up the cube at <>", self.target), True),
-                  (self.demo_step("put_down", "drop the cube on the table"), True)]
+        script = [
+            (self.demo_step("pick", "pick up the cube at <>", self.target), True),
+            (self.demo_step("put_down", "drop the cube on the table"), True),
+        ]
         if self.n_swaps:
             script.append((self.demo_hold_at([0.0, 0.0, 0.2], 20), True))
             script += [(self._swap(j), True) for j in range(self.n_swaps)]
@@ -143,9 +150,11 @@ class VideoRepickEnv(SimpleARMTask):
     def _swap(self, j: int):
         def run(executor):
             start = self.clock + 1
-            self.events.append(SwapObjects(start, start + SWAP_LENGTH, choose_pair=self._swap_chooser(j),
-                                           lane_offset=0.07))
+            self.events.append(
+                SwapObjects(start, start + SWAP_LENGTH, choose_pair=self._swap_chooser(j), lane_offset=0.07)
+            )
             executor.idle(SWAP_LENGTH + 1)
+
         return run
 
     def _swap_chooser(self, j: int):
@@ -160,6 +169,7 @@ class VideoRepickEnv(SimpleARMTask):
             p = self.position(first)[:2]
             partner = min((c for c in self.cubes if c != first), key=lambda c: np.linalg.norm(self.position(c)[:2] - p))
             return self.objects[first].entity, self.objects[partner].entity
+
         return choose
 
     def after_demonstration(self):
@@ -167,27 +177,46 @@ class VideoRepickEnv(SimpleARMTask):
         for _ in range(HOME_STEPS):
             self.tick(physics=False)
 
-
     # ---------------------------------------------------------------- judging
     def build_plan(self):
         wrong = lambda: any(self.picked(c) for c in self.cubes if c != self.target)  # noqa: E731
         early = lambda: wrong() or self.button_pressed("button")  # noqa: E731
         plan = []
         for i in range(1, self.n_repeats + 1):
-            plan.append(PlanStep(f"pick up the correct cube for the {ordinal(i)} time",
-                                 f"pick up the correct cube at <> for the {ordinal(i)} time", "pick",
-                                 success=lambda: self.picked(self.target), failure=early, ground=(self.target,)))
-            plan.append(PlanStep("put it down", "put it down", "put_down", success=lambda: self.dropped(self.target),
-                                 failure=early))
-        plan.append(PlanStep("press the button to finish", "press the button at <> to finish", "press",
-                             success=lambda: self.button_pressed("button"),
-                             failure=lambda: any(self.picked(c) for c in self.cubes), ground=("button",)))
+            plan.append(
+                PlanStep(
+                    f"pick up the correct cube for the {ordinal(i)} time",
+                    f"pick up the correct cube at <> for the {ordinal(i)} time",
+                    "pick",
+                    success=lambda: self.picked(self.target),
+                    failure=early,
+                    ground=(self.target,),
+                )
+            )
+            plan.append(
+                PlanStep(
+                    "put it down", "put it down", "put_down", success=lambda: self.dropped(self.target), failure=early
+                )
+            )
+        plan.append(
+            PlanStep(
+                "press the button to finish",
+                "press the button at <> to finish",
+                "press",
+                success=lambda: self.button_pressed("button"),
+                failure=lambda: any(self.picked(c) for c in self.cubes),
+                ground=("button",),
+            )
+        )
         return plan
 
     def oracle_state(self):
-        done = sum(step.verb == "put_down" for step in self.plan[:self.stage])
-        return {"target_xy": self.position(self.target)[:2].round(4).tolist(), "repicks_done": done,
-                "n_repeats": self.n_repeats}
+        done = sum(step.verb == "put_down" for step in self.plan[: self.stage])
+        return {
+            "target_xy": self.position(self.target)[:2].round(4).tolist(),
+            "repicks_done": done,
+            "n_repeats": self.n_repeats,
+        }
 
     # ---------------------------------------------------------------- memoryless composer
     @staticmethod
@@ -198,9 +227,13 @@ class VideoRepickEnv(SimpleARMTask):
         options = []
         if cubes:  # which cube the video picked, and which repetition this is: history
             cube = cubes[int(rng.integers(len(cubes)))]
-            options.append(Subgoal("pick",
-                                   f"pick up the correct cube at <> for the {ordinal(int(rng.integers(1, 4)))} time",
-                                   (cube.pixel,)))
+            options.append(
+                Subgoal(
+                    "pick",
+                    f"pick up the correct cube at <> for the {ordinal(int(rng.integers(1, 4)))} time",
+                    (cube.pixel,),
+                )
+            )
         if buttons:
             options.append(Subgoal("press", "press the button at <> to finish", (buttons[0].pixel,)))
         if not options:
