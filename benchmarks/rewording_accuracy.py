@@ -281,23 +281,9 @@ def load(path: Path = HERE / "rewordings" / "rewordings.jsonl") -> list[dict]:
     return [json.loads(line) for line in path.open() if line.strip()]
 
 
-def accuracy(entries, compile_fn) -> dict:
-    """{(task, half): [right, total]} over every (rewording, value set) pair."""
-    fmt = SlotFormatter()
-    out: dict = defaultdict(lambda: [0, 0])
-    for e in entries:
-        for values in VALUE_SETS:
-            if not _applies(e["applies"], values):
-                continue
-            canonical = compile_fn(fmt.format(_canonical(e["task"], values), **values))
-            reworded = compile_fn(fmt.format(e["template"], **values))
-            cell = out[(e["task"], e["half"])]
-            cell[0] += bool(canonical.understood and reworded.to_dict() == canonical.to_dict())
-            cell[1] += 1
-    return dict(out)
-
-
-def print_failures(entries, compile_fn) -> None:
+def compiled_pairs(entries, compile_fn):
+    """(entry, filled rewording, its specification, the canonical's, right?) for every rewording and
+    every value set its conditions allow; right when both compile alike and the canonical is understood."""
     fmt = SlotFormatter()
     for e in entries:
         for values in VALUE_SETS:
@@ -306,10 +292,25 @@ def print_failures(entries, compile_fn) -> None:
             canonical = compile_fn(fmt.format(_canonical(e["task"], values), **values))
             text = fmt.format(e["template"], **values)
             reworded = compile_fn(text)
-            if not (canonical.understood and reworded.to_dict() == canonical.to_dict()):
-                want, got = canonical.to_dict(), reworded.to_dict()
-                diff = {k: (want.get(k), got.get(k)) for k in want if want.get(k) != got.get(k)}
-                print(f"{e['id']}: {text!r}\n    {diff}")
+            yield e, text, reworded, canonical, canonical.understood and reworded.to_dict() == canonical.to_dict()
+
+
+def accuracy(entries, compile_fn) -> dict:
+    """{(task, half): [right, total]} over every (rewording, value set) pair."""
+    out: dict = defaultdict(lambda: [0, 0])
+    for e, _, _, _, right in compiled_pairs(entries, compile_fn):
+        cell = out[(e["task"], e["half"])]
+        cell[0] += bool(right)
+        cell[1] += 1
+    return dict(out)
+
+
+def print_failures(entries, compile_fn) -> None:
+    for e, text, reworded, canonical, right in compiled_pairs(entries, compile_fn):
+        if not right:
+            want, got = canonical.to_dict(), reworded.to_dict()
+            diff = {k: (want.get(k), got.get(k)) for k in want if want.get(k) != got.get(k)}
+            print(f"{e['id']}: {text!r}\n    {diff}")
 
 
 def main(argv=None) -> dict:

@@ -159,8 +159,6 @@ def run_one(job: tuple) -> dict:
 def summary(path: Path) -> dict:
     from simplearm_gym.eval.protocol import suite_of
 
-    group = suite_of  # a task beyond the benchmark's sixteen is "extra", not averaged into their suite
-
     latest = {}
     for line in path.open():
         if line.strip():
@@ -169,10 +167,11 @@ def summary(path: Path) -> dict:
     rows = list(latest.values())
     cells: dict = defaultdict(lambda: [0, 0])
     for r in rows:
-        for key in (r["task"], group(r["task"])) + (("all",) if group(r["task"]) != "extra" else ()):
+        # a task beyond the benchmark's sixteen is in suite "extra", and not in "all"
+        for key in (r["task"], suite_of(r["task"])) + (("all",) if suite_of(r["task"]) != "extra" else ()):
             cells[(key, r["variant"])][0] += bool(r["success"])
             cells[(key, r["variant"])][1] += 1
-    keys = list(dict.fromkeys([r["task"] for r in rows])) + sorted({group(r["task"]) for r in rows}) + ["all"]
+    keys = list(dict.fromkeys([r["task"] for r in rows])) + sorted({suite_of(r["task"]) for r in rows}) + ["all"]
     print("| task / suite | canonical | reworded | difference (points) |\n|---|---|---|---|")
     for k in keys:
         (a, n), (b, m) = cells[(k, "canonical")], cells[(k, "reworded")]

@@ -47,27 +47,11 @@ from pathlib import Path
 import numpy as np
 
 from .agents import ABLATIONS, parse_agent
+from ..envs.registration import EXTRA_TASKS, SEED_ORDER
 from .protocol import DEFAULT_SEEDS, Job, suite_of
 
-#: RoboMME's sixteen tasks (its BenchmarkEnvBuilder.get_task_list order).
-ROBOMME_TASKS = (
-    "PickXtimes",
-    "StopCube",
-    "SwingXtimes",
-    "BinFill",
-    "VideoUnmaskSwap",
-    "VideoUnmask",
-    "ButtonUnmaskSwap",
-    "ButtonUnmask",
-    "VideoRepick",
-    "VideoPlaceButton",
-    "VideoPlaceOrder",
-    "PickHighlight",
-    "InsertPeg",
-    "MoveCube",
-    "PatternLock",
-    "RouteStick",
-)
+#: RoboMME's sixteen tasks in its BenchmarkEnvBuilder.get_task_list order, which is our table's seed order
+ROBOMME_TASKS = tuple(t for t in SEED_ORDER if t not in EXTRA_TASKS)
 #: Episodes in each split of RoboMME's metadata (env_metadata/<split>/record_dataset_<Task>_metadata.json).
 ROBOMME_SPLIT_SIZES = {"train": 100, "val": 50, "test": 50}
 ROBOMME_AGENTS = ("nomem", "memory", "oracle")

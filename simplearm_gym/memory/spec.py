@@ -15,7 +15,7 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, field
 from typing import Callable
 
-from .language import Reading, read_instruction
+from .language import LEXICON, Reading, read_instruction
 
 
 @dataclass(frozen=True)
@@ -158,22 +158,7 @@ _PLACE = (
     "deliver",
 )
 _CONTAINERS = ("container", "cup", "bowl", "mug", "lid", "cover", "vessel", "jar", "shell")
-_MANNER = (
-    "manner",
-    "way",
-    "method",
-    "technique",
-    "fashion",
-    "style",
-    "approach",
-    "strategy",
-    "mode",
-    "motion",
-    "movement",
-    "maneuver",
-    "manoeuvre",
-    "kind",
-)
+_MANNER = LEXICON["manner"]
 _HOW_MOVED = ("push", "hook", "drag", "slide", "roll", "shove", "nudge", "pull")
 _ROUTE = ("path", "route", "navigate", "around", "steer", "weave", "course", "trajectory")
 _PATTERN_NOUNS = ("pattern", "grid", "shape", "figure", "lock")
@@ -422,37 +407,44 @@ def _anchors(r: Reading) -> list[tuple[int, str]]:
     return out
 
 
-def _asks(r: Reading, verbs) -> bool:
-    """One of ``verbs`` is asked of the agent: its plain form opening a clause or after "please",
+#: words after which a verb's plain form is asked of the agent ("then move", "you should return")
+_ASKING = (
+    ",",
+    ";",
+    ":",
+    ".",
+    "(",
+    "then",
+    "and",
+    "to",
+    "you",
+    "please",
+    "should",
+    "must",
+    "now",
+    "first",
+    "finally",
+    "also",
+    "just",
+    "will",
+    "can",
+    "could",
+)
+
+
+def _asked_at(r: Reading, verbs) -> list[int]:
+    """Where one of ``verbs`` is asked of the agent: its plain form opening a clause or after "please",
     "then", "and", "to", "you", "should", "must" ("move the cube", "you should return it")."""
     toks = r.tokens
-    for i, t in enumerate(toks):
-        if t.lemma in verbs and t.form == t.lemma:
-            prev = toks[i - 1].form if i else ","
-            if prev in (
-                ",",
-                ";",
-                ":",
-                ".",
-                "(",
-                "then",
-                "and",
-                "to",
-                "you",
-                "please",
-                "should",
-                "must",
-                "now",
-                "first",
-                "finally",
-                "also",
-                "just",
-                "will",
-                "can",
-                "could",
-            ):
-                return True
-    return False
+    return [
+        i
+        for i, t in enumerate(toks)
+        if t.lemma in verbs and t.form == t.lemma and (toks[i - 1].form if i else ",") in _ASKING
+    ]
+
+
+def _asks(r: Reading, verbs) -> bool:
+    return bool(_asked_at(r, verbs))
 
 
 def _press_mention(toks, i) -> bool:
@@ -761,12 +753,7 @@ def _highlight(r):
     counters = []
     picks = [t.index for t in r.tokens if t.lemma in _PICK]
     presses = [t.index for t in r.tokens if "button" in t.concepts or t.lemma == "press"]
-    asked_picks = [
-        i
-        for i in picks
-        if r.tokens[i].form == r.tokens[i].lemma
-        and (i == 0 or r.tokens[i - 1].form in (",", ";", ":", ".", "then", "and", "you", "please", "now"))
-    ]
+    asked_picks = _asked_at(r, _PICK)
     first_press = (
         bool(presses)
         and bool(picks)

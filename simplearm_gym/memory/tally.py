@@ -74,8 +74,9 @@ class ShownCountModule(Module):
                     value=self.count,
                     evidence=f"no disc in view for {self.GONE_AFTER} frames",
                 )
-        if self.counter is not None and self.count is not None:
-            self.counter.set_target(self.count, f"{self.count} discs in view at once")
+        count = self.count
+        if self.counter is not None and count is not None:
+            self.counter.set_target(count, f"{count} discs in view at once")
 
     def wants(self, proposal):
         return False  # it only gives the counter its target
