@@ -315,6 +315,20 @@ def test_grammar_rules_register_with_unique_priorities():
             "tally",
             None,
         ),
+        # an equation, and generic plurals after a colour
+        (
+            "blue cube -> target, N times where N = red discs on the table at the start, then press button",
+            "tally",
+            None,
+        ),
+        (
+            "see the red things on the table at the start? put the green cube on the target once for each of those, "
+            "then press the button to stop",
+            "tally",
+            None,
+        ),
+        # the move said by its goal alone
+        ("green cube onto the target, then press the button.", "pick_times", 1),
         # counts of something else, or told, are no tally
         (
             "pick up the red cube and place it on the target 3 times. Match the cube to the target spot each time, "

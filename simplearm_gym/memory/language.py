@@ -292,6 +292,8 @@ SHORTHAND = {
 _TOKEN = re.compile(r"\d+(?:st|nd|rd|th)\b|\d+|[a-z]+(?:'[a-z]+)?|[,;:.?!()]")
 _ORDINAL_DIGITS = re.compile(r"(\d+)(?:st|nd|rd|th)")
 _BOUNDARY = frozenset(",;:.?!()")
+#: plural nouns that name no kind of object ("red things"): after a colour, things on show to count
+_GENERIC_PLURALS = frozenset(("things", "objects", "items", "ones", "shapes"))
 
 
 def _inflections(lemma: str) -> set[str]:
@@ -494,6 +496,7 @@ def _tokenize(text: str) -> list[str]:
     t = text.lower().replace("’", "'").replace("‘", "'")
     t = re.sub(r"(?<![a-z0-9])(?:x\s?(\d+)|(\d+)\s?x)(?![a-z0-9])", lambda m: f" {m.group(1) or m.group(2)} times ", t)
     t = re.sub(r"\s*(?:->|→|=>)\s*", " move to ", t)  # terse notes: "red cube -> target"
+    t = re.sub(r"\s*=\s*", " equals ", t)  # "n times where n = red discs"
     t = re.sub(r"(?:#|\bno\.)\s*(\d+)", r" number \1", t)  # "#2", "no. 2"
     t = re.sub(r"#\s*of\b", " number of ", t)  # "# of red discs"
     t = re.sub(r"\bre(pick|grab|lift|grasp)", r"re \1", t)  # "repick it": a pick again
@@ -723,7 +726,10 @@ def read_instruction(text) -> Reading:
         if form == "then":
             clause += 1
         lemma = _lemma(form)
-        tokens.append(Token(w, form, lemma, concepts.get(lemma, frozenset()), i, clause))
+        known = concepts.get(lemma, frozenset())
+        if form in _GENERIC_PLURALS and tokens and "color" in tokens[-1].concepts:
+            known = known | {"tally"}  # "the red things on the table": several of a colour, not the one cube
+        tokens.append(Token(w, form, lemma, known, i, clause))
     numbers = _numbers(tokens)
     return Reading(
         text=text,

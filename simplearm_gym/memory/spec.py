@@ -891,7 +891,7 @@ def _pick_times_evidence(r, c):
     L = r.has_lemma
     return (
         1.0 * L(*_PICK)
-        + 1.0 * L(*_PLACE)
+        + 1.0 * (L(*_PLACE) or L("onto"))  # 'the red cube onto the target': the move said by its goal alone
         + 1.5 * r.has("target")
         + 0.5 * r.has("cube")
         + 1.0 * (r.repetitions is not None)
