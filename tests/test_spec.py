@@ -327,6 +327,31 @@ def test_grammar_rules_register_with_unique_priorities():
             "tally",
             None,
         ),
+        (
+            "blue cube to the target, repeated (no. of red discs on the table at the start) times, then the button",
+            "tally",
+            None,
+        ),
+        (
+            "1) count the red dots on the table at the beginning (= N). 2) put the red cube on the target N times. "
+            "3) press the button",
+            "tally",
+            None,
+        ),
+        (
+            "there are some red discs at the start, count them; place the green cube on the target this many times, "
+            "then press the button",
+            "tally",
+            None,
+        ),
+        (
+            "how many times? the same as the red discs on the table at the start. pick the blue cube, put it on the "
+            "target, then press the button",
+            "tally",
+            None,
+        ),
+        # "after which" orders our own steps where no video is named
+        ("the red cube is to be placed on the target, after which the button is to be pressed", "pick_times", 1),
         # the move said by its goal alone
         ("green cube onto the target, then press the button.", "pick_times", 1),
         # counts of something else, or told, are no tally
@@ -355,3 +380,30 @@ def test_a_tally_is_a_count_of_marks_on_show(text, family, target):
     assert spec.family == family, spec
     assert spec.counters[0].target == target
     assert (spec.counters[-1].target_source == "scene") == (family == "tally")
+
+
+@pytest.mark.parametrize(
+    "text,ordinal",
+    [
+        ("Step 1: watch the video. Step 2: blue cube -> third target it was placed on.", 3),
+        ("watch the clip, then the red cube onto the 2nd previously visited target", 2),
+        ("1) watch the video 2) put the green cube on the fourth target it went to", 4),
+    ],
+)
+def test_list_labels_are_no_ordinals(text, ordinal):
+    spec = compile_instruction(text)
+    assert spec.family == "placement_sequence", spec
+    assert spec.procedures[0].ordinal == ordinal
+
+
+@pytest.mark.parametrize(
+    "text,times",
+    [
+        ("after the video, pick up the cube the robot was grabbing and put it down 3 times, then press the button", 3),
+        ("once the video ends, do one extra pick-up and put-down of the cube picked before, then hit the button", 1),
+    ],
+)
+def test_the_video_s_cube_picked_again(text, times):
+    spec = compile_instruction(text)
+    assert spec.family == "repick", spec
+    assert spec.counters[0].target == times

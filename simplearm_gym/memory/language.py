@@ -110,7 +110,7 @@ LEXICON: dict[str, tuple[str, ...]] = {
     ),
     "past": ("before", "previously", "earlier", "prior", "already", "formerly", "originally"),
     "same": ("same", "identical", "exact", "very", "that", "matching", "equal"),
-    "again": ("again", "more", "anew", "back", "redo", "repeat", "retrace", "once", "re"),
+    "again": ("again", "more", "anew", "back", "redo", "repeat", "retrace", "once", "re", "additional", "extra"),
     "repeat": ("repeat", "repeatedly", "total", "altogether", "each", "every", "over", "cycle", "round", "loop"),
     "stop": ("stop", "halt", "freeze", "finish", "end"),
     "arrive": (
@@ -498,7 +498,7 @@ def _tokenize(text: str) -> list[str]:
     t = re.sub(r"\s*(?:->|→|=>)\s*", " move to ", t)  # terse notes: "red cube -> target"
     t = re.sub(r"\s*=\s*", " equals ", t)  # "n times where n = red discs"
     t = re.sub(r"(?:#|\bno\.)\s*(\d+)", r" number \1", t)  # "#2", "no. 2"
-    t = re.sub(r"#\s*of\b", " number of ", t)  # "# of red discs"
+    t = re.sub(r"(?:#|\bno\.)\s*of\b", " number of ", t)  # "# of red discs", "no. of red discs"
     t = re.sub(r"\bre(pick|grab|lift|grasp)", r"re \1", t)  # "repick it": a pick again
     t = re.sub(r"\bpick-ups?\b", lambda m: "picks" if m.group(0).endswith("s") else "pick", t)  # "three pick-ups"
     t = re.sub(r"(?<=[a-z])-(?=[a-z])", " ", t)  # right-side, back-and-forth, pick-and-place
@@ -572,6 +572,12 @@ def _numbers(tokens: list[Token]) -> list[Number]:
             out.append(Number(MULTIPLIERS[w], i, "multiplier", "time"))
             continue
         value = int(w) if w.isdigit() else (NUMBER_WORDS.index(w) if w in NUMBER_WORDS else None)
+        nxt_form = tokens[i + 1].form if i + 1 < len(tokens) else ""
+        if value is not None and (
+            (nxt_form == ")" and (i == 0 or tokens[i - 1].form in ".;:"))
+            or (prev in ("step", "stage", "phase", "part") and nxt_form in _BOUNDARY)
+        ):
+            continue  # a list's label ("1) count the discs", "Step 2: ..."), not a count
         if w == "a" and after(i, ("single", "just"))[0] in ("time", "swing"):  # "a single time"
             value = 1
         if value is not None:
@@ -670,6 +676,8 @@ def _numbers(tokens: list[Token]) -> list[Number]:
             "position",
         ) or (j < len(tokens) and "target" in tokens[j].concepts):
             out.append(Number(k, i, "ordinal", _COUNTED.get(nxt, "target")))
+        elif _target_past_modifiers(tokens, j):
+            out.append(Number(k, i, "ordinal", "target"))  # "the 2nd previously used target"
         elif lemmas[i + 1 : i + 2] in (["one"], ["of"]) or (i + 1 < len(tokens) and tokens[i + 1].form in _BOUNDARY):
             # "the third one", "the 2nd of those", "the third." -- unless it sequences an act ("... first,")
             if prev in ("the", "its") and k != 1 or lemmas[i + 1 : i + 2] in (["one"], ["of"]):
@@ -687,6 +695,18 @@ def _numbers(tokens: list[Token]) -> list[Number]:
         ):
             out.append(Number(k, i, "ordinal", "order"))  # "the first where it was placed"
     return out
+
+
+def _target_past_modifiers(tokens, j) -> bool:
+    """A target noun at ``j`` once adverbs of time and participles are passed ("previously used target")."""
+    while j < len(tokens):
+        t = tokens[j]
+        if "target" in t.concepts:
+            return True
+        if t.form not in ("previously", "earlier", "already", "formerly", "before") and not t.form.endswith("ed"):
+            return False
+        j += 1
+    return False
 
 
 #: verbs of setting an object down: an ordinal right after one (or after its "on") orders the placements

@@ -245,6 +245,13 @@ def _picked_before(r: Reading) -> bool:
         ):
             return True  # "the cube which was pick up in the video" (the tense slipped)
         if (
+            t.lemma in ("pick", "lift", "grab", "take", "grasp", "handle")
+            and t.form.endswith("ing")
+            and i
+            and toks[i - 1].form in ("was", "were")
+        ):
+            return True  # "the cube which robot was picking"
+        if (
             t.lemma in ("pick", "lift", "grab", "take", "grasp", "handle", "raise")
             and t.form != t.lemma
             and i
@@ -463,7 +470,12 @@ def _asked_press(toks, i) -> bool:
             return _asked_press(toks, j)
         # "the button is to be pressed to stop": the press that the passive asks for
         ahead = next((k for k in range(i + 1, min(len(toks), i + 5)) if toks[k].lemma in ("press", "push")), None)
-        return ahead is not None and toks[i + 1].lemma in ("be", "must", "should", "is") and _asked_press(toks, ahead)
+        if ahead is None or toks[i + 1].lemma not in ("be", "must", "should", "is", "shall", "will", "need", "have"):
+            return False
+        between = [x.form for x in toks[i + 1 : ahead]]
+        if "be" in between and any(w in ("to", "must", "should", "shall", "will", "can", "needs") for w in between):
+            return True  # "the button is to be pressed", "shall be pressed": a press still to come
+        return _asked_press(toks, ahead)
     ahead = [x.lemma for x in toks[i + 1 : i + 6]]
     for word in ("to", "for"):
         if word in ahead and ahead[ahead.index(word) + 1 : ahead.index(word) + 2] in (["stop"], ["finish"], ["end"]):
@@ -689,6 +701,7 @@ def _placement_button_evidence(r, c):
         + 1.0 * L(*_PLACE)
         + 1.0 * r.has("target")
         + 1.5 * _demo_cue(r)
+        - 3.0 * (not _demo_cue(r))  # the placement is the video's: without one, "after" orders our own steps
         - 3.0 * L(*_CONTAINERS)
         - 2.0 * L(*_HIGHLIGHT)
         - 2.0 * (r.repetitions is not None)
@@ -933,6 +946,7 @@ _COUNT_BY = (
     ("correspond",),
     ("however", "many"),
     ("however", "often"),
+    ("same", "as"),
 )
 
 
@@ -964,6 +978,7 @@ _COUNT_AS_MANY = (
     ("however", "many"),
     ("however", "often"),
     ("number", "of"),
+    ("same", "as"),
 )
 
 
@@ -1009,11 +1024,24 @@ def _shown_tally(r: Reading) -> bool:
         ):
             return True  # "every red circle ... means one more time you pick up the cube"
         if (
-            t.lemma in ("that", "so", "however")
-            and lemmas[i + 1 : i + 2] in (["many"], ["often"])
+            t.lemma in ("that", "so", "however", "this")
+            and lemmas[i + 1 : i + 2] in (["many"], ["often"], ["much"])
             and any("tally" in x.concepts for x in toks[:i])
         ):
-            return True  # "how many discs were there? ... that many times"
+            return True  # "how many discs were there? ... that many times", "... this much times"
+        if (
+            len(t.form) == 1
+            and t.form not in ("a", "i")
+            and lemmas[i + 1 : i + 2] == ["time"]
+            and any(
+                x.form == t.form
+                and x.index != i
+                and any(y.lemma == "equal" for y in toks[max(0, x.index - 2) : x.index + 3])
+                and any("tally" in y.concepts for y in _sentence(toks, x.index))
+                for x in toks
+            )
+        ):
+            return True  # "count the red discs at the start (= N) ... N times"
         if (t.lemma, lemmas[i + 1 : i + 2]) in (("how", ["many"]), ("their", ["number"])) and any(
             "tally" in x.concepts and x.form.endswith("s") for x in _sentence(toks, i) if x.index < i
         ):
