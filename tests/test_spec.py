@@ -407,3 +407,37 @@ def test_the_video_s_cube_picked_again(text, times):
     spec = compile_instruction(text)
     assert spec.family == "repick", spec
     assert spec.counters[0].target == times
+
+
+@pytest.mark.parametrize(
+    "text,family,count",
+    [
+        ("repeat(4): pick the blue cube, place it on the target; then press the button", "pick_times", 4),
+        (
+            "- cube: red\n- goal: the target\n- number of pick-and-place cycles: 2\n- then: press the button",
+            "pick_times",
+            2,
+        ),
+        (
+            "watch(video); for k in 1..2: pick up and put down the cube picked up in the video; press the button",
+            "repick",
+            2,
+        ),
+        (
+            "k = count(red_discs at the start); repeat(k): pick the green cube, put it on the target; press button",
+            "tally",
+            None,
+        ),
+    ],
+)
+def test_pseudo_code_counts(text, family, count):
+    spec = compile_instruction(text)
+    assert spec.family == family, spec
+    assert spec.counters[0].target == count
+
+
+def test_pseudo_code_indices_and_calls():
+    spec = compile_instruction("watch_video(); place(cube=blue, on=targets_it_was_placed_on[3])")
+    assert spec.family == "placement_sequence" and spec.procedures[0].ordinal == 3, spec
+    spec = compile_instruction("watch_video()\nplace(cube=red, on=target_placed_right_before(button_press))")
+    assert spec.family == "placement_button" and spec.procedures[0].relative == "before", spec

@@ -194,7 +194,7 @@ over under above across along through toward towards away about near next beside
 is are was were be been being am do does did done doing have has had having will would should shall
 can could may might must need needs needed want wants like please you your yours yourself i me my we
 our us he she his her robot arm gripper hand table all any some every each one none many much more
-most few several other another which whichever what who whom whose where how why whole only just
+most few fewer less several other another which whichever what who whom whose where how why whole only just
 right exactly precisely carefully closely quickly slowly gently attention careful close look care
 also too very now here again ever still yet once twice thrice not no yes so such same own
 make sure let lets keep going job task goal aim used using use work figure out identify recall
@@ -497,6 +497,11 @@ def _tokenize(text: str) -> list[str]:
     t = re.sub(r"(?<![a-z0-9])(?:x\s?(\d+)|(\d+)\s?x)(?![a-z0-9])", lambda m: f" {m.group(1) or m.group(2)} times ", t)
     t = re.sub(r"\s*(?:->|→|=>)\s*", " move to ", t)  # terse notes: "red cube -> target"
     t = re.sub(r"\s*=\s*", " equals ", t)  # "n times where n = red discs"
+    # pseudo-code: snake_case names, "for i in 1..3", "seq[2]", "placements < discs"
+    t = re.sub(r"(?<=[a-z])_(?=[a-z])", " ", t)
+    t = re.sub(r"\bfor\s+[a-z]\s+in\s+(?:1\s*\.\.\s*|range\s*\(\s*)(\d+)\s*\)?", r" \1 times ", t)
+    t = re.sub(r"\[\s*(\d+)\s*\]", r" number \1 ", t)
+    t = re.sub(r"\s*<\s*", " fewer than ", t)
     t = re.sub(r"(?:#|\bno\.)\s*(\d+)", r" number \1", t)  # "#2", "no. 2"
     t = re.sub(r"(?:#|\bno\.)\s*of\b", " number of ", t)  # "# of red discs", "no. of red discs"
     t = re.sub(r"\bre(pick|grab|lift|grasp)", r"re \1", t)  # "repick it": a pick again
@@ -612,8 +617,10 @@ def _numbers(tokens: list[Token]) -> list[Number]:
                     )
                 )
                 continue
-            elif prev in ("count", "repetition", "repeat", "total") or (
-                i >= 2 and lemmas[i - 2] in ("count", "repetition")
+            elif (
+                prev in ("count", "repetition", "repeat", "total")
+                or (i >= 2 and lemmas[i - 2] in ("count", "repetition"))
+                or (prev in ("(", ":", "equal") and i >= 2 and lemmas[i - 2] in _COUNT_LABELS)
             ):
                 out.append(Number(value, i, "multiplier", "time"))  # "repetition count = 3", "repeats: 3"
                 continue
@@ -695,6 +702,10 @@ def _numbers(tokens: list[Token]) -> list[Number]:
         ):
             out.append(Number(k, i, "ordinal", "order"))  # "the first where it was placed"
     return out
+
+
+#: words that label a count written after them ("repeat(3)", "number of cycles: 3", "loops = 3")
+_COUNT_LABELS = ("repeat", "loop", "time", "cycle", "round", "repetition", "iteration", "rep", "placement")
 
 
 def _target_past_modifiers(tokens, j) -> bool:

@@ -392,6 +392,8 @@ def _anchors(r: Reading) -> list[tuple[int, str]]:
             word = "after" if word == "before" else "before"  # "not the one before": the other one is wanted
         phrase = []
         for x in toks[i + 1 : i + 6]:
+            if x.form == "(" and not phrase:
+                continue  # "right_after(button_press)"
             if x.form in ",;:.?!()":
                 break
             phrase.append(x)
@@ -947,6 +949,7 @@ _COUNT_BY = (
     ("however", "many"),
     ("however", "often"),
     ("same", "as"),
+    ("fewer", "than"),
 )
 
 
@@ -979,6 +982,7 @@ _COUNT_AS_MANY = (
     ("however", "often"),
     ("number", "of"),
     ("same", "as"),
+    ("fewer", "than"),
 )
 
 
@@ -1025,14 +1029,14 @@ def _shown_tally(r: Reading) -> bool:
             return True  # "every red circle ... means one more time you pick up the cube"
         if (
             t.lemma in ("that", "so", "however", "this")
-            and lemmas[i + 1 : i + 2] in (["many"], ["often"], ["much"])
+            and lemmas[i + 1 : i + 2] in (["many"], ["often"], ["much"], ["number"])
             and any("tally" in x.concepts for x in toks[:i])
         ):
             return True  # "how many discs were there? ... that many times", "... this much times"
         if (
             len(t.form) == 1
             and t.form not in ("a", "i")
-            and lemmas[i + 1 : i + 2] == ["time"]
+            and (lemmas[i + 1 : i + 2] == ["time"] or lemmas[max(0, i - 2) : i] == ["repeat", "("])
             and any(
                 x.form == t.form
                 and x.index != i
