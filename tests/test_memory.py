@@ -364,3 +364,18 @@ def test_memory_keeps_its_route_under_camera_noise(env_factory):
     info = _play(MemoryWrapper(ImageNoise(env_factory("PatternLock", composer="current_view"), sigma=10.0)), 3)
     assert info["status"] == "success"
     assert info["memory"]["state"]["route"] == info["oracle"]["moves"]  # the test reads the oracle; memory doesn't
+
+
+def test_an_early_press_in_a_swing_task_becomes_a_pick_of_the_cube():
+    """Before any swing the press is premature whatever the composer thinks: the memory picks the cube
+    (recorded frames, no simulator)."""
+    from simplearm_gym.memory.episode import load_episode
+    from simplearm_gym.subgoal import parse_subgoal
+    from tests.episodes import FOLDER
+
+    first = load_episode(FOLDER / "SwingXtimes.npz")[0]
+    memory = SimpleARMMemory()
+    memory.reset(first["obs"], first["frames"])
+    for proposal in ("press the button at <60, 150>", "remain static"):
+        out, record = memory.rewrite(parse_subgoal(proposal), first["obs"])
+        assert out.verb == "pick" and record["rewritten"], (proposal, out, record)

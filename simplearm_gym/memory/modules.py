@@ -442,7 +442,7 @@ class SwingModule(CounterModule):
 
     name = "swing_count"
     mechanisms = ("count", "gates")
-    kinds = ("target", "flash", "button")
+    kinds = ("target", "flash", "button", "cube")  # the cube: to pick it again after a premature press
     State = SwingState
     event = "swing"
     colored = True
@@ -549,9 +549,17 @@ class SwingModule(CounterModule):
                 )
             self.ctx.trace.log("abstain", module=self.name, reason="no button seen yet")
             return None
-        if proposal.verb in ("press", "wait"):  # too early: the cube must be swung first
-            return None
+        if proposal.verb in ("press", "wait") and self.swings < self.target:
+            return self._pick(view)  # too early: the cube must be swung first
         return proposal
+
+    def _pick(self, view):
+        cubes = [b for b in view if b.kind == "cube" and (self.color is None or b.color == self.color)]
+        if not cubes:
+            self.ctx.trace.log("abstain", module=self.name, reason="the cube is not in view")
+            return None
+        color = f"{self.color} " if self.color else ""
+        return Subgoal("pick", f"pick up the {color}cube at <>", (cubes[0].pixel,))
 
     def snapshot(self):
         return SwingState(self.swings, list(self.visits), self.target)
