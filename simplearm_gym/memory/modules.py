@@ -877,6 +877,7 @@ class VisitModule(CounterModule):
     State = VisitState
     HORIZON = 40  # time the press once the visit is at most this many steps away
     SETTLE = 8  # steps after the first frame by which the mover has left its place
+    CLEAR = 0.08  # m along the path from the target: a pass has ended (the cube's size is a few cm)
 
     event = "visit"
 
@@ -890,6 +891,7 @@ class VisitModule(CounterModule):
         self.crossings: list[float] = []
         self.turns: list[float] = []
         self.start_turn: float | None = None
+        self.away = True  # the mover has gone well clear of the target since the last crossing
         self.now = 0  # the step of the latest frame (observations carry no clock)
 
     def frame(self, frame, blobs):
@@ -943,11 +945,16 @@ class VisitModule(CounterModule):
         ts = [t for t, _ in self.samples]
         s = ((pts - self.goal) @ axis).tolist()
         i = len(s) - 1
+        if abs(s[i]) > self.CLEAR:
+            self.away = True
         if i >= 1 and s[i - 1] * s[i] < 0 and abs(s[i - 1]) < 0.2 and abs(s[i]) < 0.2:
             tc = ts[i - 1] + (ts[i] - ts[i - 1]) * abs(s[i - 1]) / (abs(s[i - 1]) + abs(s[i]))
-            if not self.crossings or tc - self.crossings[-1] > 8:
+            # a new pass only once the mover has been well clear of the target: the jitter of a
+            # slow pass, or a hand in front of it, crosses back and forth within one visit
+            if self.away and (not self.crossings or tc - self.crossings[-1] > 8):
                 self.ctx.progress.add("visit", gate=True, evidence=f"crossed the target at step {tc:.1f}", value=tc)
                 self.crossings.append(tc)
+                self.away = False
         if i >= 2 and abs(s[i - 1]) > 0.12 and abs(s[i - 1]) >= abs(s[i - 2]) and abs(s[i - 1]) > abs(s[i]):
             tv = _vertex(ts[i - 2 : i + 1], [abs(v) for v in s[i - 2 : i + 1]])
             if tv is not None and (not self.turns or tv - self.turns[-1] > 8):
@@ -982,11 +989,16 @@ class VisitModule(CounterModule):
         return nxt + (k - n - 1) * half
 
     def wants(self, proposal):
-        return proposal.verb in ("press", "wait")
+        # a move (to get ready over the button, say) takes time the visit may not leave
+        return proposal.verb in ("press", "wait", "move_to")
 
     def read(self, proposal, view):
         now = self.now
         when = self.predict()
+        if proposal.verb == "move_to":
+            if when is not None and when - now <= self.HORIZON:
+                return self._press(proposal, view, when)
+            return proposal
         if when is None:
             if len(self.crossings) >= self.target:
                 self.ctx.trace.log("abstain", module=self.name, reason="the visit asked for has passed")
@@ -994,6 +1006,9 @@ class VisitModule(CounterModule):
             return Subgoal("wait", "remain static")
         if when - now > self.HORIZON:
             return Subgoal("wait", "remain static")
+        return self._press(proposal, view, when)
+
+    def _press(self, proposal, view, when):
         if proposal.verb == "press" and proposal.point:
             point = proposal.point
         elif self.statics:
