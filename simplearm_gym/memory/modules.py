@@ -945,8 +945,8 @@ class VisitModule(CounterModule):
         ts = [t for t, _ in self.samples]
         s = ((pts - self.goal) @ axis).tolist()
         i = len(s) - 1
-        if abs(s[i]) > self.CLEAR:
-            self.away = True
+        if abs(s[i]) > self.CLEAR or (i >= 1 and ts[i] - ts[i - 1] > self.SETTLE):
+            self.away = True  # well clear of the target, or out of sight for a while
         if i >= 1 and s[i - 1] * s[i] < 0 and abs(s[i - 1]) < 0.2 and abs(s[i]) < 0.2:
             tc = ts[i - 1] + (ts[i] - ts[i - 1]) * abs(s[i - 1]) / (abs(s[i - 1]) + abs(s[i]))
             # a new pass only once the mover has been well clear of the target: the jitter of a
