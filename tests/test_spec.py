@@ -397,21 +397,20 @@ def test_list_labels_are_no_ordinals(text, ordinal):
 
 
 @pytest.mark.parametrize(
-    "text,times",
-    [
-        ("after the video, pick up the cube the robot was grabbing and put it down 3 times, then press the button", 3),
-        ("once the video ends, do one extra pick-up and put-down of the cube picked before, then hit the button", 1),
-    ],
-)
-def test_the_video_s_cube_picked_again(text, times):
-    spec = compile_instruction(text)
-    assert spec.family == "repick", spec
-    assert spec.counters[0].target == times
-
-
-@pytest.mark.parametrize(
     "text,family,count",
     [
+        # the video's cube, picked again
+        (
+            "after the video, pick up the cube the robot was grabbing and put it down 3 times, then press the button",
+            "repick",
+            3,
+        ),
+        (
+            "once the video ends, do one extra pick-up and put-down of the cube picked before, then hit the button",
+            "repick",
+            1,
+        ),
+        # pseudo-code and lists
         ("repeat(4): pick the blue cube, place it on the target; then press the button", "pick_times", 4),
         (
             "- cube: red\n- goal: the target\n- number of pick-and-place cycles: 2\n- then: press the button",
@@ -430,7 +429,7 @@ def test_the_video_s_cube_picked_again(text, times):
         ),
     ],
 )
-def test_pseudo_code_counts(text, family, count):
+def test_counts_read_however_written(text, family, count):
     spec = compile_instruction(text)
     assert spec.family == family, spec
     assert spec.counters[0].target == count

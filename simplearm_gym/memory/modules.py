@@ -549,17 +549,10 @@ class SwingModule(CounterModule):
                 )
             self.ctx.trace.log("abstain", module=self.name, reason="no button seen yet")
             return None
-        if proposal.verb in ("press", "wait") and self.swings < self.target:
-            return self._pick(view)  # too early: the cube must be swung first
+        if proposal.verb in ("press", "wait") and self.swings < self.target:  # too early: swing the cube first
+            color = f"{self.color} " if self.color else ""
+            return pick_cube(self.ctx, view, self.color, f"pick up the {color}cube at <>", self.name)
         return proposal
-
-    def _pick(self, view):
-        cubes = [b for b in view if b.kind == "cube" and (self.color is None or b.color == self.color)]
-        if not cubes:
-            self.ctx.trace.log("abstain", module=self.name, reason="the cube is not in view")
-            return None
-        color = f"{self.color} " if self.color else ""
-        return Subgoal("pick", f"pick up the {color}cube at <>", (cubes[0].pixel,))
 
     def snapshot(self):
         return SwingState(self.swings, list(self.visits), self.target)
@@ -591,6 +584,15 @@ def button_press(ctx, buttons: list, view, phrase: str = "press the button at <>
     blob = nearest(view, buttons[0], "button", 0.04)
     px = blob.pixel if blob is not None else ctx.camera.project(np.r_[buttons[0], 0.03])
     return Subgoal("press", phrase, (px,))
+
+
+def pick_cube(ctx, view, color: str | None, phrase: str, module: str = "") -> Subgoal | None:
+    """A pick of the cube of ``color`` (any cube if None) in the current view; None, logged, if none is seen."""
+    cubes = [b for b in view if b.kind == "cube" and (color is None or b.color == color)]
+    if not cubes:
+        ctx.trace.log("abstain", module=module, reason="the cube is not in view")
+        return None
+    return Subgoal("pick", phrase, (cubes[0].pixel,))
 
 
 def remember_buttons(buttons: list, blobs) -> None:
@@ -697,11 +699,7 @@ class PickPlaceModule(CounterModule):
         phrase = f"pick up the {color}cube at <> for the {k} time"
         if proposal.verb == "pick" and proposal.point:
             return Subgoal("pick", phrase, proposal.points)
-        cubes = [b for b in view if b.kind == "cube" and (self.color is None or b.color == self.color)]
-        if not cubes:
-            self.ctx.trace.log("abstain", module=self.name, reason="the cube is not in view")
-            return None
-        return Subgoal("pick", phrase, (cubes[0].pixel,))
+        return pick_cube(self.ctx, view, self.color, phrase, self.name)
 
     def snapshot(self):
         return PickPlaceState(self.cycles, self.target)
