@@ -283,6 +283,13 @@ def test_compiler_never_raises_on_word_salad(words):
             "watch the video, then put the red cube where it was placed right before the button press, not after it",
             "before",
         ),
+        # comparatives with "than"
+        (
+            "in the video the green cube went onto one target earlier than the button was pushed; put it back on "
+            "that target",
+            "before",
+        ),
+        ("watch the video and set the red cube on the target it was on later than the button press", "after"),
     ],
 )
 def test_the_press_anchor_of_a_placement_survives_that_and_not(text, relative):
@@ -433,6 +440,18 @@ def test_counts_read_however_written(text, family, count):
     spec = compile_instruction(text)
     assert spec.family == family, spec
     assert spec.counters[0].target == count
+
+
+def test_a_placement_verb_of_arrival_orders_the_targets():
+    spec = compile_instruction("after the video, set the blue cube on the target it hit third")
+    assert spec.family == "placement_sequence" and spec.procedures[0].ordinal == 3, spec
+
+
+def test_a_repick_asked_without_a_count_is_one_pick_and_a_vague_count_is_not_understood():
+    spec = compile_instruction("watch the recording, then lift the cube the robot lifted there, and press the button")
+    assert spec.family == "repick" and spec.counters[0].target == 1, spec
+    vague = compile_instruction("watch the recording, then pick up the cube picked in it several times, then press it")
+    assert not vague.understood
 
 
 def test_pseudo_code_indices_and_calls():

@@ -730,7 +730,7 @@ def _set_down_before(lemmas, i) -> bool:
     prev = lemmas[i - 1] if i else ""
     before = lemmas[i - 2] if i >= 2 else ""
     return (
-        prev in _SET_DOWN + ("visit", "reach", "use", "used")
+        prev in _SET_DOWN + ("visit", "reach", "use", "used", "hit", "touch")
         or (prev in ("on", "onto", "to") and before in _SET_DOWN + ("get",))
         or (prev == "it" and before in ("receive", "get", "hold", "take"))
     )

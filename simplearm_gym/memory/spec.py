@@ -374,10 +374,12 @@ def _anchors(r: Reading) -> list[tuple[int, str]]:
     toks = r.tokens
     out = []
     for i, t in enumerate(toks):
-        if t.lemma in ("before", "prior", "preceding", "precede"):
+        than = i + 1 < len(toks) and toks[i + 1].lemma == "than"
+        if t.lemma in ("before", "prior", "preceding", "precede") or (than and t.lemma in ("earlier", "sooner")):
             word = "before"
         elif (
             t.lemma in ("after", "following", "follow", "next", "since", "subsequent")
+            or (than and t.lemma == "later")
             or (t.lemma == "once" and i + 1 < len(toks) and toks[i + 1].lemma == "the")
             or (t.lemma == "soon" and i and toks[i - 1].lemma == "as")
         ):  # "as soon as the button was pressed"
@@ -726,6 +728,10 @@ def _placement_button(r):
     )
 
 
+#: words that ask for more than one of an act without saying how many
+_REPEATING = ("time", "repeat", "repeatedly", "several", "multiple", "many", "few", "some", "number", "count", "cycle")
+
+
 def _repick_evidence(r, c):
     L = r.has_lemma
     return (
@@ -749,6 +755,8 @@ def _repick(r):
     n = r.repetitions
     if n is None and r.any("again"):
         n = 1  # "pick it up again", "one more time"
+    if n is None and _asks(r, _PICK) and not r.numbers and not r.has_lemma(*_REPEATING):
+        n = 1  # "pick up the same cube as in the video, then press the button": one pick, as asked
     return StateSpec(
         "repick",
         relations=(EntityRelation("handled_in_demo", source="demonstration", track_motion=True),),
