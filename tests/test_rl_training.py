@@ -13,6 +13,7 @@ from simplearm_gym.rl.report import binned_curve, final_table, load_runs, write_
 from simplearm_gym.rl.train import read_curve, run_dir, train_run  # noqa: E402
 
 
+@pytest.mark.slow  # two minutes of training and evaluation; CI runs it after the default tier
 def test_ppo_trains_over_subprocess_envs_checkpoints_and_resumes(tmp_path, monkeypatch):
     from simplearm_gym.rl import train
 

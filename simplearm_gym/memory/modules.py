@@ -876,6 +876,7 @@ class VisitModule(CounterModule):
     HORIZON = 40  # time the press once the visit is at most this many steps away
     SETTLE = 8  # steps after the first frame by which the mover has left its place
     CLEAR = 0.08  # m along the path from the target: a pass has ended (the cube's size is a few cm)
+    READY = 0.04  # m: the hand is over the button (its cap is a few cm across)
 
     event = "visit"
 
@@ -891,9 +892,11 @@ class VisitModule(CounterModule):
         self.start_turn: float | None = None
         self.away = True  # the mover has gone well clear of the target since the last crossing
         self.now = 0  # the step of the latest frame (observations carry no clock)
+        self.hand: np.ndarray | None = None  # where the hand was in the latest frame
 
     def frame(self, frame, blobs):
         t = self.now = int(frame.get("elapsed_steps", 0))
+        self.hand = ee(frame)
         if self.goal is None:
             targets = sorted((b for b in blobs if b.kind == "target" and b.area >= 30), key=lambda b: -b.area)
             if targets:
@@ -945,7 +948,8 @@ class VisitModule(CounterModule):
         i = len(s) - 1
         if abs(s[i]) > self.CLEAR or (i >= 1 and ts[i] - ts[i - 1] > self.SETTLE):
             self.away = True  # well clear of the target, or out of sight for a while
-        if i >= 1 and s[i - 1] * s[i] < 0 and abs(s[i - 1]) < 0.2 and abs(s[i]) < 0.2:
+        crossed = i >= 1 and (s[i - 1] < 0 <= s[i] or s[i - 1] > 0 >= s[i])  # a sample on the target counts once
+        if crossed and abs(s[i - 1]) < 0.2 and abs(s[i]) < 0.2:
             tc = ts[i - 1] + (ts[i] - ts[i - 1]) * abs(s[i - 1]) / (abs(s[i - 1]) + abs(s[i]))
             # a new pass only once the mover has been well clear of the target: the jitter of a
             # slow pass, or a hand in front of it, crosses back and forth within one visit
@@ -1001,10 +1005,20 @@ class VisitModule(CounterModule):
             if len(self.crossings) >= self.target:
                 self.ctx.trace.log("abstain", module=self.name, reason="the visit asked for has passed")
                 return None
-            return Subgoal("wait", "remain static")
+            return self._wait(view)
         if when - now > self.HORIZON:
-            return Subgoal("wait", "remain static")
+            return self._wait(view)
         return self._press(proposal, view, when)
+
+    def _wait(self, view):
+        """Wait for the visit with the hand over the button: a press from elsewhere takes longer than
+        ``HORIZON`` to land, so a wait with the hand away from the button becomes the move over it."""
+        button = self.statics[0] if self.statics else None
+        if button is None or self.hand is None or np.linalg.norm(self.hand[:2] - button) < self.READY:
+            return Subgoal("wait", "remain static")
+        blob = nearest(view, button, "block", 0.03)
+        point = blob.pixel if blob is not None else self.ctx.camera.project(np.r_[button, 0.03])
+        return Subgoal("move_to", "move to the top of the button at <> to prepare", (point,))
 
     def _press(self, proposal, view, when):
         if proposal.verb == "press" and proposal.point:

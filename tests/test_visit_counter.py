@@ -1,0 +1,62 @@
+"""StopCube's visit counter on synthetic frames: the timed press, and the wait that readies the hand."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from simplearm_gym.memory.agent import Context
+from simplearm_gym.memory.modules import VisitModule
+from simplearm_gym.memory.perception import Blob
+from simplearm_gym.memory.spec import ProgressCounter
+from simplearm_gym.memory.stores import EntityStore, ProgressStore, Trace, TrajectoryStore
+from simplearm_gym.subgoal import Subgoal
+
+BUTTON = np.array([0.25, 0.15])
+PERIOD = 80  # steps from one end of the path to the other: visits at 40, 120, 200, ...
+
+
+def _blob(kind, xy, pixel):
+    return Blob(kind, None, pixel, (0, 0, 1, 1), 60, np.r_[xy, 0.01])
+
+
+def _mover(t):
+    """Back and forth along y through the target at the origin, 30 cm either side."""
+    phase = (t % (2 * PERIOD)) / PERIOD
+    y = -0.3 + 0.6 * (phase if phase <= 1 else 2 - phase)
+    return np.array([0.0, y])
+
+
+def _view(t):
+    return [
+        _blob("target", (0.0, 0.0), (100, 100)),
+        _blob("block", BUTTON, (40, 200)),
+        _blob("block", _mover(t), (150, 100)),
+    ]
+
+
+def _counter(target=3):
+    trace = Trace()
+    ctx = Context(None, trace, EntityStore(trace), ProgressStore(trace), TrajectoryStore(trace), frozenset())
+    return VisitModule(ctx, ProgressCounter("visit", target=target))
+
+
+def _feed(module, until, hand, start=0):
+    for t in range(start, until + 1, 2):
+        module.frame({"elapsed_steps": t, "ee_pose": np.r_[hand, 0.15, 1, 0, 0, 0]}, _view(t))
+
+
+def test_a_wait_with_the_hand_away_becomes_the_move_over_the_button():
+    module = _counter()
+    _feed(module, 100, hand=(0.4, -0.2))
+    assert [round(c) for c in module.crossings] == [40]
+    out = module.read(Subgoal("wait", "remain static"), _view(100))
+    assert out.verb == "move_to" and out.point == (40, 200), out
+
+
+def test_with_the_hand_over_the_button_it_waits_then_presses_in_time():
+    module = _counter()
+    _feed(module, 100, hand=BUTTON)
+    assert module.read(Subgoal("wait", "remain static"), _view(100)).verb == "wait"
+    _feed(module, 170, hand=BUTTON, start=102)
+    out = module.read(Subgoal("wait", "remain static"), _view(170))
+    assert out.verb == "press" and "at step 200" in out.text(), out.text()
