@@ -41,8 +41,9 @@ setuptools==80.9.0
 EOF
 )
 # what RoboMME imports beyond mani-skill's own requirements (read from its imports; its pyproject
-# lists only mani-skill, opencv-python, torch, torchvision, setuptools: torchvision is never imported)
-EXTRA_PACKAGES=(h5py imageio imageio-ffmpeg tyro matplotlib transforms3d scipy)
+# lists only mani-skill, opencv-python, torch, torchvision, setuptools: torchvision is never imported),
+# and pytest for our tests that need RoboMME (`.venv-robomme/bin/python -m pytest tests/test_robomme_live.py`)
+EXTRA_PACKAGES=(h5py imageio imageio-ffmpeg tyro matplotlib transforms3d scipy pytest)
 
 check_source() {
   local expected="a checkout (with work tree) of github.com/RoboMME/robomme_benchmark"

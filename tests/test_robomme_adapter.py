@@ -329,7 +329,7 @@ def test_subgoals_become_the_matching_robomme_command():
     assert timed.to_command("move to the top of the button at <10, 10>") == {"choice": "A"}
 
 
-def test_a_timed_press_waits_only_while_a_wait_lands_it_nearer_its_time():
+def test_a_timed_press_that_would_land_early_waits_however_long_the_last_wait_was():
     def at(adapter, step, reset=False):
         adapter.convert(
             robomme_frames(1),
@@ -338,19 +338,17 @@ def test_a_timed_press_waits_only_while_a_wait_lands_it_nearer_its_time():
         )
 
     press = "press the button at <10, 10> to stop the cube on the target at step 200"
-    adapter = RoboMMEAdapter(intrinsic=K_TEST, press_lead_steps=30)
-    at(adapter, 100, reset=True)
-    assert adapter.wait_steps is None and adapter.to_command(press) == {"choice": "B"}
-    adapter.sent({"choice": "B"})  # a "remain static" that lasts 48 steps, on the episode's clock
-    at(adapter, 148)
-    assert adapter.wait_steps == 48
-    # a press now comes 22 steps early; after another 48-step wait it would come 26 steps late
+    adapter = RoboMMEAdapter(intrinsic=K_TEST, press_lead_steps=30, press_tolerance_steps=10)
+    at(adapter, 0, reset=True)
+    assert adapter.to_command(press) == {"choice": "B"}
+    at(adapter, 100)  # that wait took 100 steps; a press now still comes 70 early
+    assert adapter.to_command(press) == {"choice": "B"}
+    at(adapter, 155)  # 15 steps early: a miss for certain, while the next wait may be short
+    assert adapter.to_command(press) == {"choice": "B"}
+    at(adapter, 162)  # 8 steps early: within the tolerance
     assert adapter.to_command(press) == {"choice": "C"}
-    adapter.sent({"choice": "C"})  # not a wait: the measured wait stands
-    at(adapter, 150)
-    assert adapter.wait_steps == 48
-    at(adapter, 0, reset=True)  # a new episode measures its own waits
-    assert adapter.wait_steps is None
+    at(adapter, 190)  # late: press at once
+    assert adapter.to_command(press) == {"choice": "C"}
 
 
 class ChoiceEnv:

@@ -442,9 +442,25 @@ def test_counts_read_however_written(text, family, count):
     assert spec.counters[0].target == count
 
 
-def test_a_placement_verb_of_arrival_orders_the_targets():
-    spec = compile_instruction("after the video, set the blue cube on the target it hit third")
-    assert spec.family == "placement_sequence" and spec.procedures[0].ordinal == 3, spec
+@pytest.mark.parametrize(
+    "text,ordinal",
+    [
+        ("after the video, set the blue cube on the target it hit third", 3),
+        ("watch the clip, then set the red block on the target that was the second to receive it", 2),
+        ("watch the video and put the blue cube on the target that got the cube second", 2),
+        ("watch the video, then lay the green cube on the 3rd purple target it was set on", 3),
+        ("after the video, take the third and put the blue cube on it, of the targets the cube was put on", 3),
+        # an enumeration is no ordinal of the placement asked for
+        (
+            "the video puts the cube on targets, which one first, which second and so on; put the red cube on "
+            "the target of placement 3",
+            3,
+        ),
+    ],
+)
+def test_the_placement_asked_for_is_read_however_ordered(text, ordinal):
+    spec = compile_instruction(text)
+    assert spec.family == "placement_sequence" and spec.procedures[0].ordinal == ordinal, spec
 
 
 def test_a_repick_asked_without_a_count_is_one_pick_and_a_vague_count_is_not_understood():

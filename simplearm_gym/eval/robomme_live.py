@@ -315,7 +315,6 @@ class NoMemoryAgent:
         return self.adapter.to_command(self.composer(self.obs))
 
     def step(self, command):
-        self.adapter.sent(command)
         obs, _, _, _, info = self.clock.step(command)
         self.obs, _ = self.adapter.convert(obs, info, reset=False)
 

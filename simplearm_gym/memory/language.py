@@ -204,7 +204,7 @@ mounted upright several earliest latest last first second third whether either l
 come came comes coming gone went go goes got gets getting seen saw shown shows showed showing
 forth back such re ever even though although because since unless whereas whether same both
 play receive select choose list area anything something expect test result detail matter
-manipulate index however whatever rep repetition handle
+manipulate index however whatever rep repetition handle rank happen
 """.split()
 )
 #: irregular forms -> lemma
@@ -655,7 +655,18 @@ def _numbers(tokens: list[Token]) -> list[Number]:
             ):  # "the one picked up", "in one go"
                 kind = "multiplier" if _COUNTED[nxt] == "time" and prev not in ("number",) else "cardinal"
                 out.append(Number(value, i, kind, _COUNTED[nxt]))
-            elif prev in ("number", "position", "arrival", "visit", "hit", "hits", "reach", "reaches", "pass"):
+            elif prev in (
+                "number",
+                "position",
+                "arrival",
+                "visit",
+                "hit",
+                "hits",
+                "reach",
+                "reaches",
+                "pass",
+                "placement",
+            ):
                 out.append(Number(value, i, "ordinal", "time" if prev != "position" else "order"))
             elif value and w != "one":
                 out.append(Number(value, i, "cardinal", ""))
@@ -693,15 +704,57 @@ def _numbers(tokens: list[Token]) -> list[Number]:
                 out.append(Number(k, i, "ordinal", "order"))  # "the target it went to second?"
         elif _set_down_before(lemmas, i):
             out.append(Number(k, i, "ordinal", "order"))  # "where it was placed third", "it landed on first"
-        elif prev == "the" and i >= 2 and lemmas[i - 2] in ("select", "choose"):
-            out.append(Number(k, i, "ordinal", "target"))  # "select the 2nd"
+        elif (
+            prev == "the"
+            and i >= 2
+            and (
+                lemmas[i - 2] in ("select", "choose")
+                or lemmas[i - 2] in ("pick", "take")
+                and lemmas[i + 1 : i + 2] in (["and"], ["then"], [","])
+            )
+        ):
+            out.append(Number(k, i, "ordinal", "target"))  # "select the 2nd", "pick the first and put it on it"
         elif (
             prev == "the"
             and lemmas[i + 1 : i + 2] in (["where"], ["that"], ["which"], ["on"], ["to"])
-            and any(x in _SET_DOWN[:4] + ("land",) for x in lemmas[i + 2 : i + 7])
+            and any(x in _SET_DOWN[:4] + ("land",) + _RECEIVE for x in lemmas[i + 2 : i + 7])
         ):
             out.append(Number(k, i, "ordinal", "order"))  # "the first where it was placed"
-    return out
+    return _without_enumerations(out, lemmas)
+
+
+def _without_enumerations(numbers: list[Number], lemmas: list[str]) -> list[Number]:
+    """Leave out numbers that only enumerate ("1, 2, 3 and so on", "which first, which second, and so
+    on"): a run of ordinals, or of plain numbers, each standing alone, counting up by one, listed a few
+    words apart (a comma, "and" or "or" between), three long or ended by "and so on" / "etc"."""
+
+    def value(w):
+        m = _ORDINAL_DIGITS.fullmatch(w)
+        if m or w in ORDINAL_WORDS:
+            return "ordinal", int(m.group(1)) if m else ORDINAL_WORDS.index(w)
+        if w.isdigit() or w in NUMBER_WORDS[1:]:
+            return "number", int(w) if w.isdigit() else NUMBER_WORDS.index(w)
+        return None
+
+    drop: set[int] = set()
+    run: list[tuple[int, str, int]] = []  # (index, shape, value)
+    for i, w in [*enumerate(lemmas), (len(lemmas) + 9, "")]:
+        # a listed number stands alone: "one blue cube, two red cubes" counts cubes
+        bare = lemmas[i + 1 : i + 2] in ([], [","], [";"], ["and"], ["or"], ["etc"], ["so"], [")"], ["."])
+        v = value(w) if bare else None
+        if v is None and (not run or i - run[-1][0] <= 4):
+            continue
+        listed = run and i - run[-1][0] <= 4 and any(x in (",", ";", "and", "or") for x in lemmas[run[-1][0] + 1 : i])
+        if v is not None and listed and v[0] == run[-1][1] and v[1] == run[-1][2] + 1:
+            run.append((i, *v))
+            continue
+        if len(run) >= 2:
+            tail = lemmas[run[-1][0] + 1 : run[-1][0] + 6]
+            so_on = "etc" in tail or any(tail[k : k + 2] == ["so", "on"] for k in range(len(tail) - 1))
+            if len(run) >= 3 or so_on:
+                drop.update(x[0] for x in run)
+        run = [(i, *v)] if v is not None else []
+    return [n for n in numbers if n.index not in drop]
 
 
 #: words that label a count written after them ("repeat(3)", "number of cycles: 3", "loops = 3")
@@ -714,11 +767,18 @@ def _target_past_modifiers(tokens, j) -> bool:
         t = tokens[j]
         if "target" in t.concepts:
             return True
-        if t.form not in ("previously", "earlier", "already", "formerly", "before") and not t.form.endswith("ed"):
+        if (
+            t.form not in ("previously", "earlier", "already", "formerly", "before", "purple")
+            and t.form not in COLORS
+            and not t.form.endswith("ed")
+        ):  # "the first purple pad", "the 2nd previously used target"
             return False
         j += 1
     return False
 
+
+#: verbs of a target receiving the cube ("the first to get the cube", "received it second")
+_RECEIVE = ("receive", "get", "hold", "take", "have", "host")
 
 #: verbs of setting an object down: an ordinal right after one (or after its "on") orders the placements
 _SET_DOWN = ("place", "put", "set", "be", "drop", "come", "land", "go", "move", "bring", "take", "lay", "carry")
@@ -730,9 +790,14 @@ def _set_down_before(lemmas, i) -> bool:
     prev = lemmas[i - 1] if i else ""
     before = lemmas[i - 2] if i >= 2 else ""
     return (
-        prev in _SET_DOWN + ("visit", "reach", "use", "used", "hit", "touch")
+        prev in _SET_DOWN + ("visit", "reach", "use", "used", "hit", "touch", "rank")
         or (prev in ("on", "onto", "to") and before in _SET_DOWN + ("get",))
-        or (prev == "it" and before in ("receive", "get", "hold", "take"))
+        or (prev == "it" and before in _RECEIVE)
+        or (
+            prev in ("cube", "block", "brick")
+            and before in ("the", "a", "its")
+            and lemmas[i - 3 : i - 2] in [[v] for v in _RECEIVE]
+        )
     )
 
 

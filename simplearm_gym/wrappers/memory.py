@@ -232,8 +232,6 @@ class MemoryWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
     def step(self, action):
         executed = self._executed(action)
         command = self._command(action)
-        if self.adapter is not None and hasattr(self.adapter, "sent"):
-            self.adapter.sent(command)
         obs, reward, terminated, truncated, info = self.env.step(command)
         obs, info = self._adapt(obs, info, reset=False)
         self.memory.observe(executed, info.get("frames", []))

@@ -172,10 +172,11 @@ class RoboMMEAdapter:
         wrist_intrinsic: the same for the wrist camera (``info["wrist_camera_intrinsic"]``); without
             either, the front one stands in (the memory reads only the front view).
         press_lead_steps: for a timed press (``"... at step T"``), how many control steps before T
-            the press command must start.  Earlier, :meth:`to_command` answers the "remain static"
-            choice when one is offered, unless waiting would overshoot T by more than pressing now
-            misses it: how long a wait lasts is measured on the episode's clock, from the last wait
-            sent (:meth:`sent`).
+            the press command must start.
+        press_tolerance_steps: how many steps early a timed press may still start.  Earlier,
+            :meth:`to_command` answers the "remain static" choice when one is offered: a press that
+            lands early misses the moment for certain, while a wait may end in time (how long one
+            lasts is the environment's to say; RoboMME's end at its own checkpoints).
 
     Example:
         >>> import numpy as np
@@ -196,19 +197,25 @@ class RoboMMEAdapter:
         {'choice': 'A'}
     """
 
-    def __init__(self, goal_index: int = 0, intrinsic=None, wrist_intrinsic=None, press_lead_steps: int = 30):
+    def __init__(
+        self,
+        goal_index: int = 0,
+        intrinsic=None,
+        wrist_intrinsic=None,
+        press_lead_steps: int = 30,
+        press_tolerance_steps: int = 10,
+    ):
         self.goal_index = goal_index
         self.intrinsic = None if intrinsic is None else np.asarray(intrinsic, dtype=np.float32).reshape(3, 3)
         self.wrist_intrinsic = (
             None if wrist_intrinsic is None else np.asarray(wrist_intrinsic, dtype=np.float32).reshape(3, 3)
         )
         self.press_lead_steps = int(press_lead_steps)
+        self.press_tolerance_steps = int(press_tolerance_steps)
         self.instruction = ""
         self.elapsed = 0
         self.clock = "frames"  # or "simulator" once the environment reports its elapsed steps
         self.choices: tuple[dict, ...] = ()
-        self.wait_steps: int | None = None  # how many control steps the last "remain static" took
-        self._wait_from: int | None = None
 
     # ------------------------------------------------------------------ observations
     def _intrinsics(self, obs: dict, info: dict) -> tuple[np.ndarray, np.ndarray]:
@@ -245,7 +252,6 @@ class RoboMMEAdapter:
         if reset:
             self.instruction = _instruction(info, self.goal_index)
             self.elapsed = 0
-            self.wait_steps = self._wait_from = None
         K, K_wrist = self._intrinsics(obs, info)
         self.choices = normalize_choices(info.get("available_multi_choices"))
         lists = {k: _as_list(obs[k], k) for k in ROBOMME_REQUIRED + ROBOMME_OPTIONAL if k in obs and obs[k] is not None}
@@ -254,8 +260,6 @@ class RoboMMEAdapter:
         if bad:
             raise ValueError(f"RoboMME lists differ in length: front_rgb_list has {n} frames, {bad}")
         stamps = self._stamps(n, info, reset)
-        if self._wait_from is not None and not reset:
-            self.wait_steps, self._wait_from = self.elapsed - self._wait_from, None
         frames = []
         for i in range(n):
             frame = self._frame(lists, i)
@@ -393,22 +397,12 @@ class RoboMMEAdapter:
             return Subgoal(verb, f"{choice['action']} at {SLOT}", ((int(round(arr[0])), int(round(arr[1]))),))
         return Subgoal(verb, choice["action"], ())
 
-    def sent(self, command) -> None:
-        """Note the command handed to RoboMME (the wrapper calls this on every step): a "remain
-        static" is timed, on the episode's clock, when the next observation comes."""
-        if isinstance(command, Mapping) and self.choices:
-            label = str(command.get("choice", "")).strip().lower()
-            choice = next((c for c in self.choices if c["label"] == label), None)
-            if choice is not None and choice_verb(choice["action"]) == "wait":
-                self._wait_from = self.elapsed
-
     def to_command(self, subgoal) -> dict:
         """The RoboMME command that carries out ``subgoal`` (a :class:`Subgoal` or its text): the offered
         choice of the same verb whose action text shares most words with it, with the subgoal's point
-        when the choice takes one.  A timed press whose time is further off than
-        ``press_lead_steps`` becomes the "remain static" choice, where one is offered, as long as
-        the press started after that wait (of :attr:`wait_steps`, as measured) lands no further
-        from its time than a press started now."""
+        when the choice takes one.  A timed press that would start more than ``press_tolerance_steps``
+        before its time less ``press_lead_steps`` becomes the "remain static" choice, where one is
+        offered."""
         sg = subgoal if isinstance(subgoal, Subgoal) else parse_subgoal(str(subgoal))
         if not self.choices:
             raise ValueError(
@@ -419,7 +413,7 @@ class RoboMMEAdapter:
         timed = _AT_STEP.search(sg.text())
         if verb == "press" and timed:
             early = int(timed.group(1)) - self.elapsed - self.press_lead_steps  # steps a press now comes early
-            if early > (self.wait_steps or 0) / 2 and any(choice_verb(c["action"]) == "wait" for c in self.choices):
+            if early > self.press_tolerance_steps and any(choice_verb(c["action"]) == "wait" for c in self.choices):
                 verb = "wait"
         candidates = [c for c in self.choices if choice_verb(c["action"]) == verb]
         if not candidates:
