@@ -338,14 +338,14 @@ def test_a_timed_press_that_would_land_early_waits_however_long_the_last_wait_wa
         )
 
     press = "press the button at <10, 10> to stop the cube on the target at step 200"
-    adapter = RoboMMEAdapter(intrinsic=K_TEST, press_lead_steps=30, press_tolerance_steps=10)
+    adapter = RoboMMEAdapter(intrinsic=K_TEST, press_lead_steps=30)
     at(adapter, 0, reset=True)
     assert adapter.to_command(press) == {"choice": "B"}
     at(adapter, 100)  # that wait took 100 steps; a press now still comes 70 early
     assert adapter.to_command(press) == {"choice": "B"}
-    at(adapter, 155)  # 15 steps early: a miss for certain, while the next wait may be short
+    at(adapter, 162)  # 8 steps early: a miss for certain, while the next wait may be short
     assert adapter.to_command(press) == {"choice": "B"}
-    at(adapter, 162)  # 8 steps early: within the tolerance
+    at(adapter, 168)  # 2 steps early: within the tolerance
     assert adapter.to_command(press) == {"choice": "C"}
     at(adapter, 190)  # late: press at once
     assert adapter.to_command(press) == {"choice": "C"}

@@ -173,7 +173,8 @@ class RoboMMEAdapter:
             either, the front one stands in (the memory reads only the front view).
         press_lead_steps: for a timed press (``"... at step T"``), how many control steps before T
             the press command must start.
-        press_tolerance_steps: how many steps early a timed press may still start.  Earlier,
+        press_tolerance_steps: how many steps early a timed press may still start (a cube crossing
+            a target at RoboMME's fastest, 1 cm a step, is on it for about that long).  Earlier,
             :meth:`to_command` answers the "remain static" choice when one is offered: a press that
             lands early misses the moment for certain, while a wait may end in time (how long one
             lasts is the environment's to say; RoboMME's end at its own checkpoints).
@@ -203,7 +204,7 @@ class RoboMMEAdapter:
         intrinsic=None,
         wrist_intrinsic=None,
         press_lead_steps: int = 30,
-        press_tolerance_steps: int = 10,
+        press_tolerance_steps: int = 3,
     ):
         self.goal_index = goal_index
         self.intrinsic = None if intrinsic is None else np.asarray(intrinsic, dtype=np.float32).reshape(3, 3)
