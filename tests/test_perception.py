@@ -56,6 +56,24 @@ def test_peg_ends_are_found_one_by_one_with_their_colours(env_factory):
     assert max(hue_distance(a, b) for a in heads for b in heads) < 5  # the pegs look alike
 
 
+def test_pastel_peg_ends_of_robomme_are_found():
+    """RoboMME's lightest pastel pegs (pale green and lavender links, S 27-38 on its wooden table): one
+    of its train scenes' first frame, three pegs lying on the table beside a box."""
+    from pathlib import Path
+
+    from simplearm_gym.memory.perception import denoise, hue_distance
+
+    frame = np.load(Path(__file__).parent / "data" / "robomme_insertpeg_frame.npz")
+    cam = Camera(frame["front_intrinsic"], frame["front_extrinsic"])
+    rgb, depth = denoise(frame["front_rgb"]), frame["front_depth"].astype(np.float32)
+    ends = detect(rgb, depth, cam, kinds=("peg",), exclude=frame["ee_pose"][:3])
+    assert len(ends) == 6
+    hues = sorted(float(b.anchor[0]) for b in ends)
+    assert hue_distance(hues[0], hues[2]) < 10 and hue_distance(hues[3], hues[5]) < 10  # two colours, 3 each
+    assert hue_distance(hues[0], hues[5]) > 60
+    assert all(0.0 < b.position[2] < 0.04 for b in ends)  # on the table, not the box
+
+
 def test_flow_tracker_follows_a_moving_patch():
     rng = np.random.default_rng(0)
     base = rng.integers(0, 255, (64, 64, 3), dtype=np.uint8)

@@ -24,10 +24,11 @@ FLASH_MIN_AREA = 16
 GREY_MAX_SAT = 30  # containers, targets, robot and buttons are unsaturated; the table is S ~ 160
 TABLE_HUE = (6, 16)
 #: Peg ends: coloured (not grey) and clear of the table's orange and of a light-orange box
-#: (H 19, S 60); our peg colours measure S 230-255, RoboMME's pastel ones S 67-121 (a lying peg stands
-#: 2 cm, a box 8 cm: PEG_HEIGHT keeps them apart)
+#: (H 19, S 60); our peg colours measure S 230-255, RoboMME's pastel ones S 27-121 (its lightest
+#: pastels, a pale green and a lavender, S 27-38), greys S 0-15 (a lying peg stands 2 cm, a box 8 cm:
+#: PEG_HEIGHT keeps them apart)
 PEG_HUES = (26, 175)
-PEG_MIN_SAT = 50
+PEG_MIN_SAT = 18
 PEG_HEIGHT = (0.004, 0.04)  # a link lying on the table is 2 cm high
 PEG_HUE_SPLIT = 30  # the two ends of a peg differ by about 90 in hue; pixels this close share a colour
 
