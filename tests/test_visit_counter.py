@@ -60,3 +60,12 @@ def test_with_the_hand_over_the_button_it_waits_then_presses_in_time():
     _feed(module, 170, hand=BUTTON, start=102)
     out = module.read(Subgoal("wait", "remain static"), _view(170))
     assert out.verb == "press" and "at step 200" in out.text(), out.text()
+
+
+def test_before_the_button_is_known_a_pointless_press_becomes_a_pointless_move_over_it():
+    module = _counter()
+    module.frame({"elapsed_steps": 0, "ee_pose": np.r_[0.4, -0.2, 0.15, 1, 0, 0, 0]}, _view(0))
+    rewritten = module.read(Subgoal("press", "press button to stop the cube"), _view(0))
+    assert rewritten.verb == "move_to" and not rewritten.points  # RoboMME's commands take no point
+    grounded = module.read(Subgoal("press", "press the button at <> to stop the cube", ((40, 200),)), _view(0))
+    assert grounded.verb == "wait"  # commands that take points: the button must be located first

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..subgoal import DEFAULT_PHRASES, Subgoal
+from ..subgoal import DEFAULT_PHRASES, POINT_VERBS, Subgoal
 from .perception import FlowTracker, detect, nearest
 from .registry import memory_module
 from .stores import REACQUIRED, UNCERTAIN, VERIFIED, MAX_RECOVERIES
@@ -1005,15 +1005,20 @@ class VisitModule(CounterModule):
             if len(self.crossings) >= self.target:
                 self.ctx.trace.log("abstain", module=self.name, reason="the visit asked for has passed")
                 return None
-            return self._wait(view)
+            return self._wait(proposal, view)
         if when - now > self.HORIZON:
-            return self._wait(view)
+            return self._wait(proposal, view)
         return self._press(proposal, view, when)
 
-    def _wait(self, view):
+    def _wait(self, proposal, view):
         """Wait for the visit with the hand over the button: a press from elsewhere takes longer than
-        ``HORIZON`` to land, so a wait with the hand away from the button becomes the move over it."""
+        ``HORIZON`` to land, so a wait with the hand away from the button becomes the move over it.
+        Before the button is told apart from the mover (the first frames), the move is made only where
+        the proposal shows that the environment's commands take no point (RoboMME's do not)."""
         button = self.statics[0] if self.statics else None
+        pointless = proposal.verb in POINT_VERBS and not proposal.points
+        if button is None and pointless and self.hand is not None:
+            return Subgoal("move_to", "move to the top of the button to prepare")
         if button is None or self.hand is None or np.linalg.norm(self.hand[:2] - button) < self.READY:
             return Subgoal("wait", "remain static")
         blob = nearest(view, button, "block", 0.03)
