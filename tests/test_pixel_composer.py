@@ -202,6 +202,15 @@ def test_the_cube_choice_keeps_to_the_colour_the_instruction_names():
     obs, _ = robomme_obs(rgb, depth, finger=0.04, choices=choices, instruction="pick up the same cube again")
     colours = {next(c for c in ("red", "blue") if masks[f"cube_{c}"][PixelComposer(s)(obs).point]) for s in range(12)}
     assert colours == {"red", "blue"}  # no colour named: any cube in view
+    # the named colour out of view (the arm over it, say): no pick of another colour
+    obs, _ = robomme_obs(
+        rgb,
+        depth,
+        finger=0.04,
+        choices=choices,
+        instruction="watch the video, then put the green cube where it was placed right after the button was pressed",
+    )
+    assert not [o for o in PixelComposer(0).options(obs) if o.verb == "pick"]
 
 
 def test_a_drop_onto_choice_is_grounded_on_a_flat_target():

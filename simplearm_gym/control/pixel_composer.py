@@ -293,6 +293,8 @@ class PixelComposer:
         ee = np.asarray(obs["ee_pose"], dtype=np.float64)[:3]
         every = None in kinds  # a point whose object the text does not name: any object in view
         wanted = {k for kind, own in _DETECTED_KINDS.items() if every or kind in kinds for k in own}
+        if "cube" in wanted:  # a cube the arm half hides reads as a low block of no known colour
+            wanted |= {"block", "button"}
         blobs = detect(rgb, depth, camera, kinds=tuple(sorted(wanted)), exclude=ee) if wanted else []
         if every or "fixture" in kinds:
             blobs += detect_fixtures(rgb, depth, camera)
@@ -306,10 +308,18 @@ class PixelComposer:
                 ):
                     chosen.append(b)
             seen[kind] = chosen
-        if seen.get("cube"):  # cubes of a colour the instruction names, where one is in view
-            named = set(instruction_colors(obs["instruction"]))
+        named = set(instruction_colors(obs["instruction"]))
+        if "cube" in seen and named:  # only cubes of a colour the instruction names: picking another
+            # fails the task; with none in view, a low block that is neither a seen cube nor a button
+            # (the named one, half hidden by the arm)
             of_named = [b for b in seen["cube"] if b.color in named]
-            seen["cube"] = of_named or seen["cube"]
+            known = [b.position[:2] for b in blobs if b.kind in ("cube", "button")]
+            hidden = [
+                b
+                for b in blobs
+                if b.kind == "block" and all(np.linalg.norm(b.position[:2] - k) >= SAME_OBJECT for k in known)
+            ]
+            seen["cube"] = of_named or hidden
         return seen
 
     def options(self, obs: Mapping) -> list[Option]:
