@@ -450,6 +450,10 @@ def test_counts_read_however_written(text, family, count):
         ("watch the video and put the blue cube on the target that got the cube second", 2),
         ("watch the video, then lay the green cube on the 3rd purple target it was set on", 3),
         ("after the video, take the third and put the blue cube on it, of the targets the cube was put on", 3),
+        ("after the video, put the red cube on the target that it occupied second there", 2),
+        ("the video places the cube on several targets in turn; put the red cube on the third such target", 3),
+        ("watch the clip: on which target was the cube set down first? put the blue cube on it", 1),
+        ("watch the video, then, green cube, go back to the target the video set you on fourth", 4),
         # an enumeration is no ordinal of the placement asked for
         (
             "the video puts the cube on targets, which one first, which second and so on; put the red cube on "

@@ -204,7 +204,7 @@ mounted upright several earliest latest last first second third whether either l
 come came comes coming gone went go goes got gets getting seen saw shown shows showed showing
 forth back such re ever even though although because since unless whereas whether same both
 play receive select choose list area anything something expect test result detail matter
-manipulate index however whatever rep repetition handle rank happen
+manipulate index however whatever rep repetition handle rank happen occupy
 """.split()
 )
 #: irregular forms -> lemma
@@ -666,6 +666,7 @@ def _numbers(tokens: list[Token]) -> list[Number]:
                 "reaches",
                 "pass",
                 "placement",
+                "index",
             ):
                 out.append(Number(value, i, "ordinal", "time" if prev != "position" else "order"))
             elif value and w != "one":
@@ -768,7 +769,7 @@ def _target_past_modifiers(tokens, j) -> bool:
         if "target" in t.concepts:
             return True
         if (
-            t.form not in ("previously", "earlier", "already", "formerly", "before", "purple")
+            t.form not in ("previously", "earlier", "already", "formerly", "before", "purple", "such")
             and t.form not in COLORS
             and not t.form.endswith("ed")
         ):  # "the first purple pad", "the 2nd previously used target"
@@ -790,8 +791,13 @@ def _set_down_before(lemmas, i) -> bool:
     prev = lemmas[i - 1] if i else ""
     before = lemmas[i - 2] if i >= 2 else ""
     return (
-        prev in _SET_DOWN + ("visit", "reach", "use", "used", "hit", "touch", "rank")
-        or (prev in ("on", "onto", "to") and before in _SET_DOWN + ("get",))
+        prev in _SET_DOWN + ("visit", "reach", "use", "used", "hit", "touch", "rank", "occupy")
+        or (prev in ("on", "onto", "to", "down") and before in _SET_DOWN + ("get",))
+        or (
+            prev in ("on", "onto", "to")
+            and before in ("it", "you", "them")
+            and lemmas[i - 3 : i - 2] in [[v] for v in _SET_DOWN]
+        )
         or (prev == "it" and before in _RECEIVE)
         or (
             prev in ("cube", "block", "brick")
