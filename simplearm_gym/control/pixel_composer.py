@@ -308,10 +308,10 @@ class PixelComposer:
                 ):
                     chosen.append(b)
             seen[kind] = chosen
-        named = set(instruction_colors(obs["instruction"]))
-        if "cube" in seen and named:  # only cubes of a colour the instruction names: picking another
-            # fails the task; with none in view, a low block that is neither a seen cube nor a button
-            # (the named one, half hidden by the arm)
+        named = set(instruction_colors(obs["instruction"])) if "cube" in seen else set()
+        if named:  # only cubes of a colour the instruction names: picking another fails the task;
+            # with none in view, a low block that is neither a seen cube nor a button (the named
+            # one, half hidden by the arm)
             of_named = [b for b in seen["cube"] if b.color in named]
             known = [b.position[:2] for b in blobs if b.kind in ("cube", "button")]
             hidden = [

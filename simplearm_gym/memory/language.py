@@ -665,8 +665,6 @@ def _numbers(tokens: list[Token]) -> list[Number]:
                 "reach",
                 "reaches",
                 "pass",
-                "placement",
-                "index",
             ):
                 out.append(Number(value, i, "ordinal", "time" if prev != "position" else "order"))
             elif value and w != "one":
