@@ -290,6 +290,13 @@ def test_compiler_never_raises_on_word_salad(words):
             "before",
         ),
         ("watch the video and set the red cube on the target it was on later than the button press", "after"),
+        # a bare pronoun names the press told before it; chat shorthand for "before"
+        (
+            "Video: the button got pushed halfway through; note the target the cube landed on just after it. "
+            "Then the blue cube onto that target.",
+            "after",
+        ),
+        ("watch the vid, blue cube back on the target it sat on b4 the button was pushed", "before"),
     ],
 )
 def test_the_press_anchor_of_a_placement_survives_that_and_not(text, relative):

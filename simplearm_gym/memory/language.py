@@ -495,6 +495,7 @@ class Reading:
 def _tokenize(text: str) -> list[str]:
     t = text.lower().replace("’", "'").replace("‘", "'")
     t = re.sub(r"(?<![a-z0-9])(?:x\s?(\d+)|(\d+)\s?x)(?![a-z0-9])", lambda m: f" {m.group(1) or m.group(2)} times ", t)
+    t = re.sub(r"\bb4\b", "before", t)  # chat shorthand: letters and a digit would split into two tokens
     t = re.sub(r"\s*(?:->|→|=>)\s*", " move to ", t)  # terse notes: "red cube -> target"
     t = re.sub(r"\s*=\s*", " equals ", t)  # "n times where n = red discs"
     # pseudo-code: snake_case names, "for i in 1..3", "seq[2]", "placements < discs"

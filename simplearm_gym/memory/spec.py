@@ -405,6 +405,8 @@ def _anchors(r: Reading) -> list[tuple[int, str]]:
         happened = [x for x in toks[:i] if _press_mention(toks, x.index) and not _asked_press(toks, x.index)]
         if not phrase and happened:  # "... the button is pressed, the target it was on the moment before"
             out.append((i, word))
+        elif len(phrase) == 1 and phrase[0].lemma in ("it", "that", "this") and happened:
+            out.append((i, word))  # "the button was pressed; the cube was dropped on a target straight after it."
         elif (
             phrase
             and phrase[0].lemma in ("that", "this", "it")
