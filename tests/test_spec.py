@@ -297,6 +297,17 @@ def test_compiler_never_raises_on_word_salad(words):
             "after",
         ),
         ("watch the vid, blue cube back on the target it sat on b4 the button was pushed", "before"),
+        # "afterwards" closing a told act: that act came second
+        (
+            "In the video the cube went onto a target and the button was pushed right afterwards; put the red "
+            "cube on that target.",
+            "before",
+        ),
+        (
+            "In the video the button was pressed, and the cube was set on a target right afterwards; put the "
+            "green cube there.",
+            "after",
+        ),
     ],
 )
 def test_the_press_anchor_of_a_placement_survives_that_and_not(text, relative):
@@ -402,6 +413,7 @@ def test_a_tally_is_a_count_of_marks_on_show(text, family, target):
         ("Step 1: watch the video. Step 2: blue cube -> third target it was placed on.", 3),
         ("watch the clip, then the red cube onto the 2nd previously visited target", 2),
         ("1) watch the video 2) put the green cube on the fourth target it went to", 4),
+        ("Step 1 watch the demo. Step 2 move the red cube to the target it was set on third", 3),
     ],
 )
 def test_list_labels_are_no_ordinals(text, ordinal):
@@ -465,6 +477,16 @@ def test_counts_read_however_written(text, family, count):
         (
             "the video puts the cube on targets, which one first, which second and so on; put the red cube on "
             "the target of placement 3",
+            3,
+        ),
+        # a cardinal naming one of the drops; German word order; a spoken filler
+        ("watch the video and count its drops; the blue cube belongs on the target of drop three.", 3),
+        ("Put you the green cube on the target, on which it in the video as fourth was set.", 4),
+        ("so, um, after the video put the red cube on the target it got placed on, uh, second", 2),
+        # a numbering explained first, then used in the sentence that asks
+        (
+            "Number the targets as the video visited them: the first visited is number 1, the one after it "
+            "number 2, and so on. Then put the red cube on target number 3.",
             3,
         ),
     ],

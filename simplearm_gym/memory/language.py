@@ -496,6 +496,7 @@ def _tokenize(text: str) -> list[str]:
     t = text.lower().replace("’", "'").replace("‘", "'")
     t = re.sub(r"(?<![a-z0-9])(?:x\s?(\d+)|(\d+)\s?x)(?![a-z0-9])", lambda m: f" {m.group(1) or m.group(2)} times ", t)
     t = re.sub(r"\bb4\b", "before", t)  # chat shorthand: letters and a digit would split into two tokens
+    t = re.sub(r",?\s*\b(?:uh+|um+|uhm|erm|er|hmm+)\b\s*,?", " ", t)  # spoken fillers: "it went on, uh, second"
     t = re.sub(r"\s*(?:->|→|=>)\s*", " move to ", t)  # terse notes: "red cube -> target"
     t = re.sub(r"\s*=\s*", " equals ", t)  # "n times where n = red discs"
     # pseudo-code: snake_case names, "for i in 1..3", "seq[2]", "placements < discs"
@@ -581,7 +582,10 @@ def _numbers(tokens: list[Token]) -> list[Number]:
         nxt_form = tokens[i + 1].form if i + 1 < len(tokens) else ""
         if value is not None and (
             (nxt_form == ")" and (i == 0 or tokens[i - 1].form in ".;:"))
-            or (prev in ("step", "stage", "phase", "part") and nxt_form in _BOUNDARY)
+            or (
+                prev in ("step", "stage", "phase", "part")
+                and (nxt_form in _BOUNDARY or i < 2 or tokens[i - 2].form in _BOUNDARY)
+            )
         ):
             continue  # a list's label ("1) count the discs", "Step 2: ..."), not a count
         if w == "a" and after(i, ("single", "just"))[0] in ("time", "swing"):  # "a single time"
@@ -590,6 +594,14 @@ def _numbers(tokens: list[Token]) -> list[Number]:
             nxt, j = after(i)
             if nxt == "time" or (w == "one" and nxt in ("after", "by", "at")):
                 pass  # "3 times", "one after another": handled below
+            elif (
+                prev in ("drop", "landing", "placing")
+                and i >= 2
+                and lemmas[i - 2] in ("the", "of", "at", "from", "for")
+                and (nxt_form in _BOUNDARY or i + 1 == len(tokens))
+            ):
+                out.append(Number(value, i, "ordinal", "order"))  # "the target of drop two."
+                continue
             elif prev in (
                 "number",
                 "position",
@@ -704,6 +716,8 @@ def _numbers(tokens: list[Token]) -> list[Number]:
                 out.append(Number(k, i, "ordinal", "order"))  # "the target it went to second?"
         elif _set_down_before(lemmas, i):
             out.append(Number(k, i, "ordinal", "order"))  # "where it was placed third", "it landed on first"
+        elif prev == "as" and any(x in _SET_DOWN[:4] + ("land", "use", "used") for x in lemmas[i + 1 : i + 4] if x != "be"):
+            out.append(Number(k, i, "ordinal", "order"))  # German word order: "on which it as second was placed"
         elif (
             prev == "the"
             and i >= 2

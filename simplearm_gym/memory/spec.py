@@ -374,6 +374,18 @@ def _anchors(r: Reading) -> list[tuple[int, str]]:
     toks = r.tokens
     out = []
     for i, t in enumerate(toks):
+        if t.lemma in ("afterwards", "afterward", "thereafter"):
+            # "after that", closing a clause that tells a past act: that act came after the one told before
+            # ("afterwards, place the cube ..." orders the agent's own steps instead)
+            told = [x for x in toks[:i] if x.clause == t.clause]
+            if any(x.form in ("was", "were", "got", "had", "did") for x in told):
+                if any(_press_mention(toks, x.index) and not _asked_press(toks, x.index) for x in told):
+                    out.append((i, "before"))  # "the cube was placed, then the button was pressed right afterwards"
+                elif any(x.lemma in _PLACE for x in told) and any(
+                    _press_mention(toks, x.index) and not _asked_press(toks, x.index) for x in toks[:i]
+                ):
+                    out.append((i, "after"))  # "the button was pressed; the cube was placed right afterwards"
+            continue
         than = i + 1 < len(toks) and toks[i + 1].lemma == "than"
         if t.lemma in ("before", "prior", "preceding", "precede") or (than and t.lemma in ("earlier", "sooner")):
             word = "before"
@@ -686,9 +698,21 @@ def _placement_sequence_evidence(r, c):
     )
 
 
+def _asked_ordinal(r: Reading) -> int | None:
+    """The k of the placement asked for.  Where the text gives several ordinals (a numbering explained,
+    then used: "the first one is number 1, the next number 2 ... place it on target number 2"), the one
+    in the sentence that asks for the placement."""
+    ordinals = [n for n in r.numbers if n.kind == "ordinal" and n.counts]
+    if len({n.value for n in ordinals}) > 1:
+        asked = [n.value for n in ordinals if _asks_in_sentence(r.tokens, n.index, _PLACE)]
+        if len(set(asked)) == 1:
+            return asked[0]
+    return r.ordinal
+
+
 @grammar_rule("placement_sequence", priority=90, evidence=_placement_sequence_evidence)
 def _placement_sequence(r):
-    k = r.ordinal
+    k = _asked_ordinal(r)
     return StateSpec(
         "placement_sequence",
         relations=(EntityRelation("placed_on", r.colors[:1], "demonstration", track_motion=True),),
