@@ -482,6 +482,7 @@ def test_counts_read_however_written(text, family, count):
         # a cardinal naming one of the drops; German word order; a spoken filler
         ("watch the video and count its drops; the blue cube belongs on the target of drop three.", 3),
         ("Put you the green cube on the target, on which it in the video as fourth was set.", 4),
+        ("watch the video, list the targets the cube went on in order, and put the green cube on item 2 of it", 2),
         ("so, um, after the video put the red cube on the target it got placed on, uh, second", 2),
         # a numbering explained first, then used in the sentence that asks
         (

@@ -620,6 +620,10 @@ def _numbers(tokens: list[Token]) -> list[Number]:
                 "placement",
                 "location",
                 "index",
+                "entry",
+                "item",
+                "element",
+                "slot",
             ) and _COUNTED.get(nxt) not in ("repetition", "cycle", "round"):  # not "the target three reps"
                 out.append(
                     Number(
