@@ -213,6 +213,21 @@ def test_the_cube_choice_keeps_to_the_colour_the_instruction_names():
     assert not [o for o in PixelComposer(0).options(obs) if o.verb == "pick"]
 
 
+def test_no_press_where_the_instruction_only_tells_of_the_videos_press():
+    rgb, depth, _ = draw_scene(containers=(), cubes=(("red", (0.0, -0.1)),), button=(-0.15, 0.05))
+    choices = [
+        {"label": "a", "action": "pick up the cube", "need_parameter": True},
+        {"label": "b", "action": "drop onto", "need_parameter": True},
+        {"label": "c", "action": "press the button", "need_parameter": False},
+    ]
+    told = "watch the video, then put the red cube on the target it was placed on right before the button was pressed"
+    asked = "pick up the red cube, place it on the target twice, then press the button to stop"
+    for instruction, press in ((told, False), (asked, True)):
+        obs, _ = robomme_obs(rgb, depth, finger=0.0, choices=choices, instruction=instruction)
+        verbs = {o.verb for o in PixelComposer().options(obs)}
+        assert "pick" in verbs and ("press" in verbs) == press, instruction
+
+
 def test_a_drop_onto_choice_is_grounded_on_a_flat_target():
     rgb, depth, _ = draw_scene(containers=())
     pts, d = _on_plane(0.001)

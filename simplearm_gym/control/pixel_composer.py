@@ -13,7 +13,8 @@ How a proposal is made:
    the observation), the RoboMME-style actions of the instruction's family (:data:`FAMILY_ACTIONS`,
    keyed by :func:`~simplearm_gym.memory.spec.compile_instruction`'s ``family``).
 2. **Holding**, from the gripper opening alone (:func:`holds_object`): while an object is held only
-   the releasing verbs are admissible, else only the acquiring ones.
+   the releasing verbs are admissible, else only the acquiring ones.  A press is not admissible where
+   the instruction tells of the video's press and asks for none (:data:`PRESS_NOT_ASKED`).
 3. **Candidates**: a choice that takes a point is grounded on the perceived objects of the kind its
    action text names (:func:`slot_kinds`), detected in the current view; a choice whose object is
    nowhere in view is not admissible.
@@ -87,6 +88,10 @@ ACQUIRING_VERBS = frozenset(
     | {f"route_{s}_{r}" for s in ("left", "right") for r in ("clockwise", "counterclockwise")}
 )
 STATIC_ACTION = "remain static"
+#: Families whose instruction tells of a button press in the video but asks for none: pressing is no
+#: act of the task there (RoboMME still offers it), and a press that changes nothing in the view would
+#: be drawn again from the same image for ever.
+PRESS_NOT_ASKED = frozenset({"placement_sequence", "placement_button"})
 
 
 def _actions(*texts: str) -> tuple[dict, ...]:
@@ -325,6 +330,8 @@ class PixelComposer:
     def options(self, obs: Mapping) -> list[Option]:
         """Every admissible (choice, points) option for this observation, in a fixed order."""
         allowed = admissible_verbs(holds_object(obs["gripper"]))
+        if compile_instruction(obs["instruction"]).family in PRESS_NOT_ASKED:
+            allowed = allowed - {"press"}
         plans = []
         for choice in self.offered(obs):
             verb = choice_verb(choice["action"])
