@@ -7,7 +7,8 @@ detections only:
 * it closed on the cube (a cube between the fingers, still there as the hand rose): pick and place;
 * it closed on something else (the fingers stopped at an object's width away from the cube), and
   the cube ended elsewhere: hooked with a tool;
-* it closed on nothing (the fingers shut) low down, and the cube ended elsewhere: pushed with the
+* it closed on nothing (the fingers shut) low down, and the cube ended elsewhere, or the shut hand
+  swept on from the cube (a pushing hand often ends over the cube and hides it): pushed with the
   gripper.
 
 It is decided once the demonstration is over (the arm hides the cube for much of a push).
@@ -31,6 +32,7 @@ MANNERS = ("peg_push", "gripper_push", "grasp_putdown")
 CLOSED_EMPTY = 0.01  # the fingers shut on nothing
 MOVED = 0.02  # a cube that ends this far from where it began was moved
 LIFT = 0.03  # a closing is a grasp once the hand has risen this much with the fingers still on something
+NEAR_CUBE = 0.05  # a shut hand this near the cube's last sighting (centre to centre) is at the cube
 
 
 @dataclass(frozen=True)
@@ -61,6 +63,7 @@ class MannerModule(Module):
         self.first_cube: np.ndarray | None = None
         self.last_cube: np.ndarray | None = None
         self.recent_cubes: list = []
+        self.sweep: list | None = None  # where the shut, low hand began (by the cube) and last was
 
     # ------------------------------------------------------------------ the demonstration
     def frame(self, frame, blobs):
@@ -89,6 +92,11 @@ class MannerModule(Module):
             self.grasp = None
         if width < CLOSED_EMPTY and hand[2] < 0.06:
             self.closed_low = True
+            near = self.last_cube is not None and float(np.linalg.norm(self.last_cube - hand[:2])) < NEAR_CUBE
+            if self.sweep is None and near:
+                self.sweep = [hand[:2].copy(), hand[:2].copy()]
+            elif self.sweep is not None:
+                self.sweep[1] = hand[:2].copy()
         if cubes:
             cube = min(
                 cubes,
@@ -104,12 +112,15 @@ class MannerModule(Module):
     def _finish(self) -> None:
         self.decided = True
         moved = self.first_cube is not None and float(np.linalg.norm(self.last_cube - self.first_cube)) > MOVED
+        # the hand that pushes often ends over the cube and hides it: its own sweep from the cube counts
+        swept = self.sweep is not None and float(np.linalg.norm(self.sweep[1] - self.sweep[0])) > MOVED
         if self.grasped_cube:
             manner, why = "grasp_putdown", "the fingers closed on the cube"
         elif self.grasped_other and moved:
             manner, why = "peg_push", "the fingers closed on another object, and the cube moved"
-        elif self.closed_low and moved:
-            manner, why = "gripper_push", "the fingers shut on nothing low down, and the cube moved"
+        elif self.closed_low and (moved or swept):
+            why = "the cube moved" if moved else "the hand swept on from the cube"
+            manner, why = "gripper_push", f"the fingers shut on nothing low down, and {why}"
         else:
             self.ctx.entities.write("manner", "procedure", gate=False, evidence="no grasp or push of the cube seen")
             return
