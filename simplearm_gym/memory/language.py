@@ -720,7 +720,9 @@ def _numbers(tokens: list[Token]) -> list[Number]:
                 out.append(Number(k, i, "ordinal", "order"))  # "the target it went to second?"
         elif _set_down_before(lemmas, i):
             out.append(Number(k, i, "ordinal", "order"))  # "where it was placed third", "it landed on first"
-        elif prev == "as" and any(x in _SET_DOWN[:4] + ("land", "use", "used") for x in lemmas[i + 1 : i + 4] if x != "be"):
+        elif prev == "as" and any(
+            x in _SET_DOWN[:4] + ("land", "use", "used") for x in lemmas[i + 1 : i + 4] if x != "be"
+        ):
             out.append(Number(k, i, "ordinal", "order"))  # German word order: "on which it as second was placed"
         elif (
             prev == "the"
