@@ -69,3 +69,48 @@ def test_before_the_button_is_known_a_pointless_press_becomes_a_pointless_move_o
     assert rewritten.verb == "move_to" and not rewritten.points  # RoboMME's commands take no point
     grounded = module.read(Subgoal("press", "press the button at <> to stop the cube", ((40, 200),)), _view(0))
     assert grounded.verb == "wait"  # commands that take points: the button must be located first
+
+
+REST = 16  # steps a resting mover stays at each end
+
+
+def _resting_mover(t):
+    """Like ``_mover``, but it rests ``REST`` steps at each end: visits at 40, 136, 232, ..."""
+    cycle = 2 * (PERIOD + REST)
+    u = t % cycle
+    if u < PERIOD:
+        phase = u / PERIOD
+    elif u < PERIOD + REST:
+        phase = 1.0
+    elif u < 2 * PERIOD + REST:
+        phase = 1 - (u - PERIOD - REST) / PERIOD
+    else:
+        phase = 0.0
+    return np.array([0.0, -0.3 + 0.6 * phase])
+
+
+def test_a_mover_that_rests_at_the_far_end_is_timed_from_the_middle_of_its_rest():
+    module = _counter(target=2)
+    for t in range(0, 111, 2):
+        view = [_blob("target", (0.0, 0.0), (100, 100)), _blob("block", BUTTON, (40, 200))]
+        view.append(_blob("block", _resting_mover(t), (150, 100)))
+        module.frame({"elapsed_steps": t, "ee_pose": np.r_[BUTTON, 0.15, 1, 0, 0, 0]}, view)
+    assert [round(c) for c in module.crossings] == [40]
+    assert [round(t) for t in module.turns] == [88]  # the rest from 80 to 96
+    assert abs(module.predict() - 136) <= 1.5
+    out = module.read(Subgoal("wait", "remain static"), view)
+    assert out.verb == "press" and "at step 13" in out.text(), out.text()
+
+
+def test_before_the_button_is_known_a_wait_becomes_the_move_over_it_where_a_pointless_move_is_offered():
+    module = _counter()
+    offered = (
+        {"label": "a", "action": "move to the top of the button to prepare", "need_parameter": False},
+        {"label": "b", "action": "remain static", "need_parameter": False},
+    )
+    module.ctx.current = {"available_choices": offered}
+    module.frame({"elapsed_steps": 0, "ee_pose": np.r_[0.4, -0.2, 0.15, 1, 0, 0, 0]}, _view(0))
+    out = module.read(Subgoal("wait", "remain static"), _view(0))
+    assert out.verb == "move_to" and not out.points
+    module.ctx.current = {}  # nothing on offer says so: wait for the button to be located
+    assert module.read(Subgoal("wait", "remain static"), _view(0)).verb == "wait"

@@ -865,9 +865,9 @@ class VisitModule(CounterModule):
 
     The mover is the low object, of any colour, that leaves where it was first seen; the low objects
     that stay put are buttons.  A visit is a crossing of the target, timed by interpolating between
-    the frames either side of it.  A back-and-forth motion is symmetric about each turn-around, so the
-    next visit comes as long after the turn as the last one came before it; once two visits are
-    seen, their spacing gives the period directly."""
+    the frames either side of it.  A back-and-forth motion is symmetric about each turn-around (the
+    middle of its stay at the far end, where it may rest), so the next visit comes as long after the
+    turn as the last one came before it; once two visits are seen, their spacing gives the period."""
 
     name = "visit_count"
     mechanisms = ("count",)
@@ -877,6 +877,7 @@ class VisitModule(CounterModule):
     SETTLE = 8  # steps after the first frame by which the mover has left its place
     CLEAR = 0.08  # m along the path from the target: a pass has ended (the cube's size is a few cm)
     READY = 0.04  # m: the hand is over the button (its cap is a few cm across)
+    PLATEAU = 0.006  # m: samples this near the farthest point are the mover's stay at the far end
 
     event = "visit"
 
@@ -957,9 +958,19 @@ class VisitModule(CounterModule):
                 self.ctx.progress.add("visit", gate=True, evidence=f"crossed the target at step {tc:.1f}", value=tc)
                 self.crossings.append(tc)
                 self.away = False
-        if i >= 2 and abs(s[i - 1]) > 0.12 and abs(s[i - 1]) >= abs(s[i - 2]) and abs(s[i - 1]) > abs(s[i]):
-            tv = _vertex(ts[i - 2 : i + 1], [abs(v) for v in s[i - 2 : i + 1]])
-            if tv is not None and (not self.turns or tv - self.turns[-1] > 8):
+        since = self.crossings[-1] if self.crossings else -np.inf
+        excursion = [j for j in range(len(s)) if ts[j] > since]
+        if excursion and (not self.turns or self.turns[-1] < since):
+            peak = max(abs(s[j]) for j in excursion)
+            rose = abs(s[excursion[0]]) < peak - self.PLATEAU  # not only seen leaving where it began
+            if peak > 0.12 and rose and abs(s[i]) < peak - 2 * self.PLATEAU:
+                # the mover has turned back: the turn is the middle of its stay at the far end (a
+                # motion may rest there before it comes back), which a back-and-forth is symmetric about
+                level = peak - self.PLATEAU
+                held = [j for j in excursion if abs(s[j]) >= level]
+                tv = (
+                    _when_level(ts, s, held[0] - 1, held[0], level) + _when_level(ts, s, held[-1] + 1, held[-1], level)
+                ) / 2
                 self.turns.append(tv)
                 self.ctx.trace.log(
                     "write", store="progress", counter="turn", value=round(tv, 1), evidence="farthest from the target"
@@ -1014,9 +1025,13 @@ class VisitModule(CounterModule):
         """Wait for the visit with the hand over the button: a press from elsewhere takes longer than
         ``HORIZON`` to land, so a wait with the hand away from the button becomes the move over it.
         Before the button is told apart from the mover (the first frames), the move is made only where
-        the proposal shows that the environment's commands take no point (RoboMME's do not)."""
+        the environment's commands take no point (RoboMME's do not), as the proposal or the commands on
+        offer in the observation show."""
         button = self.statics[0] if self.statics else None
-        pointless = proposal.verb in POINT_VERBS and not proposal.points
+        offered = self.ctx.current.get("available_choices") or ()
+        pointless = (proposal.verb in POINT_VERBS and not proposal.points) or any(
+            str(c.get("action", "")).lower().startswith("move") and not c.get("need_parameter") for c in offered
+        )
         if button is None and pointless and self.hand is not None:
             return Subgoal("move_to", "move to the top of the button to prepare")
         if button is None or self.hand is None or np.linalg.norm(self.hand[:2] - button) < self.READY:
@@ -1051,18 +1066,12 @@ class VisitModule(CounterModule):
         return progress_slots(len(self.crossings), self.target)
 
 
-def _vertex(ts, vs) -> float | None:
-    """Time of the extremum of the parabola through three samples."""
-    (t0, t1, t2), (v0, v1, v2) = ts, vs
-    A = np.array([[t0 * t0, t0, 1], [t1 * t1, t1, 1], [t2 * t2, t2, 1]], dtype=np.float64)
-    try:
-        a, b, _ = np.linalg.solve(A, np.array([v0, v1, v2], dtype=np.float64))
-    except np.linalg.LinAlgError:
-        return None
-    if a >= 0:
-        return None
-    tv = -b / (2 * a)
-    return float(tv) if t0 <= tv <= t2 else None
+def _when_level(ts, s, outside: int, inside: int, level: float) -> float:
+    """When ``|s|`` passed ``level`` between sample ``outside`` (below it) and ``inside`` (at or above)."""
+    a, b = abs(s[outside]), abs(s[inside])
+    if b <= a:
+        return float(ts[inside])
+    return float(ts[outside] + (ts[inside] - ts[outside]) * (level - a) / (b - a))
 
 
 # ------------------------------------------------------------------------------------------ routes
