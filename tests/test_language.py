@@ -21,13 +21,20 @@ from simplearm_gym.memory.language import correct, read_instruction
         ("contianer", "container"),
         ("hidng", "hiding"),
         ("rigth", "right"),
+        # slot words win over other words one edit away, and short ones may lose or double a letter
+        ("secnd", "second"),
+        ("fouth", "fourth"),
+        ("thrd", "third"),
+        ("gren", "green"),
+        ("blu", "blue"),
+        ("afer", "after"),
     ],
 )
 def test_typing_slips_are_read_as_the_word_meant(slip, word):
     assert correct(slip) == word
 
 
-@pytest.mark.parametrize("word", ["forth", "button", "the", "video", "placed", "xylophone", "3rd"])
+@pytest.mark.parametrize("word", ["forth", "button", "the", "video", "placed", "xylophone", "3rd", "on", "for", "rod"])
 def test_known_and_unrelated_words_are_left_alone(word):
     assert correct(word) == word
 

@@ -352,6 +352,10 @@ def _damerau_one(a: str, b: str) -> bool:
     return short[i:] == long_[i + 1 :]
 
 
+#: words whose slip costs a slot: preferred among the corrections of a typing slip
+SLOT_WORDS = frozenset(COLORS + NUMBER_WORDS[1:] + ORDINAL_WORDS[1:] + ("before", "after", "time", "times"))
+
+
 @lru_cache(maxsize=4096)
 def correct(word: str) -> str:
     """The known form a typing slip stands for (one edit away, a unique best match), else the word."""
@@ -360,13 +364,27 @@ def correct(word: str) -> str:
         return word
     near = [v for v in vocabulary if v[0] == word[0] or len(word) >= 5]
     near = [v for v in near if _damerau_one(word, v)]
-    if len(word) <= 4:  # short words are often other real words: only a swap of neighbours ("teh", "sied")
-        near = [v for v in near if len(v) == len(word) and sorted(v) == sorted(word)]
+    if len(word) <= 4:  # short words are often other real words: only a swap of neighbours ("teh", "sied"),
+        # or a letter dropped or doubled in a slot word ("blu", "gren", "thrd")
+        near = [
+            v
+            for v in near
+            if (len(v) == len(word) and sorted(v) == sorted(word)) or (v in SLOT_WORDS and len(v) != len(word))
+        ]
     if not near:
         return word
-    # prefer words of the lexicon's concepts, then the shortest lemma distance, then alphabetical order
+    # prefer the words that fill slots (a colour, a count, an ordinal, the press's before or after), then
+    # words of the lexicon's concepts, then the shortest lemma distance, then alphabetical order
     _, concepts, _ = _tables()
-    near.sort(key=lambda v: (form_to_lemma[v] not in concepts, v not in FUNCTION_WORDS, len(v) != len(word), v))
+    near.sort(
+        key=lambda v: (
+            v not in SLOT_WORDS,
+            form_to_lemma[v] not in concepts,
+            v not in FUNCTION_WORDS,
+            len(v) != len(word),
+            v,
+        )
+    )
     return near[0]
 
 
