@@ -74,6 +74,24 @@ def test_pastel_peg_ends_of_robomme_are_found():
     assert all(0.0 < b.position[2] < 0.04 for b in ends)  # on the table, not the box
 
 
+def test_orange_peg_ends_beside_an_orange_table_and_box_are_found():
+    """RoboMME pegs with an orange and a blue link (the orange of the same hue as its wooden table and
+    its box): one of its train scenes' first frame, three pegs and the box."""
+    from pathlib import Path
+
+    from simplearm_gym.memory.perception import denoise, hue_distance
+
+    frame = np.load(Path(__file__).parent / "data" / "robomme_insertpeg_warm_frame.npz")
+    cam = Camera(frame["front_intrinsic"], frame["front_extrinsic"])
+    rgb, depth = denoise(frame["front_rgb"]), frame["front_depth"].astype(np.float32)
+    ends = detect(rgb, depth, cam, kinds=("peg",), exclude=frame["ee_pose"][:3])
+    assert len(ends) == 6  # three of each colour; none on the box
+    warm = [b for b in ends if hue_distance(float(b.anchor[0]), 13) < 10]
+    assert len(warm) == 3 and all(0.0 < b.position[2] < 0.04 for b in ends)
+    for b in warm:  # each orange end beside a blue one: the two links of one peg
+        assert min(np.linalg.norm(b.position[:2] - c.position[:2]) for c in ends if c not in warm) < 0.08
+
+
 def test_flow_tracker_follows_a_moving_patch():
     rng = np.random.default_rng(0)
     base = rng.integers(0, 255, (64, 64, 3), dtype=np.uint8)

@@ -30,7 +30,9 @@ LOW_Z = 0.10  # below this, a hand carrying the object is at the receptacle's he
 #: the approach into the receptacle runs at least this far along it: a slide into a tube runs several
 #: centimetres (about 9 in RoboMME's peg-insertion videos), a placement without one moves the hand a centimetre or two
 MIN_SLIDE = 0.04
-RECENT_FRAMES = 3
+#: frames of end detections kept while the fingers are open: the hand over an end hides it (and the
+#: detector leaves out what lies beside the fingers) for the whole of a slow descent, not just its end
+RECENT_FRAMES = 120
 
 
 @dataclass(frozen=True)
@@ -45,8 +47,8 @@ class InsertionModule(Module):
     """The demonstration's grasp (which end of which object) and insertion side.
 
     * the grasp: when the fingers close in a demonstration frame, the end detection nearest to the
-      hand, in the last frames before they closed (the fingers hide it afterwards), is the grasped
-      end; its place and its colour are kept.  The objects are put back where they were after the
+      hand, in the latest frame before they closed that shows one under them (the hand hides it
+      as it comes down, and afterwards), is the grasped end; its place and its colour are kept.  The objects are put back where they were after the
       video, and the place is what tells look-alikes apart; the colour tells the ends apart;
     * the side: the last stretch the demonstration's hand spends low while carrying the object
       (after lifting it) is the approach: it comes down away from the receptacle and slides in;

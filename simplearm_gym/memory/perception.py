@@ -30,6 +30,10 @@ TABLE_HUE = (6, 16)
 PEG_HUES = (26, 175)
 PEG_MIN_SAT = 18
 PEG_HEIGHT = (0.004, 0.04)  # a link lying on the table is 2 cm high
+#: Orange and red ends (hues of the table and the box): their pixels stand at least this high, and
+#: nothing beside them stands higher than ``PEG_TOP`` (a cube stands 4 cm, a box 8 cm)
+PEG_WARM_MIN_TOP = 0.01
+PEG_TOP = 0.03
 PEG_HUE_SPLIT = 30  # the two ends of a peg differ by about 90 in hue; pixels this close share a colour
 
 #: Heights (metres above the table) that separate the kinds of objects.
@@ -726,8 +730,20 @@ def hue_distance(a: float, b: float) -> float:
 
 def _peg_ends(hsv, height, camera, depth, min_area, measure) -> list[Blob]:
     h, s = hsv[..., 0], hsv[..., 1]
-    m = (h >= PEG_HUES[0]) & (h <= PEG_HUES[1]) & (s >= PEG_MIN_SAT)
-    m &= (height > PEG_HEIGHT[0]) & (height < PEG_HEIGHT[1])
+    band = (s >= PEG_MIN_SAT) & (height > PEG_HEIGHT[0]) & (height < PEG_HEIGHT[1])
+    cool = (h >= PEG_HUES[0]) & (h <= PEG_HUES[1])
+    m = band & cool
+    warm = band & ~cool
+    if warm.any():
+        # an orange or red end shares the hues of the table and of the box: kept where it stands as
+        # high as a lying link and nothing taller than one stands beside it (the box's sides do)
+        n, labels = cv2.connectedComponents(warm.astype(np.uint8))
+        taller = cv2.dilate((height > PEG_TOP).astype(np.uint8), np.ones((7, 7), np.uint8)) > 0
+        beside_taller = np.unique(labels[warm & taller])
+        for i in range(1, n):
+            part = labels == i
+            if i not in beside_taller and float(np.median(height[part])) >= PEG_WARM_MIN_TOP:
+                m |= part
     if not m.any():
         return []
     commonest = int(np.argmax(np.bincount(h[m].astype(np.int64), minlength=180)))
