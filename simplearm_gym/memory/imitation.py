@@ -48,8 +48,9 @@ class InsertionModule(Module):
 
     * the grasp: when the fingers close in a demonstration frame, the end detection nearest to the
       hand, in the latest frame before they closed that shows one under them (the hand hides it
-      as it comes down, and afterwards), is the grasped end; its place and its colour are kept.  The objects are put back where they were after the
-      video, and the place is what tells look-alikes apart; the colour tells the ends apart;
+      as it comes down, and afterwards), is the grasped end; its place and its colour are kept.
+      The objects are put back where they were after the video, and the place is what tells
+      look-alikes apart; the colour tells the ends apart;
     * the side: the last stretch the demonstration's hand spends low while carrying the object
       (after lifting it) is the approach: it comes down away from the receptacle and slides in;
       the side it came from is the sign of the y of the earlier of that stretch's two farthest-apart
