@@ -215,3 +215,24 @@ def test_hue_mask_is_a_window_on_the_hue_circle():
         got = hue_mask(hsv, (centre, half, smin, vmin))
         assert got.dtype == bool and np.array_equal(got, want), (centre, half)
         assert np.array_equal(hue_mask(cv2.split(hsv), (centre, half, smin, vmin)), want)
+
+
+def test_a_purple_cube_is_a_block_not_a_target():
+    """A target shows pale rings within its purple; a cube of the target's purple is purple throughout."""
+
+    K = np.array([[200.0, 0, 64], [0, 200.0, 64], [0, 0, 1]])
+    E = np.array([[0.0, 1, 0, 0], [1, 0, 0, 0], [0, 0, -1, 0.5]])  # 0.5 m above the table, looking down
+    cam = Camera(K, E)
+    rgb = np.full((128, 128, 3), (200, 110, 60), np.uint8)  # the orange table
+    depth = np.full((128, 128, 1), 0.5, np.float32)
+    yy, xx = np.mgrid[:128, :128]
+    r = np.hypot(yy - 40, xx - 40)
+    disc = r < 12
+    rgb[disc] = (150, 60, 190)  # purple rings ...
+    rgb[disc & ((r // 3) % 2 == 1)] = (235, 235, 235)  # ... and pale ones between them
+    depth[disc] = 0.495
+    rgb[80:96, 80:96], depth[80:96, 80:96] = (150, 60, 190), 0.47  # a purple cube, 3 cm tall
+    blobs = detect(rgb, depth, cam, kinds=("target", "block"))
+    kinds = {b.kind: b for b in blobs}
+    assert [b.kind for b in blobs].count("target") == 1 and abs(kinds["target"].pixel[0] - 40) <= 2
+    assert any(b.kind == "block" and abs(b.pixel[0] - 88) <= 2 for b in blobs)

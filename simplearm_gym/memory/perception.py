@@ -45,6 +45,9 @@ BLOCK_HEIGHT = (0.012, 0.05)  # anything low that stands off the table, whatever
 #: fraction of its width lies flat (a disc, a ring, a lit target: ours are 5 mm tall and 5 cm wide,
 #: RoboMME's red flash discs 2 cm tall and 4 cm wide), a cube stands as tall as it is wide.
 STANDING_RATIO = 0.85
+#: A box this little pale and this much purple shows no target's rings (see :func:`_solid_purple`)
+SOLID_MAX_PALE = 0.05
+SOLID_MIN_PURPLE = 0.6
 #: A flat thing is level: its median pixel stands within this fraction of its top's height below it
 LEVEL_SPREAD = 0.4
 #: The workspace on the table (world x, y ranges); the robot's base and the far table lie outside.
@@ -676,7 +679,7 @@ def _detect(rgb, depth, camera, kinds, min_area, exclude, detector=None) -> list
         targets = [
             b
             for b in _blobs("target", None, m, camera, depth, hsv, 2 * min_area, split=True, slot="target", **measure)
-            if b.flat or b.top <= FLAT_MAX
+            if (b.flat or b.top <= FLAT_MAX) and not _solid_purple(b, grey, purple)
         ]
         target_mask = m
     if "target" in kinds:
@@ -694,6 +697,14 @@ def _detect(rgb, depth, camera, kinds, min_area, exclude, detector=None) -> list
     if detector is not None:
         detector._end(memo)
     return out
+
+
+def _solid_purple(blob: Blob, grey: np.ndarray, purple: np.ndarray) -> bool:
+    """Purple throughout, with none of a target's pale rings: a purple object (a cube), not a target.
+    A target's box is 14-32% pale and 29-52% purple in both renderers; a purple cube's, 0% and 84%."""
+    y0, x0, y1, x1 = blob.bbox
+    box = (slice(y0, y1), slice(x0, x1))
+    return bool(grey[box].mean() < SOLID_MAX_PALE and purple[box].mean() > SOLID_MIN_PURPLE)
 
 
 #: the fingers hide an object's top when they are this close to it (horizontally, metres) and at most
