@@ -218,21 +218,17 @@ def test_hue_mask_is_a_window_on_the_hue_circle():
 
 
 def test_a_purple_cube_is_a_block_not_a_target():
-    """A target shows pale rings within its purple; a cube of the target's purple is purple throughout."""
+    """A target shows pale rings within its purple; RoboMME's StopCube mover may be a cube of the
+    target's own purple, purple throughout (one of its train scenes, the cube away from the target)."""
+    from pathlib import Path
 
-    K = np.array([[200.0, 0, 64], [0, 200.0, 64], [0, 0, 1]])
-    E = np.array([[0.0, 1, 0, 0], [1, 0, 0, 0], [0, 0, -1, 0.5]])  # 0.5 m above the table, looking down
-    cam = Camera(K, E)
-    rgb = np.full((128, 128, 3), (200, 110, 60), np.uint8)  # the orange table
-    depth = np.full((128, 128, 1), 0.5, np.float32)
-    yy, xx = np.mgrid[:128, :128]
-    r = np.hypot(yy - 40, xx - 40)
-    disc = r < 12
-    rgb[disc] = (150, 60, 190)  # purple rings ...
-    rgb[disc & ((r // 3) % 2 == 1)] = (235, 235, 235)  # ... and pale ones between them
-    depth[disc] = 0.495
-    rgb[80:96, 80:96], depth[80:96, 80:96] = (150, 60, 190), 0.47  # a purple cube, 3 cm tall
-    blobs = detect(rgb, depth, cam, kinds=("target", "block"))
-    kinds = {b.kind: b for b in blobs}
-    assert [b.kind for b in blobs].count("target") == 1 and abs(kinds["target"].pixel[0] - 40) <= 2
-    assert any(b.kind == "block" and abs(b.pixel[0] - 88) <= 2 for b in blobs)
+    from simplearm_gym.memory.perception import denoise
+
+    frame = np.load(Path(__file__).parent / "data" / "robomme_stopcube_purple_cube_frame.npz")
+    cam = Camera(frame["front_intrinsic"], frame["front_extrinsic"])
+    rgb, depth = denoise(frame["front_rgb"]), frame["front_depth"].astype(np.float32)
+    blobs = detect(rgb, depth, cam, kinds=("target", "block"), exclude=frame["ee_pose"][:3])
+    targets = [b for b in blobs if b.kind == "target"]
+    assert len(targets) == 1 and targets[0].top < 0.02  # the ringed disc only
+    cube = [b for b in blobs if b.kind == "block" and np.linalg.norm(b.position[:2] - (-0.07, 0.30)) < 0.03]
+    assert len(cube) == 1 and cube[0].top > 0.025
