@@ -11,6 +11,7 @@ Like every module it sees observations only: detections of the front view, propr
 from __future__ import annotations
 
 import re
+from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
@@ -72,7 +73,7 @@ class InsertionModule(Module):
     def __init__(self, ctx):
         super().__init__(ctx)
         self.grip = GripWatch()
-        self.recent: list[list] = []  # end detections of the last frames with the fingers open
+        self.recent: deque = deque(maxlen=RECENT_FRAMES)  # end detections of the last open-finger frames
         self.end_xy: np.ndarray | None = None
         self.end_hue: float | None = None
         self.lifted = False
@@ -98,10 +99,10 @@ class InsertionModule(Module):
             elif hand[2] >= LOW_Z:  # up again: the approach is the last stretch spent low
                 self.low_path = []
         if not self.grip.was_holding:
-            self.recent = (self.recent + [ends])[-RECENT_FRAMES:]
+            self.recent.append(ends)
 
     def _see_grasp(self, hand, ends):
-        for seen in reversed(self.recent + [ends]):  # latest first: the fingers right above it
+        for seen in reversed([*self.recent, ends]):  # latest first: the fingers right above it
             blob = nearest(seen, hand, "peg", UNDER_FINGERS)
             if blob is not None:
                 self.end_xy, self.end_hue = blob.position[:2].copy(), float(blob.anchor[0])

@@ -576,6 +576,13 @@ _COUNTED = {
 }
 
 
+#: nouns after which a number names one of a series of arrivals at the target ("visit number 3")
+_ARRIVAL_LABELS = ("arrival", "visit", "hit", "hits", "reach", "reaches", "pass")
+#: nouns after which a number is a position, not a count ("target 2", "placement 3", "item 2 of the list")
+_POSITION_LABELS = ("number", "position", *_ARRIVAL_LABELS, "step", "stop", "target", "spot", "no", "placement")
+_POSITION_LABELS += ("location", "index", "entry", "item", "element", "slot")
+
+
 def _numbers(tokens: list[Token]) -> list[Number]:
     out: list[Number] = []
     lemmas = [t.lemma for t in tokens]
@@ -620,37 +627,9 @@ def _numbers(tokens: list[Token]) -> list[Number]:
             ):
                 out.append(Number(value, i, "ordinal", "order"))  # "the target of drop two."
                 continue
-            elif prev in (
-                "number",
-                "position",
-                "arrival",
-                "visit",
-                "hit",
-                "hits",
-                "reach",
-                "reaches",
-                "pass",
-                "step",
-                "stop",
-                "target",
-                "spot",
-                "no",
-                "placement",
-                "location",
-                "index",
-                "entry",
-                "item",
-                "element",
-                "slot",
-            ) and _COUNTED.get(nxt) not in ("repetition", "cycle", "round"):  # not "the target three reps"
-                out.append(
-                    Number(
-                        value,
-                        i,
-                        "ordinal",
-                        "time" if prev in ("arrival", "visit", "hit", "hits", "reach", "reaches", "pass") else "order",
-                    )
-                )
+            elif prev in _POSITION_LABELS and _COUNTED.get(nxt) not in ("repetition", "cycle", "round"):
+                # "visit number 3", "the target of placement 2", not "the target three reps"
+                out.append(Number(value, i, "ordinal", "time" if prev in _ARRIVAL_LABELS else "order"))
                 continue
             elif (
                 prev in ("count", "repetition", "repeat", "total")
@@ -690,17 +669,7 @@ def _numbers(tokens: list[Token]) -> list[Number]:
             ):  # "the one picked up", "in one go"
                 kind = "multiplier" if _COUNTED[nxt] == "time" and prev not in ("number",) else "cardinal"
                 out.append(Number(value, i, kind, _COUNTED[nxt]))
-            elif prev in (
-                "number",
-                "position",
-                "arrival",
-                "visit",
-                "hit",
-                "hits",
-                "reach",
-                "reaches",
-                "pass",
-            ):
+            elif prev in ("number", "position") + _ARRIVAL_LABELS:
                 out.append(Number(value, i, "ordinal", "time" if prev != "position" else "order"))
             elif value and w != "one":
                 out.append(Number(value, i, "cardinal", ""))

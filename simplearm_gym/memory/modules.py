@@ -11,6 +11,7 @@ state as a frozen record (``State``, from ``snapshot``).
 
 from __future__ import annotations
 
+import bisect
 import dataclasses
 import re
 from collections import deque
@@ -959,8 +960,9 @@ class VisitModule(CounterModule):
                 self.crossings.append(tc)
                 self.away = False
         since = self.crossings[-1] if self.crossings else -np.inf
-        excursion = [j for j in range(len(s)) if ts[j] > since]
-        if excursion and (not self.turns or self.turns[-1] < since):
+        # this excursion's samples (since the last crossing), until its turn is found
+        excursion = range(bisect.bisect_right(ts, since), len(s)) if not self.turns or self.turns[-1] < since else ()
+        if excursion:
             peak = max(abs(s[j]) for j in excursion)
             rose = abs(s[excursion[0]]) < peak - self.PLATEAU  # not only seen leaving where it began
             if peak > 0.12 and rose and abs(s[i]) < peak - 2 * self.PLATEAU:

@@ -748,13 +748,17 @@ def _peg_ends(hsv, height, camera, depth, min_area, measure) -> list[Blob]:
     if warm.any():
         # an orange or red end shares the hues of the table and of the box: kept where it stands as
         # high as a lying link and nothing taller than one stands beside it (the box's sides do)
-        n, labels = cv2.connectedComponents(warm.astype(np.uint8))
+        n, labels, stats, _ = cv2.connectedComponentsWithStats(warm.astype(np.uint8))
         taller = cv2.dilate((height > PEG_TOP).astype(np.uint8), np.ones((7, 7), np.uint8)) > 0
-        beside_taller = np.unique(labels[warm & taller])
+        beside_taller = set(np.unique(labels[warm & taller]).tolist())
         for i in range(1, n):
-            part = labels == i
-            if i not in beside_taller and float(np.median(height[part])) >= PEG_WARM_MIN_TOP:
-                m |= part
+            if i in beside_taller:
+                continue
+            x0, y0, w, hgt = (int(v) for v in stats[i, :4])
+            box = (slice(y0, y0 + hgt), slice(x0, x0 + w))
+            part = labels[box] == i
+            if float(np.median(height[box][part])) >= PEG_WARM_MIN_TOP:
+                m[box] |= part
     if not m.any():
         return []
     commonest = int(np.argmax(np.bincount(h[m].astype(np.int64), minlength=180)))
