@@ -308,6 +308,28 @@ def test_compiler_never_raises_on_word_salad(words):
             "green cube there.",
             "after",
         ),
+        # "that moment" points back at the press told in an earlier sentence
+        (
+            "In the video the button is pushed once. Put the blue cube on the target it had been set on just "
+            "after that point.",
+            "after",
+        ),
+        # a target turned away by "skip" or by "not on ..." names the other one; a "not" before a verb does not
+        (
+            "Skip the target the cube sat on after the button press in the video; the red cube goes where it was "
+            "placed right before the press.",
+            "before",
+        ),
+        (
+            "Watch the video. The green cube goes not onto the target from after the button press but onto the "
+            "one right before it.",
+            "before",
+        ),
+        (
+            "watch the video; do not place the red cube anywhere but on the target right after the button was "
+            "pressed",
+            "after",
+        ),
     ],
 )
 def test_the_press_anchor_of_a_placement_survives_that_and_not(text, relative):

@@ -369,6 +369,28 @@ def _asks_in_sentence(toks, i, verbs) -> bool:
     )
 
 
+# nouns that name a moment, so that "that moment" points back at the press told before
+_MOMENTS = frozenset({"moment", "point", "instant", "time", "event", "second", "stage"})
+# verbs that turn a target away ("skip the one before the press")
+_REFUSING = frozenset({"skip", "avoid", "ignore", "exclude", "disregard"})
+
+
+def _refused(toks, i) -> bool:
+    """The phrase that holds token ``i`` turns its target away: "skip the target it was placed on before
+    the press", "not on the target from before the press, but ...".  A "not" counts only where it
+    negates a place or a thing, never a verb ("do not place it anywhere but ...")."""
+    start = max((k + 1 for k in range(i) if toks[k].form in ",;:.?!" or toks[k].lemma == "but"), default=0)
+    span = toks[start:i]
+    for k, x in enumerate(span):
+        if x.lemma in _REFUSING:
+            return True
+        if x.lemma in ("not", "never") and k + 1 < len(span) and span[k + 1].lemma in (
+            "on", "onto", "to", "at", "in", "the", "that", "this", "one", "a"
+        ):
+            return True
+    return False
+
+
 def _anchors(r: Reading) -> list[tuple[int, str]]:
     """Every (position, before / after) that :func:`_anchor` would accept, in text order."""
     toks = r.tokens
@@ -402,7 +424,7 @@ def _anchors(r: Reading) -> list[tuple[int, str]]:
             word = "before"  # "the target it was sitting on when the button was pressed"
         else:
             continue
-        if any(x.lemma in ("not", "never", "instead", "rather") for x in toks[max(0, i - 3) : i]):
+        if any(x.lemma in ("not", "never", "instead", "rather") for x in toks[max(0, i - 3) : i]) or _refused(toks, i):
             word = "after" if word == "before" else "before"  # "not the one before": the other one is wanted
         phrase = []
         for x in toks[i + 1 : i + 6]:
@@ -419,6 +441,8 @@ def _anchors(r: Reading) -> list[tuple[int, str]]:
             out.append((i, word))
         elif len(phrase) == 1 and phrase[0].lemma in ("it", "that", "this") and happened:
             out.append((i, word))  # "the button was pressed; the cube was dropped on a target straight after it."
+        elif len(phrase) > 1 and phrase[0].lemma in ("that", "this") and phrase[1].lemma in _MOMENTS and happened:
+            out.append((i, word))  # "a button gets pressed. Find the target it was placed on right before that moment"
         elif (
             phrase
             and phrase[0].lemma in ("that", "this", "it")
