@@ -326,8 +326,7 @@ def test_compiler_never_raises_on_word_salad(words):
             "before",
         ),
         (
-            "watch the video; do not place the red cube anywhere but on the target right after the button was "
-            "pressed",
+            "watch the video; do not place the red cube anywhere but on the target right after the button was pressed",
             "after",
         ),
     ],

@@ -384,8 +384,10 @@ def _refused(toks, i) -> bool:
     for k, x in enumerate(span):
         if x.lemma in _REFUSING:
             return True
-        if x.lemma in ("not", "never") and k + 1 < len(span) and span[k + 1].lemma in (
-            "on", "onto", "to", "at", "in", "the", "that", "this", "one", "a"
+        if (
+            x.lemma in ("not", "never")
+            and k + 1 < len(span)
+            and span[k + 1].lemma in ("on", "onto", "to", "at", "in", "the", "that", "this", "one", "a")
         ):
             return True
     return False
