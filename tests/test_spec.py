@@ -511,6 +511,9 @@ def test_counts_read_however_written(text, family, count):
             "number 2, and so on. Then put the red cube on target number 3.",
             3,
         ),
+        # the place named by the act alone, with no noun for the target
+        ("the blue cube should be set down where the video set it second", 2),
+        ("The video shows several placements in a row; redo placement number 4 with the green cube.", 4),
     ],
 )
 def test_the_placement_asked_for_is_read_however_ordered(text, ordinal):

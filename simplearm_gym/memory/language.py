@@ -805,6 +805,7 @@ def _set_down_before(lemmas, i) -> bool:
             and lemmas[i - 3 : i - 2] in [[v] for v in _SET_DOWN]
         )
         or (prev == "it" and before in _RECEIVE)
+        or (prev in ("it", "them") and before in ("place", "put", "set", "drop", "lay"))  # "the video placed it third"
         or (
             prev in ("cube", "block", "brick")
             and before in ("the", "a", "its")

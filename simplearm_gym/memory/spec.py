@@ -714,13 +714,23 @@ def _placement_sequence_evidence(r, c):
     L = r.has_lemma
     return (
         3.0 * (r.ordinal is not None)
-        + 1.0 * L(*_PLACE)
+        + 1.0 * L(*_PLACE, "placement")
         + 1.0 * r.has("target")
         + 1.0 * _demo_cue(r)
         - 3.0 * r.has("button")
         - 3.0 * L(*_CONTAINERS)
-        - 2.0 * (not r.has("target"))
+        - 2.0 * (not r.has("target") and not _names_a_placement(r))
         - 2.0 * L(*_ARRIVE[:6]) * (not L(*_PLACE[:5]))
+    )
+
+
+def _names_a_placement(r: Reading) -> bool:
+    """The text names the place by the act, with no noun for the target: "repeat placement number 3",
+    "put it where the video placed it third"."""
+    toks = r.tokens
+    return r.has_lemma("placement") or any(
+        t.lemma in ("where", "there") and any(x.lemma in _PLACE for x in toks[max(0, t.index - 3) : t.index + 4])
+        for t in toks
     )
 
 
