@@ -51,10 +51,19 @@ def test_known_and_unrelated_words_are_left_alone(word):
         ("a single time", 1),
         ("pick up the cube", None),
         ("once the cube is on the target, press the button", None),  # "once" as a conjunction counts nothing
+        # a count that defines the unit is no count of it
+        ("swing it right, then left; that is one cycle. do 3 cycles", 3),
+        ("right then left, that's one round: four rounds in all", 4),
     ],
 )
 def test_repetition_counts(text, n):
     assert read_instruction(text).repetitions == n
+
+
+def test_a_lone_r_or_l_before_a_target_names_the_side():
+    reading = read_instruction("blue cube over the R target, then the L target")
+    assert reading.has("right") and reading.has("left")
+    assert not read_instruction("r u ready? put the cube on the target").has("right")
 
 
 @pytest.mark.parametrize(

@@ -470,12 +470,24 @@ class Reading:
     @property
     def repetitions(self) -> int | None:
         """How many times an act is to be done ("three times", "twice", "four swings", "a single time")."""
-        for n in self.numbers:
-            if n.kind == "multiplier" or (
-                n.kind == "cardinal" and n.counts in ("time", "placement", "swing", "repetition", "cycle", "round")
-            ):
-                return n.value
-        return None
+        counts = [
+            n
+            for n in self.numbers
+            if n.kind == "multiplier"
+            or (n.kind == "cardinal" and n.counts in ("time", "placement", "swing", "repetition", "cycle", "round"))
+        ]
+        if len(counts) > 1:
+            # "that's one round; complete 3 rounds": the one that defines the unit is no count
+            counts = [n for n in counts if not self._defines_unit(n)] or counts
+        return counts[0].value if counts else None
+
+    def _defines_unit(self, n: "Number") -> bool:
+        before = self.tokens[max(0, n.index - 2) : n.index]
+        if n.value != 1 or not before:
+            return False
+        if before[-1].form in ("that's", "it's", "this's"):
+            return True
+        return len(before) == 2 and before[0].lemma in ("that", "this", "which", "it") and before[1].lemma == "be"
 
     @property
     def ordinal(self) -> int | None:
@@ -814,6 +826,10 @@ def _set_down_before(lemmas, i) -> bool:
     )
 
 
+#: nouns after which a lone "r" / "l" names a side ("the R target", "L side")
+_SIDE_NOUNS = frozenset({"target", "targets", "side", "one", "pad", "marker", "disc", "spot", "zone"})
+
+
 @lru_cache(maxsize=512)
 def read_instruction(text) -> Reading:
     """Read an instruction into a :class:`Reading`; never raises (anything but text reads as empty)."""
@@ -830,6 +846,8 @@ def read_instruction(text) -> Reading:
             tokens.append(Token(w, w, w, frozenset(), i, clause))
             continue
         form = SHORTHAND.get(w) or correct(w)
+        if w in ("r", "l") and i + 1 < len(words) and words[i + 1] in _SIDE_NOUNS:
+            form = "right" if w == "r" else "left"  # "above R target, then on L target"
         if form != w:
             corrections.append((w, form))
         if form == "then":
