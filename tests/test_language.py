@@ -120,3 +120,30 @@ def test_no_composer_parses_the_instruction_itself():
     for path in envs.glob("*/*.py"):
         source = path.read_text()
         assert not re.search(r"re\.\w+\([^\n]*instruction", source), path.name
+
+
+@pytest.mark.parametrize(
+    "slip,word",
+    [
+        ("contaner", "container"),  # a dropped letter over a replaced one ("contains")
+        ("hidding", "hiding"),  # the first letter is rarely the slip ("lidding")
+        ("bluee", "blue"),
+        ("hilighted", "highlighted"),  # two slips in a long word, one lemma that near
+        ("pickd", "picked"),
+    ],
+)
+def test_the_likelier_slip_wins(slip, word):
+    assert correct(slip) == word
+
+
+def test_a_numbered_list_labels_its_steps_and_a_reference_to_them_is_no_count():
+    r = read_instruction(
+        "1) take the blue cube 2) carry it above the right target 3) carry it above the left target "
+        "4) do steps 2 and 3 five times 5) push the button to stop"
+    )
+    assert r.repetitions == 5
+
+
+def test_a_count_turned_away_is_no_count():
+    assert read_instruction("not only one of the buttons but both of them must be pushed first").button_count == 2
+    assert read_instruction("once the button's been pushed, lift the cup").button_count == 1

@@ -109,7 +109,8 @@ def _robomme_goals(module, task, **values):
     return module.get_language_goal(env, task)
 
 
-def test_every_robomme_phrasing_compiles_to_the_same_specification_as_the_first():
+def _robomme_phrasing_groups():
+    """RoboMME's phrasings of each task, one list per set of slot values."""
     module = _robomme_task_goal()
     if module is None:
         pytest.skip("RoboMME is not installed here (scripts/setup_robomme.sh installs it in .venv-robomme)")
@@ -145,8 +146,29 @@ def test_every_robomme_phrasing_compiles_to_the_same_specification_as_the_first(
     groups += [
         _robomme_goals(module, t) for t in ("PickHighlight", "InsertPeg", "MoveCube", "PatternLock", "RouteStick")
     ]
-    for phrasings in groups:
+    return groups
+
+
+def test_every_robomme_phrasing_compiles_to_the_same_specification_as_the_first():
+    for phrasings in _robomme_phrasing_groups():
         first = compile_instruction(phrasings[0])
         assert first.understood, phrasings[0]
         for text in phrasings[1:]:
             assert compile_instruction(text) == first, (phrasings[0], text)
+
+
+def test_both_readers_compile_every_robomme_phrasing_alike(monkeypatch):
+    from simplearm_gym.memory import language, syntax
+    from simplearm_gym.memory.language import read_instruction
+
+    if syntax.pipeline() is None:
+        pytest.skip("spaCy's English pipeline is not installed: only the lexical reader runs here")
+    texts = sorted({t for phrasings in _robomme_phrasing_groups() for t in phrasings})
+    parsed = [compile_instruction(t) for t in texts]
+    monkeypatch.setattr(language, "parse", lambda words: None)
+    read_instruction.cache_clear()
+    try:
+        lexical = [compile_instruction(t) for t in texts]
+    finally:
+        read_instruction.cache_clear()
+    assert [t for t, a, b in zip(texts, parsed, lexical) if a != b] == []

@@ -22,6 +22,8 @@ import re
 from dataclasses import dataclass, field
 from functools import lru_cache
 
+from .syntax import english_lemma, parse
+
 COLORS = ("red", "green", "blue")
 NUMBER_WORDS = ("zero", "one", "two", "three", "four", "five", "six", "seven", "eight", "nine", "ten")
 ORDINAL_WORDS = (
@@ -205,6 +207,7 @@ come came comes coming gone went go goes got gets getting seen saw shown shows s
 forth back such re ever even though although because since unless whereas whether same both
 play receive select choose list area anything something expect test result detail matter
 manipulate index however whatever rep repetition handle rank happen occupy
+never nowhere anywhere everywhere somewhere nothing
 """.split()
 )
 #: irregular forms -> lemma
@@ -298,14 +301,15 @@ _GENERIC_PLURALS = frozenset(("things", "objects", "items", "ones", "shapes"))
 
 def _inflections(lemma: str) -> set[str]:
     """Regular English forms of a lemma (verb and noun endings)."""
-    forms = {lemma, lemma + "s", lemma + "es", lemma + "ed", lemma + "d", lemma + "ing"}
-    if lemma.endswith("e"):
-        forms |= {lemma[:-1] + "ing", lemma + "d"}
+    if lemma.endswith("e"):  # place -> placed, placing: no "placeing", and no "pickd" for other lemmas
+        forms = {lemma, lemma + "s", lemma + "d", lemma[:-1] + "ing"}
+    else:
+        forms = {lemma, lemma + "s", lemma + "ed", lemma + "ing"}
     if lemma.endswith("y") and len(lemma) > 2 and lemma[-2] not in "aeiou":
         forms |= {lemma[:-1] + "ies", lemma[:-1] + "ied"}
     if re.fullmatch(r".*[^aeiou][aeiou][bdgklmnprt]", lemma):  # stop -> stopped, drop -> dropping
         forms |= {lemma + lemma[-1] + "ed", lemma + lemma[-1] + "ing"}
-    if lemma.endswith(("ch", "sh", "x", "s")):
+    if lemma.endswith(("ch", "sh", "x", "s", "z", "o")):
         forms.add(lemma + "es")
     forms.add(lemma + "ly")
     return forms
@@ -352,6 +356,49 @@ def _damerau_one(a: str, b: str) -> bool:
     return short[i:] == long_[i + 1 :]
 
 
+def _edit_distance(a: str, b: str, limit: int) -> int:
+    """Edits (insertions, deletions, substitutions, swaps of neighbours) from ``a`` to ``b``, or
+    ``limit + 1`` once more than ``limit`` are needed."""
+    if abs(len(a) - len(b)) > limit:
+        return limit + 1
+    prev2, prev = None, list(range(len(b) + 1))
+    for i in range(1, len(a) + 1):
+        row = [i] + [0] * len(b)
+        for j in range(1, len(b) + 1):
+            row[j] = min(prev[j] + 1, row[j - 1] + 1, prev[j - 1] + (a[i - 1] != b[j - 1]))
+            if i > 1 and j > 1 and a[i - 1] == b[j - 2] and a[i - 2] == b[j - 1]:
+                row[j] = min(row[j], prev2[j - 2] + 1)
+        if min(row) > limit:
+            return limit + 1
+        prev2, prev = prev, row
+    return prev[-1]
+
+
+def _two_slips_away(word: str, form_to_lemma: dict) -> list[str]:
+    """Forms of one lexicon lemma two slips from a long word ("highlited" for "highlighted"); none when
+    the forms that near belong to different lemmas, which would make the reading a guess."""
+    _, concepts, _ = _tables()
+    near = [
+        v
+        for v in form_to_lemma
+        if len(v) >= 7 and v[0] == word[0] and form_to_lemma[v] in concepts and _edit_distance(word, v, 2) <= 2
+    ]
+    if len({form_to_lemma[v] for v in near}) != 1:
+        return []
+    return sorted(near, key=lambda v: (abs(len(v) - len(word)), v))[:1]
+
+
+def _slip_kind(slip: str, word: str) -> int:
+    """How likely ``slip`` is a slip for ``word`` (one edit apart), lower first: neighbours swapped, a
+    letter doubled, a letter dropped, a letter added, a letter replaced (the only kind that loses one)."""
+    if len(slip) == len(word):
+        return 0 if sorted(slip) == sorted(word) else 4
+    if len(slip) > len(word):
+        doubled = any(slip[i] == slip[i + 1] and slip[:i] + slip[i + 1 :] == word for i in range(len(slip) - 1))
+        return 1 if doubled else 3
+    return 2
+
+
 #: words whose slip costs a slot: preferred among the corrections of a typing slip
 SLOT_WORDS = frozenset(COLORS + NUMBER_WORDS[1:] + ORDINAL_WORDS[1:] + ("before", "after", "time", "times"))
 
@@ -362,6 +409,8 @@ def correct(word: str) -> str:
     form_to_lemma, _, vocabulary = _tables()
     if word in vocabulary or not word.isalpha() or len(word) < 3:
         return word
+    if len(word) >= 5 and english_lemma(word) is not None:
+        return word  # a real word the lexicon lacks ("chose", "shook"), not a slip for one it has
     near = [v for v in vocabulary if v[0] == word[0] or len(word) >= 5]
     near = [v for v in near if _damerau_one(word, v)]
     if len(word) <= 4:  # short words are often other real words: only a swap of neighbours ("teh", "sied"),
@@ -371,6 +420,8 @@ def correct(word: str) -> str:
             for v in near
             if (len(v) == len(word) and sorted(v) == sorted(word)) or (v in SLOT_WORDS and len(v) != len(word))
         ]
+    if not near and len(word) >= 8:
+        near = _two_slips_away(word, form_to_lemma)
     if not near:
         return word
     # prefer the words that fill slots (a colour, a count, an ordinal, the press's before or after), then
@@ -380,8 +431,9 @@ def correct(word: str) -> str:
         key=lambda v: (
             v not in SLOT_WORDS,
             form_to_lemma[v] not in concepts,
+            v[0] != word[0],  # slips rarely hit the first letter: "hidding" is "hiding", not "lidding"
             v not in FUNCTION_WORDS,
-            len(v) != len(word),
+            _slip_kind(word, v),  # "containr" is "container" (a letter dropped), not "contains"
             v,
         )
     )
@@ -396,6 +448,9 @@ class Token:
     concepts: frozenset
     index: int
     clause: int  # which clause (split at , ; : . ? ! and at "then") the token is in
+    pos: str = ""  # part of speech, from the parse ("" for the lexical reader)
+    dep: str = ""  # dependency label, from the parse
+    head: int = -1  # index of the syntactic head (a root is its own head); -1 without a parse
 
 
 @dataclass(frozen=True)
@@ -418,6 +473,7 @@ class Reading:
     corrections: tuple[tuple[str, str], ...] = ()  # (as written, read as)
     lemmas: frozenset = field(default=frozenset())
     concepts: frozenset = field(default=frozenset())
+    parser: str = "lexical"  # "syntax" where spaCy parsed the words (see :mod:`.syntax`)
 
     # -- evidence -------------------------------------------------------------------------------------
     def has(self, *concepts: str) -> bool:
@@ -503,7 +559,7 @@ class Reading:
         mentions = [t for t in self.tokens if "button" in t.concepts]
         if not mentions:
             return 0
-        plural = any(t.form.endswith("s") for t in mentions)
+        plural = any(t.form.endswith("s") and not t.form.endswith("'s") for t in mentions)  # not "button's been"
         for n in self.numbers:
             if n.counts == "button":
                 return n.value
@@ -606,9 +662,36 @@ def _numbers(tokens: list[Token]) -> list[Number]:
             j += 1
         return (lemmas[j], j) if j < len(tokens) else ("", j)
 
+    def number_at(k):
+        f = tokens[k].form if 0 <= k < len(tokens) else ""
+        return int(f) if f.isdigit() else (NUMBER_WORDS.index(f) if f in NUMBER_WORDS else None)
+
+    # a numbered list's labels, "1) grab ... 2) bring ...": numbers before ")" that count up from one
+    labelled = [k for k in range(len(tokens) - 1) if tokens[k + 1].form == ")" and number_at(k) is not None]
+    labels = (
+        {number_at(k) for k in labelled}
+        if [number_at(k) for k in labelled] == list(range(1, len(labelled) + 1)) and len(labelled) >= 2
+        else set()
+    )
+
+    def names_a_step(k):
+        """A number that points back at the list's steps: "repeat 2 and 3", "steps 2-3"."""
+        if number_at(k) not in labels or k in labelled or (k + 1 < len(tokens) and lemmas[k + 1] == "time"):
+            return False
+        joined = ("and", "to", "through", "-", ",")
+        return (k and lemmas[k - 1] in ("repeat", "redo", "step", "steps", *joined)) or (
+            k + 2 < len(tokens) and lemmas[k + 1] in joined and number_at(k + 2) in labels
+        )
+
     for i, tok in enumerate(tokens):
         w = tok.form
         prev = lemmas[i - 1] if i else ""
+        if (labels and i in labelled) or names_a_step(i):
+            continue  # a list's label or a reference to its steps, not a count
+        if any(x.dep == "neg" and x.head == i for x in tokens) or (
+            i >= 1 and (prev == "not" or (i >= 2 and prev in ("just", "only") and lemmas[i - 2] == "not"))
+        ):
+            continue  # "not just one button but both": the number is turned away
         if w in MULTIPLIERS:
             nxt_form = tokens[i + 1].form if i + 1 < len(tokens) else ""
             if w == "once" and (i == 0 or tokens[i - 1].form in _BOUNDARY or nxt_form in _SUBJECTS):
@@ -837,26 +920,34 @@ def read_instruction(text) -> Reading:
         return Reading(text="")
     words = _tokenize(text)
     form_to_lemma, concepts, _ = _tables()
-    tokens: list[Token] = []
+    forms = []
     corrections = []
-    clause = 0
     for i, w in enumerate(words):
-        if w in _BOUNDARY:
-            clause += 1
-            tokens.append(Token(w, w, w, frozenset(), i, clause))
-            continue
-        form = SHORTHAND.get(w) or correct(w)
+        form = w if w in _BOUNDARY else SHORTHAND.get(w) or correct(w)
         if w in ("r", "l") and i + 1 < len(words) and words[i + 1] in _SIDE_NOUNS:
             form = "right" if w == "r" else "left"  # "above R target, then on L target"
         if form != w:
             corrections.append((w, form))
+        forms.append(form)
+    arcs = parse(tuple(forms))
+    tokens: list[Token] = []
+    clause = 0
+    for i, (w, form) in enumerate(zip(words, forms)):
+        arc = arcs[i] if arcs else None
+        syntax = dict(pos=arc.pos, dep=arc.dep, head=arc.head) if arc else {}
+        if w in _BOUNDARY:
+            clause += 1
+            tokens.append(Token(w, w, w, frozenset(), i, clause, **syntax))
+            continue
         if form == "then":
             clause += 1
         lemma = _lemma(form)
+        if arc and lemma == form and form not in form_to_lemma and arc.lemma.isalpha():
+            lemma = arc.lemma  # a form the lexicon's own endings miss ("sat" -> "sit", "spun" -> "spin")
         known = concepts.get(lemma, frozenset())
         if form in _GENERIC_PLURALS and tokens and "color" in tokens[-1].concepts:
             known = known | {"tally"}  # "the red things on the table": several of a colour, not the one cube
-        tokens.append(Token(w, form, lemma, known, i, clause))
+        tokens.append(Token(w, form, lemma, known, i, clause, **syntax))
     numbers = _numbers(tokens)
     return Reading(
         text=text,
@@ -865,4 +956,5 @@ def read_instruction(text) -> Reading:
         corrections=tuple(corrections),
         lemmas=frozenset(t.lemma for t in tokens),
         concepts=frozenset(c for t in tokens for c in t.concepts),
+        parser="syntax" if arcs else "lexical",
     )

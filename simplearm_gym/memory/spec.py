@@ -393,6 +393,43 @@ def _refused(toks, i) -> bool:
     return False
 
 
+# words that make a negation exclusive ("do not place it anywhere but on ..."): what follows is wanted
+_EXCLUSIVE = frozenset({"but", "except", "anywhere", "other", "besides", "save", "only"})
+
+
+def _negated_verb(toks, i) -> bool:
+    """The verb that governs token ``i`` in the parse is negated before it ("do not put it on the target
+    after the press", "the cube should never go to ..."), and ``i`` is not in a branch that the sentence
+    affirms instead ("..., but to the one before") nor after an exclusive "anywhere but".  Needs the
+    parse (:mod:`.syntax`); the lexical reader answers False."""
+    if toks[i].head < 0:
+        return False
+    k, seen = i, set()
+    if toks[i].dep == "mark" and toks[i].head != i:  # "after the button was pressed": skip the clause it opens
+        seen.add(i)
+        k = toks[i].head
+        if toks[k].head == k:
+            return False
+        seen.add(k)
+        k = toks[k].head
+    while k not in seen:
+        seen.add(k)
+        t = toks[k]
+        if t.dep == "conj" and any(x.head == t.head and x.dep == "cc" and x.lemma == "but" for x in toks):
+            return False  # "not to the target after the press but to the one before"
+        if t.lemma in ("of", "than") and any(x.head == k and x.lemma in ("instead", "rather") for x in toks):
+            return True  # "instead of the target used before the press", "rather than the one after it"
+        if t.pos in ("VERB", "AUX") and k != i and t.dep not in ("acl", "relcl"):  # not "the target used ..."
+            negations = [x.index for x in toks if x.head == k and x.dep == "neg" and x.index < k]
+            if not negations:
+                return False
+            return not any(x.lemma in _EXCLUSIVE for x in toks[negations[0] : i])
+        if t.head == k:
+            return False
+        k = t.head
+    return False
+
+
 def _anchors(r: Reading) -> list[tuple[int, str]]:
     """Every (position, before / after) that :func:`_anchor` would accept, in text order."""
     toks = r.tokens
@@ -426,7 +463,11 @@ def _anchors(r: Reading) -> list[tuple[int, str]]:
             word = "before"  # "the target it was sitting on when the button was pressed"
         else:
             continue
-        if any(x.lemma in ("not", "never", "instead", "rather") for x in toks[max(0, i - 3) : i]) or _refused(toks, i):
+        if (
+            any(x.lemma in ("not", "never", "instead", "rather") for x in toks[max(0, i - 3) : i])
+            or _refused(toks, i)
+            or _negated_verb(toks, i)
+        ):
             word = "after" if word == "before" else "before"  # "not the one before": the other one is wanted
         phrase = []
         for x in toks[i + 1 : i + 6]:
