@@ -20,6 +20,7 @@ from simplearm_gym.memory.stores import (
     Trace,
     TrajectoryStore,
 )
+from simplearm_gym.memory.syntax import reader_name
 from simplearm_gym.wrappers.memory import MemoryWrapper
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -170,6 +171,7 @@ def test_empty_spec_passes_everything_through_and_says_so_once(env_factory):
         "summary": "none",
         "understood": False,
         "missing": "no task family matched",
+        "reader": reader_name(),
     }
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # said once for the episode, at reset

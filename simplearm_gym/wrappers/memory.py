@@ -13,6 +13,7 @@ import numpy as np
 from ..memory.agent import VECTOR_SIZE, SimpleARMMemory, memory_vector
 from ..memory.episode import save_episode
 from ..memory.spec import compile_instruction
+from ..memory.syntax import reader_name
 from ..subgoal import VERB_IDS, Subgoal, coerce_subgoal, parse_subgoal
 from .robomme import ForeignEnv, make_adapter
 
@@ -188,6 +189,7 @@ class MemoryWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
             "summary": spec.summary(),
             "understood": spec.understood,
             "missing": spec.problem(),
+            "reader": reader_name(),  # "syntax" (spaCy's parse) or "lexical" (the lexicon alone)
         }
         if not spec.understood:
             said = f"the instruction {str(obs.get('instruction', ''))!r} was not understood ({spec.problem()})"
