@@ -39,10 +39,13 @@ BLOCKED = (
 BLOCKER = f"""
 import sys
 class SimulatorBlocker:
-    attempts = []
+    attempts = []  # (blocked module, the module whose code asked for it)
     def find_spec(self, name, path=None, target=None):
         if name.split('.')[0] in {BLOCKED!r}:
-            self.attempts.append(name)
+            frame = sys._getframe(1)
+            while frame and frame.f_globals.get('__name__', '').startswith(('importlib', '_frozen_importlib')):
+                frame = frame.f_back
+            self.attempts.append((name, frame.f_globals.get('__name__', '') if frame else ''))
             raise ModuleNotFoundError(f"No module named {{name!r}} (blocked: core install)", name=name)
         return None
 BLOCK = SimulatorBlocker()
@@ -244,7 +247,11 @@ def _call(function: str, *args) -> str:
 @pytest.mark.parametrize("gym_env", [True, False], ids=["gymnasium-env", "foreign-env"])
 def test_core_imports_and_rewrites_without_the_simulator(gym_env):
     r = run_blocked(_call("core_scenario", gym_env))
-    assert r["attempts"] == [] and r["leaked"] == [], r  # nothing of the simulator stack was even looked for
+    # our code never even looks for the simulator stack; the parser's own libraries probe for torch and tqdm
+    # (thinc for a GPU backend, spaCy for progress bars) and go on without them
+    ours = [(name, by) for name, by in r["attempts"] if by.startswith("simplearm_gym") or by == "__main__"]
+    assert ours == [] and r["leaked"] == [], r
+    assert {by.split(".")[0] for _, by in r["attempts"]} <= {"thinc", "spacy", "confection", "weasel"}, r
     assert {
         "simplearm_gym.memory.agent",
         "simplearm_gym.memory.spec",
