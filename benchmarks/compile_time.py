@@ -21,8 +21,8 @@ HERE = Path(__file__).parent
 sys.path.insert(0, str(HERE))
 import rewording_accuracy as ra  # noqa: E402
 
-from simplearm_gym.memory import language, syntax  # noqa: E402
-from simplearm_gym.memory.language import correct, read_instruction  # noqa: E402
+from simplearm_gym.memory import syntax  # noqa: E402
+from simplearm_gym.memory.language import correct, lexical_reading, read_instruction  # noqa: E402
 from simplearm_gym.memory.spec import compile_instruction  # noqa: E402
 
 
@@ -58,12 +58,8 @@ def main():
     results = {}
     if loaded:
         results["syntax reader"] = timings(all_texts)
-    parse = language.parse
-    language.parse = lambda words: None
-    try:
+    with lexical_reading():
         results["lexical reader"] = timings(all_texts)
-    finally:
-        language.parse = parse
     for reader, (cold, warm) in results.items():
         for name, xs in (("cold cache", cold), ("warm cache", warm)):
             xs = sorted(xs)

@@ -157,18 +157,14 @@ def test_every_robomme_phrasing_compiles_to_the_same_specification_as_the_first(
             assert compile_instruction(text) == first, (phrasings[0], text)
 
 
-def test_both_readers_compile_every_robomme_phrasing_alike(monkeypatch):
-    from simplearm_gym.memory import language, syntax
-    from simplearm_gym.memory.language import read_instruction
+def test_both_readers_compile_every_robomme_phrasing_alike():
+    from simplearm_gym.memory import syntax
+    from simplearm_gym.memory.language import lexical_reading
 
     if syntax.pipeline() is None:
         pytest.skip("spaCy's English pipeline is not installed: only the lexical reader runs here")
     texts = sorted({t for phrasings in _robomme_phrasing_groups() for t in phrasings})
     parsed = [compile_instruction(t) for t in texts]
-    monkeypatch.setattr(language, "parse", lambda words: None)
-    read_instruction.cache_clear()
-    try:
+    with lexical_reading():
         lexical = [compile_instruction(t) for t in texts]
-    finally:
-        read_instruction.cache_clear()
     assert [t for t, a, b in zip(texts, parsed, lexical) if a != b] == []

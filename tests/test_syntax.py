@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from simplearm_gym.memory import language, spec, syntax
-from simplearm_gym.memory.language import read_instruction
+from simplearm_gym.memory.language import lexical_reading, read_instruction
 from simplearm_gym.memory.spec import compile_instruction
 
 needs_parser = pytest.mark.skipif(syntax.pipeline() is None, reason="spaCy's English pipeline is not installed")
@@ -17,12 +17,10 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 @pytest.fixture
-def lexical_reader(monkeypatch):
-    """Read without the parse, as where spaCy is absent (the caches would otherwise keep parsed readings)."""
-    monkeypatch.setattr(language, "parse", lambda words: None)
-    read_instruction.cache_clear()
-    yield
-    read_instruction.cache_clear()
+def lexical_reader():
+    """Read without the parse, as where spaCy is absent."""
+    with lexical_reading():
+        yield
 
 
 @needs_parser
@@ -124,15 +122,13 @@ def _canonical_instructions():
 
 
 @needs_parser
-def test_both_readers_compile_every_canonical_instruction_alike(monkeypatch):
+def test_both_readers_compile_every_canonical_instruction_alike():
     texts = _canonical_instructions()
     parsed = [compile_instruction(t).to_dict() for t in texts]
-    monkeypatch.setattr(language, "parse", lambda words: None)
-    read_instruction.cache_clear()
-    try:
+    with lexical_reading():
+        assert read_instruction(texts[0]).parser == "lexical"
         lexical = [compile_instruction(t).to_dict() for t in texts]
-    finally:
-        read_instruction.cache_clear()
+    assert read_instruction(texts[0]).parser == "syntax"
     assert len(texts) > 50
     assert [t for t, a, b in zip(texts, parsed, lexical) if a != b] == []
 

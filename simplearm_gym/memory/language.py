@@ -20,9 +20,11 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass, field
+from contextlib import contextmanager
 from functools import lru_cache
 
-from .syntax import english_lemma, parse
+from . import syntax
+from .syntax import english_lemma, parse, regular_forms
 
 COLORS = ("red", "green", "blue")
 NUMBER_WORDS = ("zero", "one", "two", "three", "four", "five", "six", "seven", "eight", "nine", "ten")
@@ -300,19 +302,8 @@ _GENERIC_PLURALS = frozenset(("things", "objects", "items", "ones", "shapes"))
 
 
 def _inflections(lemma: str) -> set[str]:
-    """Regular English forms of a lemma (verb and noun endings)."""
-    if lemma.endswith("e"):  # place -> placed, placing: no "placeing", and no "pickd" for other lemmas
-        forms = {lemma, lemma + "s", lemma + "d", lemma[:-1] + "ing"}
-    else:
-        forms = {lemma, lemma + "s", lemma + "ed", lemma + "ing"}
-    if lemma.endswith("y") and len(lemma) > 2 and lemma[-2] not in "aeiou":
-        forms |= {lemma[:-1] + "ies", lemma[:-1] + "ied"}
-    if re.fullmatch(r".*[^aeiou][aeiou][bdgklmnprt]", lemma):  # stop -> stopped, drop -> dropping
-        forms |= {lemma + lemma[-1] + "ed", lemma + lemma[-1] + "ing"}
-    if lemma.endswith(("ch", "sh", "x", "s", "z", "o")):
-        forms.add(lemma + "es")
-    forms.add(lemma + "ly")
-    return forms
+    """Regular English forms of a lemma (verb and noun endings), and its adverb in -ly."""
+    return {lemma, lemma + "ly"} | regular_forms(lemma)
 
 
 @lru_cache(maxsize=1)
@@ -958,3 +949,18 @@ def read_instruction(text) -> Reading:
         concepts=frozenset(c for t in tokens for c in t.concepts),
         parser="syntax" if arcs else "lexical",
     )
+
+
+@contextmanager
+def lexical_reading():
+    """Read instructions without the parse inside the block, as where spaCy is absent (to compare
+    the two readers in one process; ``SIMPLEARM_READER=lexical`` chooses it for a whole run)."""
+    read_instruction.cache_clear()
+    syntax.parse.cache_clear()
+    syntax._WITHOUT_PARSE[0] = True
+    try:
+        yield
+    finally:
+        syntax._WITHOUT_PARSE[0] = False
+        read_instruction.cache_clear()
+        syntax.parse.cache_clear()

@@ -117,13 +117,14 @@ def english_lemma(word: str) -> str | None:
             return word
         for old, new in rules:
             lemma = word[: len(word) - len(old)] + new
-            if word.endswith(old) and lemma in index and word in _regular_forms(lemma):
+            if word.endswith(old) and lemma in index and word in regular_forms(lemma):
                 return lemma
     return None
 
 
-def _regular_forms(lemma: str) -> set[str]:
-    """The regular English endings of ``lemma``: the suffix rules alone also take "pickes" for "pick"."""
+def regular_forms(lemma: str) -> set[str]:
+    """The regular English endings of ``lemma`` (verb and noun): place -> places, placed, placing;
+    stop -> stopped; carry -> carries.  The suffix rules alone would also take "pickes" for "pick"."""
     if lemma.endswith("e"):
         forms = {lemma + "s", lemma + "d", lemma[:-1] + "ing"}
     else:
@@ -137,6 +138,10 @@ def _regular_forms(lemma: str) -> set[str]:
     return forms
 
 
+#: set by :func:`simplearm_gym.memory.language.lexical_reading` to read without the parse
+_WITHOUT_PARSE = [False]
+
+
 @lru_cache(maxsize=4096)
 def parse(words: tuple[str, ...]) -> tuple[Arc, ...] | None:
     """Parse ``words`` (the reader's tokens, punctuation included) into one :class:`Arc` per word.
@@ -144,7 +149,7 @@ def parse(words: tuple[str, ...]) -> tuple[Arc, ...] | None:
     spaCy may split a word ("don't" into "do" and "n't"); the word then takes the arc of the piece
     that the other pieces hang on, and a negation inside it (``n't``) is kept as its label.
     """
-    nlp = pipeline()
+    nlp = None if _WITHOUT_PARSE[0] else pipeline()
     if nlp is None or not words:
         return None
     starts, pos = [], 0
